@@ -1,0 +1,7 @@
+"""``python -m balloonlqr``: the same as the ``balloonlqr`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

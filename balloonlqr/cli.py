@@ -1,0 +1,405 @@
+"""The ``balloonlqr`` command: run chapters with new parameters, build the book.
+
+``balloonlqr run NOTEBOOK [-p NAME VALUE]... [-f params.yaml] [--out DIR]``
+    Execute ``notebooks/NOTEBOOK`` with papermill and write
+    ``DIR/<stem>.ipynb`` and ``DIR/<stem>.json``.  Values are parsed as YAML.
+    Unknown names and values of the wrong type are refused (exit status 2)
+    before anything is written.  A notebook that fails leaves DIR untouched.
+``balloonlqr book [--force] [--no-html]``
+    Execute every notebook into ``book/`` (skipping those whose inputs are
+    unchanged) and build the HTML book with Jupyter Book.
+``balloonlqr list``
+    List the notebooks and their parameters with defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+__all__ = [
+    "REPO",
+    "NOTEBOOK_DIR",
+    "BOOK_DIR",
+    "UsageError",
+    "NotebookFailed",
+    "notebooks",
+    "resolve_notebook",
+    "notebook_parameters",
+    "parse_overrides",
+    "check_parameters",
+    "input_hash",
+    "execute",
+    "build_book",
+    "main",
+]
+
+REPO = Path(__file__).resolve().parents[1]
+NOTEBOOK_DIR = REPO / "notebooks"
+BOOK_DIR = REPO / "book"
+BUILD_DIR = REPO / "_build"
+TIMINGS_FILE = BUILD_DIR / "execution_times.json"
+KERNEL = "python3"
+
+
+class UsageError(Exception):
+    """Bad command-line input: exit status 2, nothing written."""
+
+
+class NotebookFailed(Exception):
+    """A notebook raised during execution: exit status 1, nothing written."""
+
+
+# ----------------------------------------------------------------------------
+# Notebooks and their parameters
+
+
+def notebooks() -> list[Path]:
+    """The chapter notebooks in ``notebooks/``, in book order."""
+    return sorted(NOTEBOOK_DIR.glob("[0-9][0-9]_*.ipynb"))
+
+
+def resolve_notebook(name: str) -> Path:
+    """Find a notebook by name; the numeric prefix and ``.ipynb`` are optional.
+
+    ``lqr_synthesis``, ``03_lqr_synthesis`` and ``03_lqr_synthesis.ipynb``
+    all name ``notebooks/03_lqr_synthesis.ipynb``.
+    """
+    stem = Path(name).name
+    if stem.endswith(".ipynb"):
+        stem = stem[: -len(".ipynb")]
+    for path in notebooks():
+        if stem in (path.stem, path.stem.split("_", 1)[1]):
+            return path
+    known = ", ".join(p.stem.split("_", 1)[1] for p in notebooks()) or "none"
+    raise UsageError(f"no notebook named {name!r}; the notebooks are: {known}")
+
+
+def notebook_parameters(path: Path) -> dict[str, dict[str, Any]]:
+    """Parameters declared in the notebook's cell tagged ``parameters``.
+
+    Returns a mapping of name to ``{"default": value, "text": source text,
+    "help": comment}`` in declaration order.  Defaults are Python literals.
+    """
+    import papermill as pm
+
+    out = {}
+    for name, info in pm.inspect_notebook(str(path)).items():
+        text = info["default"]
+        try:
+            default = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            raise RuntimeError(
+                f"{path.name}: the default of parameter {name!r} ({text}) is not a literal"
+            ) from None
+        out[name] = {"default": default, "text": text, "help": info.get("help", "")}
+    return out
+
+
+def _describe(spec: Mapping[str, Mapping[str, Any]]) -> str:
+    width = max((len(n) for n in spec), default=0)
+    lines = []
+    for name, info in spec.items():
+        line = f"  {name:<{width}} = {info['text']}"
+        if info["help"]:
+            line += f"  # {info['help']}"
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def _yaml(text: str, what: str):
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise UsageError(f"{what} is not valid YAML: {exc}") from None
+
+
+def parse_overrides(pairs: Sequence[Sequence[str]] = (), files: Sequence[str] = ()) -> dict[str, Any]:
+    """Collect parameter values from ``-f`` YAML files, then ``-p NAME VALUE`` pairs.
+
+    Each VALUE is parsed as YAML, so ``'[1, 3]'`` is a list and ``0.2`` a
+    float.  Later values override earlier ones.
+    """
+    values: dict[str, Any] = {}
+    for f in files:
+        try:
+            text = Path(f).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise UsageError(f"cannot read parameter file {f}: {exc.strerror}") from None
+        data = _yaml(text, f"parameter file {f}")
+        if data is None:
+            continue
+        if not isinstance(data, dict):
+            raise UsageError(f"parameter file {f} must hold a mapping of name: value")
+        values.update({str(k): v for k, v in data.items()})
+    for name, text in pairs:
+        values[name] = _yaml(text, f"value of -p {name}")
+    return values
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _type_ok(default, value) -> bool:
+    if default is None:
+        return True
+    if isinstance(default, bool):
+        return isinstance(value, bool)
+    if isinstance(default, int):
+        return isinstance(value, int) and not isinstance(value, bool)
+    if isinstance(default, float):
+        return _is_number(value)
+    if isinstance(default, str):
+        return isinstance(value, str)
+    if isinstance(default, (list, tuple)):
+        if not isinstance(value, list):
+            return False
+        if default and all(_is_number(d) for d in default):
+            return all(_is_number(v) for v in value)
+        return True
+    if isinstance(default, dict):
+        return isinstance(value, dict)
+    return type(value) is type(default)
+
+
+def _type_name(x) -> str:
+    if isinstance(x, (list, tuple)) and x and all(_is_number(v) for v in x):
+        return "list of numbers"
+    return {bool: "bool", int: "int", float: "float", str: "str", dict: "mapping",
+            list: "list", tuple: "list"}.get(type(x), type(x).__name__)
+
+
+def check_parameters(path: Path, values: Mapping[str, Any]) -> None:
+    """Refuse unknown names and values whose type differs from the default's.
+
+    Raises
+    ------
+    UsageError
+        With a message that lists the notebook's parameters.
+    """
+    spec = notebook_parameters(path)
+    unknown = [n for n in values if n not in spec]
+    problems = [f"unknown parameter {n!r}" for n in unknown]
+    for name, value in values.items():
+        if name in spec and not _type_ok(spec[name]["default"], value):
+            problems.append(
+                f"parameter {name!r} must be a {_type_name(spec[name]['default'])}, "
+                f"got {value!r} ({_type_name(value)})"
+            )
+    if problems:
+        raise UsageError(
+            f"{path.name}: " + "; ".join(problems)
+            + f"\nThe parameters of {path.stem} are:\n" + _describe(spec)
+        )
+
+
+# ----------------------------------------------------------------------------
+# Execution
+
+
+def input_hash(path: Path, values: Mapping[str, Any]) -> str:
+    """Hash of everything an executed notebook depends on.
+
+    The notebook source, every module of the package, the parameter values
+    and the locked environment.
+    """
+    h = hashlib.sha256()
+
+    def add(label: str, data: bytes):
+        h.update(label.encode() + b"\0" + hashlib.sha256(data).digest())
+
+    add("notebook", path.read_bytes())
+    for mod in sorted((REPO / "balloonlqr").glob("*.py")):
+        add(f"package/{mod.name}", mod.read_bytes())
+    lock = REPO / "environment.lock"
+    if lock.exists():
+        add("environment.lock", lock.read_bytes())
+    add("parameters", json.dumps(values, sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def _strip_execution_metadata(nb) -> float | None:
+    """Remove papermill's and nbclient's timestamps and durations; return the run time."""
+    duration = nb.metadata.pop("papermill", {}).get("duration")
+    for cell in nb.cells:
+        cell.metadata.pop("papermill", None)
+        cell.metadata.pop("execution", None)
+    return duration
+
+
+def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: bool = True,
+            hash_: str | None = None) -> tuple[Path, Path, float]:
+    """Execute one notebook with papermill into ``out_dir``.
+
+    The notebook runs in a temporary directory inside ``out_dir``; only when
+    it has finished and written its results JSON are the two files moved
+    into place.  A failure therefore never overwrites a good earlier run.
+
+    Returns
+    -------
+    notebook, results : Path
+        The executed notebook and its results JSON.
+    seconds : float
+        Execution time as papermill recorded it.
+
+    Raises
+    ------
+    NotebookFailed
+        If a cell raises, naming the cell; or if no results JSON was written.
+    """
+    import nbformat
+    import papermill as pm
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stem = path.stem
+    with tempfile.TemporaryDirectory(prefix=f".{stem}-", dir=out_dir) as tmp:
+        tmp = Path(tmp)
+        nb_tmp = tmp / f"{stem}.ipynb"
+        try:
+            pm.execute_notebook(
+                str(path),
+                str(nb_tmp),
+                parameters=dict(values),
+                kernel_name=KERNEL,
+                cwd=str(tmp),
+                progress_bar=progress,
+                log_output=False,
+            )
+        except pm.PapermillExecutionError as exc:
+            raise NotebookFailed(
+                f"{path.name}: cell {exc.cell_index} (execution count {exc.exec_count}) "
+                f"failed with {exc.ename}: {exc.evalue}\n"
+                f"The failing cell:\n{exc.source}\nNothing was written to {out_dir}."
+            ) from None
+        json_tmp = tmp / f"{stem}.json"
+        if not json_tmp.exists():
+            raise NotebookFailed(f"{path.name} ran but wrote no {stem}.json; nothing was written")
+        nb = nbformat.read(nb_tmp, as_version=4)
+        seconds = _strip_execution_metadata(nb) or 0.0
+        nb.metadata["balloonlqr"] = {
+            "source": f"notebooks/{path.name}",
+            "parameters": dict(values),
+            "input_hash": hash_ or input_hash(path, values),
+        }
+        nbformat.write(nb, nb_tmp)
+        targets = (out_dir / f"{stem}.ipynb", out_dir / f"{stem}.json")
+        os.replace(json_tmp, targets[1])
+        os.replace(nb_tmp, targets[0])
+    return targets[0], targets[1], float(seconds)
+
+
+def _up_to_date(target: Path, hash_: str) -> bool:
+    if not (target.exists() and target.with_suffix(".json").exists()):
+        return False
+    try:
+        meta = json.loads(target.read_text(encoding="utf-8"))["metadata"]
+        return meta.get("balloonlqr", {}).get("input_hash") == hash_
+    except (ValueError, KeyError):
+        return False
+
+
+def build_book(*, force: bool = False, html: bool = True, out=sys.stdout) -> int:
+    """Execute every notebook into ``book/`` and build the HTML book.
+
+    Notebooks whose inputs (see :func:`input_hash`) are unchanged since the
+    committed execution are skipped unless ``force``.  Execution times go to
+    ``_build/execution_times.json``, never into the committed notebooks.
+    """
+    nbs = notebooks()
+    timings = {}
+    if TIMINGS_FILE.exists():
+        timings = json.loads(TIMINGS_FILE.read_text(encoding="utf-8"))
+    start = time.perf_counter()
+    for i, path in enumerate(nbs, 1):
+        h = input_hash(path, {})
+        target = BOOK_DIR / f"{path.stem}.ipynb"
+        if not force and _up_to_date(target, h):
+            print(f"[{i}/{len(nbs)}] {path.stem}: inputs unchanged, kept", file=out, flush=True)
+            continue
+        print(f"[{i}/{len(nbs)}] {path.stem}: executing", file=out, flush=True)
+        _, _, seconds = execute(path, {}, BOOK_DIR, hash_=h)
+        timings[path.stem] = round(seconds, 1)
+        print(f"[{i}/{len(nbs)}] {path.stem}: done in {seconds:.1f} s", file=out, flush=True)
+    BUILD_DIR.mkdir(exist_ok=True)
+    TIMINGS_FILE.write_text(json.dumps(timings, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    if not html:
+        return 0
+    print("building HTML with Jupyter Book (-W -n --keep-going)", file=out, flush=True)
+    jb = shutil.which("jupyter-book", path=str(Path(sys.executable).parent)) or "jupyter-book"
+    rc = subprocess.call([jb, "build", str(REPO), "-W", "-n", "--keep-going"], cwd=REPO)
+    total = time.perf_counter() - start
+    status = "done" if rc == 0 else f"FAILED (exit {rc})"
+    print(f"book {status} in {total:.0f} s: {BUILD_DIR / 'html' / 'index.html'}", file=out, flush=True)
+    return rc
+
+
+# ----------------------------------------------------------------------------
+# Command line
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="balloonlqr",
+        description="Run the balloonlqr chapters with new parameters, or build the book.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="execute one notebook with parameters")
+    run.add_argument("notebook", help="notebook name, e.g. lqr_synthesis")
+    run.add_argument("-p", "--parameter", nargs=2, action="append", default=[],
+                     metavar=("NAME", "VALUE"), help="set a parameter; VALUE is parsed as YAML")
+    run.add_argument("-f", "--file", action="append", default=[], metavar="PARAMS.yaml",
+                     help="YAML file of name: value parameters")
+    run.add_argument("--out", default="runs", metavar="DIR",
+                     help="output directory (default: ./runs)")
+    run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    book = sub.add_parser("book", help="execute every notebook into book/ and build the HTML")
+    book.add_argument("--force", action="store_true", help="re-execute even unchanged notebooks")
+    book.add_argument("--no-html", action="store_true", help="execute only; skip Jupyter Book")
+
+    sub.add_parser("list", help="list the notebooks and their parameters")
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``balloonlqr`` command; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            for path in notebooks():
+                print(f"{path.stem.split('_', 1)[1]}  (notebooks/{path.name})")
+                print(_describe(notebook_parameters(path)))
+            return 0
+        if args.command == "book":
+            return build_book(force=args.force, html=not args.no_html)
+        path = resolve_notebook(args.notebook)
+        values = parse_overrides(args.parameter, args.file)
+        check_parameters(path, values)
+        nb, js, seconds = execute(path, values, Path(args.out), progress=not args.no_progress)
+        print(f"wrote {nb} and {js} ({seconds:.1f} s)")
+        return 0
+    except UsageError as exc:
+        print(f"balloonlqr: error: {exc}", file=sys.stderr)
+        return 2
+    except NotebookFailed as exc:
+        print(f"balloonlqr: notebook failed: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,282 @@
+"""The paper's printed numbers, for comparison with the computation.
+
+Values are transcribed from Table 2 and Sec. V of White & Etter as decoded in
+``shared/paper/README.md`` (the OCR reordered the first gain row of Table 2).
+
+Sign convention
+---------------
+Table 2 prints a gain matrix G whose every entry has the opposite sign to the
+law ``v = -G x`` of Eq. (43): used that way, the printed gains give an
+unstable closed loop, while ``v = +G x`` reproduces the printed closed-loop
+eigenvalues.  This package reports ``K`` with ``v = -K x`` throughout, so
+``K = -G_printed``.  :func:`table2_gain` returns the printed G;
+:func:`table2_K` converts it to the package convention.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "PRINTED_SIGN",
+    "TABLE2",
+    "SEC5",
+    "table2_gain",
+    "table2_K",
+    "table2_eigenvalues",
+    "rounding_tolerance",
+    "RECONSTRUCTED_PLANT",
+    "compare_gains",
+    "compare_eigenvalues",
+    "agreement",
+    "printed_decimals",
+]
+
+#: ``G_printed = PRINTED_SIGN * K`` for K in the convention v = -K x.
+PRINTED_SIGN = -1.0
+
+#: Table 2, as printed (gains are the paper's G).  Columns follow Eq. (40)
+#: ``[E_θ̇, θ̈, E_ψ, Ė_ψ, ψ̈, d/dt(i_W), d/dt(i_D)]`` for the MIMO loop and
+#: Eq. (39) ``[E_ψ, Ė_ψ, ψ̈, d/dt(i_D)]`` for the decoupler-only loop.  Rows
+#: of the MIMO gains are ``[u̇_W, u̇_D]``.
+TABLE2 = {
+    "mimo": {
+        "Q_diag": [1.0, 0.0, 50.0, 1000.0, 0.0],
+        "R_diag": [1.0, 10.0],
+        "G_continuous": [
+            [0.4931, -0.8570, -6.1516, -68.8725, 294.7756, 0.0, 0.0],
+            [-0.2751, 3.8795, -1.1026, -25.8651, 308.4734, 0.0, 0.0],
+        ],
+        "G_discrete": [
+            [0.48, -0.88, -5.97, -67.03, 287.56, 0.0, 0.0],
+            [-0.27, 3.86, -1.09, -25.67, 307.19, 0.0, 0.0],
+        ],
+        "dt": 0.10,
+        "open_loop_eigenvalues": [0.0, 0.0, 0.0, -0.0063, -0.0001],
+        "closed_loop_eigenvalues": [
+            complex(-0.2547, 0.2616),
+            complex(-0.2547, -0.2616),
+            complex(-0.0577, 0.0769),
+            complex(-0.0577, -0.0769),
+            -0.1112,
+        ],
+    },
+    "siso": {
+        "Q_diag": [2.0, 20.0, 0.0],
+        "R_diag": [1.0],
+        "G_continuous": [[-1.4142, -32.2130, 359.6423, 0.0]],
+        "G_discrete": [[-1.40, -32.00, 358.04, 0.0]],
+        "dt": 0.10,
+        "open_loop_eigenvalues": [0.0, 0.0, -0.00008014],
+        "closed_loop_eigenvalues": [
+            -0.0878,
+            complex(-0.0456, 0.0770),
+            complex(-0.0456, -0.0770),
+        ],
+    },
+}
+
+#: Quantitative claims of Sec. V (used by the robustness and time-response chapters).
+SEC5 = {
+    "min_sv_return_difference_db": -0.9,
+    "gain_margin_db": (-5.0, 20.0),
+    "phase_margin_deg": 53.0,
+    "fig7_speed_axis_rpm": (65.0, 70.1),
+    "flywheel_rpm": 60.0,
+    "command_deg": 10.0,
+}
+
+def _loop(loop):
+    try:
+        return TABLE2[loop]
+    except KeyError:
+        raise ValueError(f"Table 2 covers loops {tuple(TABLE2)}, got {loop!r}") from None
+
+
+def table2_gain(loop: str, kind: str = "continuous", *, motor_states: bool = False) -> np.ndarray:
+    """Table 2 gains exactly as printed (the paper's sign).
+
+    Parameters
+    ----------
+    loop : {"mimo", "siso"}
+    kind : {"continuous", "discrete"}
+    motor_states : bool
+        Keep the printed zero gains on the motor-current-rate states.
+    """
+    if kind not in ("continuous", "discrete"):
+        raise ValueError(f"kind must be 'continuous' or 'discrete', got {kind!r}")
+    G = np.array(_loop(loop)[f"G_{kind}"], dtype=float)
+    if not motor_states:
+        n_motor = 2 if loop == "mimo" else 1
+        G = G[:, :-n_motor]
+    return G
+
+
+def table2_K(loop: str, kind: str = "continuous", *, motor_states: bool = False) -> np.ndarray:
+    """Table 2 gains in this package's convention, ``v = -K x`` (``K = -G``)."""
+    return PRINTED_SIGN * table2_gain(loop, kind, motor_states=motor_states)
+
+
+def table2_eigenvalues(loop: str, which: str = "closed") -> np.ndarray:
+    """Printed open- or closed-loop s-plane eigenvalues (motor dynamics omitted)."""
+    if which not in ("open", "closed"):
+        raise ValueError(f"which must be 'open' or 'closed', got {which!r}")
+    return np.array(_loop(loop)[f"{which}_loop_eigenvalues"], dtype=complex)
+
+
+def rounding_tolerance(printed, decimals: int = 2, rel: float = 0.002) -> np.ndarray:
+    """Tolerance for comparing with a rounded printed value: ``half a unit in the
+    last printed place + rel·|value|``.
+
+    For Table 2's two-decimal discrete gains this is ``0.005 + 0.2 %·|value|``.
+    """
+    printed = np.asarray(printed, dtype=float)
+    return 0.5 * 10.0 ** (-decimals) + rel * np.abs(printed)
+
+
+#: Parameter values with which the computation reproduces every printed digit
+#: of Table 2 (found in the Table 2 chapter): ``g = 32.2`` — implied by the
+#: printed open-loop eigenvalue ``-gμ_D/I_G = -0.00008014`` — and a decoupler
+#: motor constant of 0.3105 lbf·ft/A, which Table 1 prints rounded as 0.31.
+RECONSTRUCTED_PLANT = {"g": 32.2, "K_D": 0.3105}
+
+#: Relative tolerance for the four-decimal continuous gains (the issue's 0.5 %).
+CONTINUOUS_GAIN_RTOL = 0.005
+
+#: Absolute tolerance for the closed-loop eigenvalues.
+EIGENVALUE_ATOL = 2e-4
+
+
+def compare_gains(loop: str, kind: str, K) -> list[dict]:
+    """Entry-by-entry comparison of computed gains with Table 2.
+
+    Parameters
+    ----------
+    loop : {"mimo", "siso"}
+    kind : {"continuous", "discrete"}
+    K : array_like
+        Computed gains in this package's convention ``v = -K x``, on the
+        motor-free states (2×5 or 1×3).
+
+    Returns
+    -------
+    list of dict
+        One row per entry: ``row``, ``col`` (indices), ``printed`` (the
+        paper's G), ``computed`` (``-K``, in the paper's sign), ``abs_error``,
+        ``rel_error``, ``tolerance`` and ``within``.  Continuous gains are
+        judged against 0.5 % of the value; discrete gains, printed to two
+        decimals, against ``0.005 + 0.2 %·|value|``.
+    """
+    G = table2_gain(loop, kind)
+    K = np.asarray(K, dtype=float)
+    if K.shape != G.shape:
+        raise ValueError(f"K must have shape {G.shape} for the {loop} loop, got {K.shape}")
+    ours = PRINTED_SIGN * K
+    if kind == "continuous":
+        tol = CONTINUOUS_GAIN_RTOL * np.abs(G)
+    else:
+        tol = rounding_tolerance(G, decimals=2)
+    rows = []
+    for (i, j), printed in np.ndenumerate(G):
+        err = abs(ours[i, j] - printed)
+        rows.append(
+            {
+                "row": i,
+                "col": j,
+                "printed": float(printed),
+                "computed": float(ours[i, j]),
+                "abs_error": float(err),
+                "rel_error": float(err / abs(printed)) if printed else float("nan"),
+                "tolerance": float(tol[i, j]),
+                "within": bool(err <= tol[i, j]),
+            }
+        )
+    return rows
+
+
+def compare_eigenvalues(loop: str, which: str, E, atol: float | None = None) -> list[dict]:
+    """Pair computed eigenvalues with the printed ones and give the distances.
+
+    Pairs are chosen to minimise the total distance (an assignment problem).
+    The default tolerance is :data:`EIGENVALUE_ATOL` for closed-loop
+    eigenvalues and half a unit in the last printed place for open-loop ones.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    P = table2_eigenvalues(loop, which)
+    E = np.asarray(E, dtype=complex)
+    if E.shape != P.shape:
+        raise ValueError(f"expected {P.size} eigenvalues for the {loop} loop, got {E.size}")
+    cost = np.abs(P[:, None] - E[None, :])
+    rows_i, cols_j = linear_sum_assignment(cost)
+    out = []
+    for i, j in zip(rows_i, cols_j):
+        if atol is not None:
+            tol = atol
+        elif which == "closed":
+            tol = EIGENVALUE_ATOL
+        else:
+            tol = 0.5 * 10.0 ** -printed_decimals(P[i].real)
+        out.append(
+            {
+                "printed": complex(P[i]),
+                "computed": complex(E[j]),
+                "abs_error": float(cost[i, j]),
+                "tolerance": float(tol),
+                "within": bool(cost[i, j] <= tol),
+            }
+        )
+    return out
+
+
+def printed_decimals(x: float) -> int:
+    """Decimals of an eigenvalue as printed in Table 2: 4, or 8 for -0.00008014."""
+    return 8 if x != 0 and abs(x) < 1e-4 else 4
+
+
+def agreement(params) -> dict:
+    """How closely the Table 2 designs on ``params`` match the printed Table 2.
+
+    Designs both loops with the paper's weights and sample interval on the
+    motor-free models, and summarises :func:`compare_gains` and
+    :func:`compare_eigenvalues`.
+
+    Parameters
+    ----------
+    params : BalloonParams
+
+    Returns
+    -------
+    dict
+        Per loop: the largest relative error of the continuous gains, the
+        largest absolute error of the discrete (ZOH) gains, the largest
+        closed-loop eigenvalue distance, and whether each set is within its
+        tolerance; overall: ``discrete_all_within``, ``max_eigenvalue_distance``
+        and ``eigenvalues_all_within``.
+    """
+    from .models import design_model
+    from .synthesis import design
+
+    out: dict = {}
+    for loop, t in TABLE2.items():
+        d = design(design_model(loop, params, motor=False), t["Q_diag"], t["R_diag"], t["dt"])
+        cont = compare_gains(loop, "continuous", d.K_continuous)
+        disc = compare_gains(loop, "discrete", d.K_discrete_zoh)
+        eo = compare_eigenvalues(loop, "open", d.open_loop_eigenvalues)
+        ec = compare_eigenvalues(loop, "closed", d.closed_loop_eigenvalues)
+        out[loop] = {
+            "continuous_max_rel_error": max(r["rel_error"] for r in cont),
+            "continuous_all_within": all(r["within"] for r in cont),
+            "discrete_max_abs_error": max(r["abs_error"] for r in disc),
+            "discrete_all_within": all(r["within"] for r in disc),
+            "closed_loop_max_distance": max(r["abs_error"] for r in ec),
+            "closed_loop_all_within": all(r["within"] for r in ec),
+            "open_loop_all_within": all(r["within"] for r in eo),
+        }
+    loops = [out[k] for k in TABLE2]
+    out["discrete_all_within"] = all(x["discrete_all_within"] for x in loops)
+    out["max_eigenvalue_distance"] = max(x["closed_loop_max_distance"] for x in loops)
+    out["eigenvalues_all_within"] = all(
+        x["closed_loop_all_within"] and x["open_loop_all_within"] for x in loops
+    )
+    return out

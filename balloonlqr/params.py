@@ -1,0 +1,261 @@
+"""Physical parameters of the balloon system (Table 1 of White & Etter).
+
+The paper works in English engineering units: inertias in lbm·ft², torques in
+lbf·ft, friction in lbf·ft·s/rad.  Newton's law for a rotating body therefore
+carries the conversion constant ``g = 32.174 lbm·ft/(lbf·s²)``, which appears
+explicitly in the design matrices of Eqs. (38)-(40):
+``angular acceleration [rad/s²] = g * torque [lbf·ft] / inertia [lbm·ft²]``.
+
+Every field of :class:`BalloonParams` records its symbol, unit and source in
+its dataclass metadata, so tables of parameters are generated from the code
+rather than typed by hand (see :func:`parameter_table`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+__all__ = ["BalloonParams", "MOTORS", "parameter_table"]
+
+#: Motor labels used in field names: elevation, decoupler, flywheel.
+MOTORS = ("E", "D", "W")
+
+_TABLE1 = "Table 1"
+
+
+def _p(value, symbol, unit, description, kind, source=_TABLE1):
+    return field(
+        default=value,
+        metadata={
+            "symbol": symbol,
+            "unit": unit,
+            "description": description,
+            "kind": kind,
+            "source": source,
+        },
+    )
+
+
+@dataclass(frozen=True)
+class BalloonParams:
+    """Table 1 of the paper, plus the unit-conversion constant ``g``.
+
+    All values are in the paper's units.  Instances are immutable; use
+    :meth:`replace` or :meth:`varied` to derive new ones.
+
+    Parameters
+    ----------
+    W_gondola, W_payload, W_ballast : float
+        Weights of the gondola, science payload and ballast, lbm (Table 1).
+        They do not enter the design models of Eqs. (38)-(40).
+    I_G : float
+        Azimuth-axis inertia of the gondola, lbm·ft² (Table 1).
+    I_W : float
+        Azimuth-axis inertia of the flywheel, lbm·ft² (Table 1).
+    I_E : float
+        Elevation-axis inertia of the payload, lbm·ft² (Table 1).
+    mu_D, mu_W, mu_E : float
+        Viscous bearing-friction coefficients of the decoupler, flywheel and
+        elevation motors, lbf·ft·s/rad (Table 1; Eqs. (3), (4), (21)).
+    K_D, K_W, K_E : float
+        Motor torque constants, lbf·ft/A (Table 1; Eq. (30)).
+    Kb_D, Kb_W, Kb_E : float
+        Back-emf constants, V·s/rad (Table 1; Eq. (31)).
+    L_D, L_W, L_E : float
+        Winding inductances, H (Table 1; Eq. (31)).
+    R_D, R_W, R_E : float
+        Winding resistances, Ω (Table 1; Eq. (31)).
+    g : float
+        Conversion constant, lbm·ft/(lbf·s²), of Eqs. (38)-(40).  The
+        standard value is 32.174; the paper's printed open-loop eigenvalue
+        -0.00008014 of the decoupler-only loop implies its authors used 32.2
+        (see the Table 2 chapter).
+
+    Raises
+    ------
+    ValueError
+        If an inertia, weight, motor constant, back-emf constant, inductance,
+        resistance or ``g`` is not finite and > 0, or a friction coefficient
+        is not finite and >= 0.  The message names the field and the value.
+    """
+
+    W_gondola: float = _p(2500.0, "W_G", "lbm", "gondola weight", "weight")
+    W_payload: float = _p(2000.0, "W_P", "lbm", "payload weight", "weight")
+    W_ballast: float = _p(1000.0, "W_BH", "lbm", "ballast weight", "weight")
+
+    I_G: float = _p(20090.28, "I_G", "lbm·ft²", "gondola azimuth inertia", "inertia")
+    I_W: float = _p(260.42, "I_W", "lbm·ft²", "flywheel azimuth inertia", "inertia")
+    I_E: float = _p(2798.61, "I_E", "lbm·ft²", "payload elevation inertia", "inertia")
+
+    mu_D: float = _p(0.05, "μ_D", "lbf·ft·s", "decoupler friction", "friction")
+    mu_W: float = _p(0.05, "μ_W", "lbf·ft·s", "flywheel friction", "friction")
+    mu_E: float = _p(0.05, "μ_E", "lbf·ft·s", "elevation friction", "friction")
+
+    K_D: float = _p(0.31, "K_D", "lbf·ft/A", "decoupler motor constant", "motor_constant")
+    K_W: float = _p(0.996, "K_W", "lbf·ft/A", "flywheel motor constant", "motor_constant")
+    K_E: float = _p(112.65, "K_E", "lbf·ft/A", "elevation motor constant", "motor_constant")
+
+    Kb_D: float = _p(0.42, "K_bD", "V·s/rad", "decoupler back-emf constant", "back_emf")
+    Kb_W: float = _p(1.36, "K_bW", "V·s/rad", "flywheel back-emf constant", "back_emf")
+    Kb_E: float = _p(0.42, "K_bE", "V·s/rad", "elevation back-emf constant", "back_emf")
+
+    L_D: float = _p(0.0026, "L_D", "H", "decoupler winding inductance", "inductance")
+    L_W: float = _p(0.005, "L_W", "H", "flywheel winding inductance", "inductance")
+    L_E: float = _p(0.0026, "L_E", "H", "elevation winding inductance", "inductance")
+
+    R_D: float = _p(1.23, "R_D", "Ω", "decoupler winding resistance", "resistance")
+    R_W: float = _p(1.55, "R_W", "Ω", "flywheel winding resistance", "resistance")
+    R_E: float = _p(1.23, "R_E", "Ω", "elevation winding resistance", "resistance")
+
+    g: float = _p(
+        32.174,
+        "g",
+        "lbm·ft/(lbf·s²)",
+        "unit conversion constant",
+        "constant",
+        source="standard gravity in English units; Eqs. (38)-(40)",
+    )
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(
+                    f"BalloonParams.{f.name} must be a real number, got {value!r}"
+                )
+            value = float(value)
+            object.__setattr__(self, f.name, value)
+            if f.metadata["kind"] == "friction":
+                if not (math.isfinite(value) and value >= 0.0):
+                    raise ValueError(
+                        f"BalloonParams.{f.name} ({f.metadata['description']}) must be "
+                        f"finite and >= 0, got {value!r}"
+                    )
+            elif not (math.isfinite(value) and value > 0.0):
+                raise ValueError(
+                    f"BalloonParams.{f.name} ({f.metadata['description']}) must be "
+                    f"finite and > 0, got {value!r}"
+                )
+
+    # ------------------------------------------------------------------
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names of all parameters, in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def replace(self, **changes: Any) -> "BalloonParams":
+        """Return a copy with some fields changed.
+
+        Parameters
+        ----------
+        **changes : float
+            New values, by field name.
+
+        Raises
+        ------
+        ValueError
+            If a name is not a parameter, or a value is invalid.
+        """
+        unknown = sorted(set(changes) - set(self.field_names()))
+        if unknown:
+            raise ValueError(
+                f"unknown balloon parameter(s) {', '.join(map(repr, unknown))}; "
+                f"known parameters are: {', '.join(self.field_names())}"
+            )
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_overrides(cls, overrides: Mapping[str, Any] | None = None) -> "BalloonParams":
+        """Nominal Table 1 values with ``overrides`` applied (see :meth:`replace`)."""
+        if overrides is None:
+            return cls()
+        if not isinstance(overrides, Mapping):
+            raise ValueError(
+                f"plant parameter overrides must be a mapping of name to value, "
+                f"got {overrides!r}"
+            )
+        return cls().replace(**dict(overrides))
+
+    def varied(
+        self,
+        friction: float = 0.0,
+        motor_constant: float = 0.0,
+        back_emf: float = 0.0,
+        motors: Iterable[str] = MOTORS,
+    ) -> "BalloonParams":
+        """Off-nominal parameters, as in the P and M cases of Sec. V.
+
+        Each variation is a relative change: ``friction=+1.0`` doubles the
+        friction coefficients, ``motor_constant=-0.5`` halves the motor
+        constants.  The paper's cases are
+
+        * P (MIMO): ``varied(friction=+1.0, motor_constant=-0.5)``;
+        * P (decoupler-only): ``varied(motor_constant=-0.2, motors="D")``;
+        * M: ``varied(friction=-1.0, motor_constant=+0.5)``.
+
+        Parameters
+        ----------
+        friction : float
+            Relative change of ``mu_i`` for the selected motors; must be >= -1.
+        motor_constant : float
+            Relative change of the torque constants ``K_i``; must be > -1.
+        back_emf : float
+            Relative change of the back-emf constants ``Kb_i``; must be > -1.
+            The paper does not say whether its variations include the back-emf
+            constants, so by default they are left unchanged.
+        motors : iterable of {"E", "D", "W"}
+            Motors whose parameters are varied (default: all three).
+
+        Returns
+        -------
+        BalloonParams
+
+        Raises
+        ------
+        ValueError
+            If a variation is not finite or out of range, or a motor label is
+            unknown.
+        """
+        for name, value, lower, closed in (
+            ("friction", friction, -1.0, True),
+            ("motor_constant", motor_constant, -1.0, False),
+            ("back_emf", back_emf, -1.0, False),
+        ):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"variation {name} must be a finite number, got {value!r}")
+            if value < lower or (value == lower and not closed):
+                bound = ">= -1" if closed else "> -1"
+                raise ValueError(f"variation {name} must be {bound}, got {value!r}")
+        motors = tuple(motors)
+        bad = [m for m in motors if m not in MOTORS]
+        if bad:
+            raise ValueError(f"motors must be drawn from {MOTORS}, got {bad!r}")
+        changes: dict[str, float] = {}
+        for m in motors:
+            changes[f"mu_{m}"] = getattr(self, f"mu_{m}") * (1.0 + friction)
+            changes[f"K_{m}"] = getattr(self, f"K_{m}") * (1.0 + motor_constant)
+            changes[f"Kb_{m}"] = getattr(self, f"Kb_{m}") * (1.0 + back_emf)
+        return self.replace(**changes)
+
+    def as_dict(self) -> dict[str, float]:
+        """All parameter values, by field name, in declaration order."""
+        return {name: getattr(self, name) for name in self.field_names()}
+
+
+def parameter_table(params: BalloonParams | None = None) -> list[dict[str, Any]]:
+    """Rows (name, symbol, value, unit, description, source) for every field."""
+    params = BalloonParams() if params is None else params
+    return [
+        {
+            "name": f.name,
+            "symbol": f.metadata["symbol"],
+            "value": getattr(params, f.name),
+            "unit": f.metadata["unit"],
+            "description": f.metadata["description"],
+            "source": f.metadata["source"],
+        }
+        for f in dataclasses.fields(params)
+    ]

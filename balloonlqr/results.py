@@ -1,0 +1,87 @@
+"""Machine-readable results: the ``<stem>.json`` written beside each executed notebook.
+
+Encoding rules, the same for every chapter:
+
+* NumPy arrays become nested lists, states and rows in the paper's order;
+* complex numbers become ``[re, im]`` pairs;
+* floats are rounded to 12 significant digits, so that round-off in the last
+  bits (which varies with the BLAS build) does not change the file, and
+  ``-0.0`` is written as ``0.0``;
+* keys keep their insertion order; the file ends with a newline.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "save", "load"]
+
+SIGNIFICANT_DIGITS = 12
+
+
+def _float(x: float):
+    x = float(x)
+    if not math.isfinite(x):
+        raise ValueError(f"results must be finite numbers, got {x!r}")
+    x = float(f"{x:.{SIGNIFICANT_DIGITS}g}")
+    return 0.0 if x == 0.0 else x
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert results (arrays, complex numbers, dataclasses' dicts) to JSON types."""
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return _float(obj)
+    if isinstance(obj, (complex, np.complexfloating)):
+        return [_float(obj.real), _float(obj.imag)]
+    if isinstance(obj, np.ndarray):
+        return [to_jsonable(v) for v in obj.tolist()] if obj.ndim else to_jsonable(obj.item())
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if obj is None or isinstance(obj, str):
+        return obj
+    raise TypeError(f"cannot write {type(obj).__name__} to the results JSON: {obj!r}")
+
+
+def dumps(results: Mapping[str, Any]) -> str:
+    """The results as JSON text, in the encoding described above."""
+    return json.dumps(to_jsonable(results), indent=2, ensure_ascii=False) + "\n"
+
+
+def save(stem: str, results: Mapping[str, Any], directory: str | os.PathLike = ".") -> Path:
+    """Write ``<directory>/<stem>.json`` atomically and return its path.
+
+    The text is written to a temporary file in the same directory and moved
+    into place, so a failure never leaves a half-written file behind.
+    """
+    text = dumps(results)
+    directory = Path(directory)
+    path = directory / f"{stem}.json"
+    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=".json.tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def load(path: str | os.PathLike) -> dict:
+    """Read a results JSON file."""
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)

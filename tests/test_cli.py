@@ -1,0 +1,146 @@
+"""The balloonlqr command: parameter parsing, refusal of bad input, atomic outputs."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from balloonlqr import cli
+
+REPO = Path(__file__).resolve().parents[1]
+STEM = "03_lqr_synthesis"
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "balloonlqr", *args], capture_output=True,
+                          text=True, cwd=cwd or REPO, timeout=600)
+
+
+@pytest.mark.parametrize("name", ["lqr_synthesis", "03_lqr_synthesis", "03_lqr_synthesis.ipynb",
+                                  "notebooks/03_lqr_synthesis.ipynb"])
+def test_resolve_notebook(name):
+    assert cli.resolve_notebook(name) == REPO / "notebooks" / f"{STEM}.ipynb"
+
+
+def test_resolve_unknown_notebook():
+    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: lqr_synthesis"):
+        cli.resolve_notebook("nope")
+
+
+def test_values_are_yaml(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("dt: 0.2\nmimo_R_diag: [1, 5]\n")
+    vals = cli.parse_overrides([["mimo_R_diag", "[1, 3]"], ["plant", "{g: 32.2}"], ["dt", "0.05"]], [str(f)])
+    assert vals == {"dt": 0.05, "mimo_R_diag": [1, 3], "plant": {"g": 32.2}}
+    with pytest.raises(cli.UsageError, match="must hold a mapping"):
+        f.write_text("- 1\n- 2\n")
+        cli.parse_overrides([], [str(f)])
+
+
+def test_parameters_declared():
+    spec = cli.notebook_parameters(cli.resolve_notebook("lqr_synthesis"))
+    assert spec["mimo_Q_diag"]["default"] == [1, 0, 50, 1000, 0]
+    assert spec["mimo_R_diag"]["default"] == [1, 10]
+    assert spec["siso_Q_diag"]["default"] == [2, 20, 0]
+    assert spec["siso_R_diag"]["default"] == [1]
+    assert spec["dt"]["default"] == 0.1
+    assert {"elevation_Q_diag", "elevation_R_diag", "plant"} <= set(spec)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["-p", "no_such_name", "1"], "unknown parameter 'no_such_name'"),
+    (["-p", "dt", "fast"], "parameter 'dt' must be a float, got 'fast' (str)"),
+    (["-p", "mimo_R_diag", "3"], "parameter 'mimo_R_diag' must be a list of numbers, got 3 (int)"),
+    (["-p", "mimo_R_diag", "[1, x]"], "must be a list of numbers, got [1, 'x']"),
+    (["-p", "plant", "[1]"], "parameter 'plant' must be a mapping"),
+    (["-p", "dt", "[1"], "value of -p dt is not valid YAML"),
+])
+def test_bad_parameters_exit_2_and_write_nothing(tmp_path, args, message):
+    out = tmp_path / "out"
+    r = run_cli("run", "lqr_synthesis", *args, "--out", str(out))
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr
+    if "YAML" not in message:
+        assert "The parameters of 03_lqr_synthesis are:" in r.stderr
+        assert "mimo_Q_diag" in r.stderr and "= [1, 0, 50, 1000, 0]" in r.stderr
+    assert not out.exists()
+
+
+def test_list():
+    r = run_cli("list")
+    assert r.returncode == 0
+    assert "lqr_synthesis  (notebooks/03_lqr_synthesis.ipynb)" in r.stdout
+    assert "mimo_R_diag      = [1, 10]  # MIMO control weights" in r.stdout
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("default")
+    r = run_cli("run", "lqr_synthesis", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_run_writes_notebook_and_json(default_run):
+    files = sorted(p.name for p in default_run.iterdir())
+    assert files == [f"{STEM}.ipynb", f"{STEM}.json"]
+    res = json.loads((default_run / f"{STEM}.json").read_text())
+    for loop, shape in (("mimo", (2, 5)), ("siso", (1, 3)), ("elevation", (1, 3))):
+        for key in ("K_continuous", "K_discrete_zoh", "K_discrete_lqrd"):
+            assert np.array(res[loop][key]).shape == shape, (loop, key)
+        assert res[loop]["dt"] == 0.1
+        ev = np.array(res[loop]["closed_loop_eigenvalues"])
+        assert ev.shape == (shape[1], 2)  # [re, im] pairs
+        assert np.array(res[loop]["open_loop_eigenvalues"]).shape == (shape[1], 2)
+    assert res["parameters"]["plant"]["g"] == 32.174
+    assert res["parameters"]["notebook"]["mimo_R_diag"] == [1, 10]
+    nb = json.loads((default_run / f"{STEM}.ipynb").read_text())
+    text = json.dumps(nb)
+    for key in ('"start_time"', '"end_time"', '"duration"', '"iopub.execute_input"'):
+        assert key not in text
+
+
+def test_committed_results_are_what_the_code_produces(default_run):
+    """The committed book/ results JSON is byte-identical to a fresh run."""
+    committed = (REPO / "book" / f"{STEM}.json").read_text()
+    assert (default_run / f"{STEM}.json").read_text() == committed
+
+
+def test_run_with_new_weights(tmp_path, default_run):
+    out = tmp_path / "x"
+    r = run_cli("run", "lqr_synthesis", "-p", "mimo_R_diag", "[1, 3]", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    new = json.loads((out / f"{STEM}.json").read_text())
+    old = json.loads((default_run / f"{STEM}.json").read_text())
+    assert new["parameters"]["notebook"]["mimo_R_diag"] == [1, 3]
+    Kn, Ko = np.array(new["mimo"]["K_continuous"]), np.array(old["mimo"]["K_continuous"])
+    assert np.max(np.abs(Kn - Ko) / np.abs(Ko)) > 0.05
+    assert new["siso"] == old["siso"]
+    nb = json.loads((out / f"{STEM}.ipynb").read_text())
+    assert nb["metadata"]["balloonlqr"]["parameters"] == {"mimo_R_diag": [1, 3]}
+    injected = [c for c in nb["cells"] if "injected-parameters" in c["metadata"].get("tags", [])]
+    assert len(injected) == 1 and "mimo_R_diag = [1, 3]" in "".join(injected[0]["source"])
+
+
+def test_failing_notebook_keeps_previous_output(tmp_path, default_run):
+    out = tmp_path / "keep"
+    out.mkdir()
+    for name in (f"{STEM}.ipynb", f"{STEM}.json"):
+        (out / name).write_bytes((default_run / name).read_bytes())
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    r = run_cli("run", "lqr_synthesis", "-p", "mimo_Q_diag", "[1, 2]", "--out", str(out), "--no-progress")
+    assert r.returncode == 1
+    assert "failed with ValueError: Q must be 5x5 to match the system, got shape (2, 2)" in r.stderr
+    assert "cell 3" in r.stderr and "design_loops" in r.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_plant_overrides_are_validated(tmp_path):
+    out = tmp_path / "bad"
+    r = run_cli("run", "lqr_synthesis", "-p", "plant", "{K_D: -1}", "--out", str(out), "--no-progress")
+    assert r.returncode == 1
+    assert "BalloonParams.K_D (decoupler motor constant) must be finite and > 0, got -1.0" in r.stderr
+    assert not any(out.iterdir()) if out.exists() else True
