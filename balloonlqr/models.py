@@ -39,6 +39,7 @@ __all__ = [
     "pbh_test",
     "LABELS_TEX",
     "tex_labels",
+    "ctrb_matrix",
     "ctrb_rank",
     "modes",
 ]
@@ -311,6 +312,11 @@ def tex_labels(names) -> list[str]:
     return [LABELS_TEX.get(n, n) for n in names]
 
 
+def ctrb_matrix(sys: ct.StateSpace) -> np.ndarray:
+    """The controllability matrix ``[B, AB, ..., A^{n-1}B]`` (for illustration only)."""
+    return np.asarray(ct.ctrb(sys.A, sys.B))
+
+
 def ctrb_rank(sys: ct.StateSpace) -> int:
     """Numerical rank of the controllability matrix ``[B, AB, ..., A^{n-1}B]``.
 
@@ -318,7 +324,7 @@ def ctrb_rank(sys: ct.StateSpace) -> int:
     spanning six decades the matrix is so badly scaled that NumPy's default
     rank tolerance misjudges it.  Use :func:`pbh_test` instead.
     """
-    return int(np.linalg.matrix_rank(ct.ctrb(sys.A, sys.B)))
+    return int(np.linalg.matrix_rank(ctrb_matrix(sys)))
 
 
 def modes(eigenvalues) -> list[dict]:

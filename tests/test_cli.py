@@ -143,4 +143,4 @@ def test_plant_overrides_are_validated(tmp_path):
     r = run_cli("run", "lqr_synthesis", "-p", "plant", "{K_D: -1}", "--out", str(out), "--no-progress")
     assert r.returncode == 1
     assert "BalloonParams.K_D (decoupler motor constant) must be finite and > 0, got -1.0" in r.stderr
-    assert not any(out.iterdir()) if out.exists() else True
+    assert not out.exists() or not any(out.iterdir())
