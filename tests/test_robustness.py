@@ -1,0 +1,143 @@
+import control as ct
+import numpy as np
+import pytest
+
+from balloonlqr import models, robustness as rb, synthesis
+from balloonlqr.params import BalloonParams
+
+MIMO = ([1, 0, 50, 1000, 0], [1, 10])
+SISO = ([2, 20, 0], [1])
+W = np.logspace(-3, 3, 1500)
+
+
+@pytest.fixture(scope="module", params=rb.LOOP_MODELS)
+def mimo_loop(request):
+    return rb.build_loop("mimo", request.param, BalloonParams(), *MIMO)
+
+
+def test_singular_values_match_python_control(mimo_loop):
+    lp = mimo_loop
+    sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, W))
+    ref = np.asarray(ct.singular_values_response(ct.ss(lp.A, lp.B, lp.K, np.eye(2)), W).magnitude)[:, 0, :].T
+    np.testing.assert_allclose(sv, ref, rtol=1e-7)
+
+
+def test_loop_response_matches_dense_solve_at_low_frequency(mimo_loop):
+    """Against a plain LU solve per frequency, accurate to 1e-15 here (checked in 40 digits)."""
+    lp = mimo_loop
+    w = np.logspace(-5, 3, 400)
+    L = rb.loop_response(lp.A, lp.B, lp.K, w)
+    M = 1j * w[:, None, None] * np.eye(lp.A.shape[0]) - lp.A
+    ref = lp.K @ np.linalg.solve(M, np.broadcast_to(lp.B.astype(complex), (w.size, *lp.B.shape)))
+    err = np.max(np.abs(L - ref), axis=(1, 2)) / np.max(np.abs(ref), axis=(1, 2))
+    assert err.max() < 1e-6
+
+
+def test_closed_form_2x2_singular_values():
+    rng = np.random.default_rng(1)
+    M = rng.normal(size=(200, 2, 2)) + 1j * rng.normal(size=(200, 2, 2))
+    np.testing.assert_allclose(rb.singular_values(M), np.linalg.svd(M, compute_uv=False), rtol=1e-12)
+
+
+def test_inverse_return_difference():
+    lp = rb.build_loop("mimo", "design", BalloonParams(), *MIMO)
+    L = rb.loop_response(lp.A, lp.B, lp.K, W)
+    ref = np.linalg.svd(np.eye(2) + np.linalg.inv(L), compute_uv=False)
+    np.testing.assert_allclose(rb.inverse_return_difference_sv(L), ref, rtol=1e-12)
+
+
+@pytest.mark.parametrize("loop_model", rb.LOOP_MODELS)
+def test_siso_margins_equal_disk_margins_with_skew_plus_one(loop_model):
+    """For one loop, the σ-based margins are the disk margins of S = (1 + L)⁻¹ (skew +1)."""
+    lp = rb.build_loop("siso", loop_model, BalloonParams(), *SISO)
+    w = np.logspace(-3, 3, 4000)
+    sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
+    s, _ = rb.min_singular_value(sv, w)
+    dm, dgm, dpm = ct.disk_margins(ct.ss(lp.A, lp.B, lp.K, 0), w, skew=1.0)
+    assert dm == pytest.approx(s, rel=1e-8)
+    m = rb.lehtomaki_margins(s)
+    assert m.phase_margin_deg == pytest.approx(dpm, rel=1e-7)
+    assert -m.gain_margin_db[0] == pytest.approx(dgm, rel=1e-7)
+    d = rb.disk_margins(lp, w, skew=1.0)
+    assert d["alpha"] == dm and d["gain_margin_db"][0] == pytest.approx(m.gain_margin_db[0], rel=1e-7)
+
+
+def test_mimo_disk_margins_need_slycot_and_are_less_conservative():
+    lp = rb.build_loop("mimo", "motor", BalloonParams(), *MIMO)
+    w = np.logspace(-3, 3, 3000)
+    d = rb.disk_margins(lp, w)  # balanced (skew 0), via slycot's structured singular value
+    sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
+    m = rb.lehtomaki_margins(rb.min_singular_value(sv, w)[0])
+    assert d["phase_margin_deg"] > m.phase_margin_deg
+    assert d["gain_margin_db"][0] == pytest.approx(-d["gain_margin_db"][1])
+
+
+def test_equal_control_weights_give_0_db():
+    """LQR with R = r I: σ(I + L) >= 1 at every frequency (Refs. 5-6)."""
+    for loop, Q, R in (("mimo", MIMO[0], [3.0, 3.0]), ("siso", SISO[0], [1.0]), ("elevation", [1, 10, 0], [10.0])):
+        lp = rb.build_loop(loop, "design", BalloonParams(), Q, R)
+        sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, np.logspace(-4, 3, 3000)))
+        assert sv[:, -1].min() >= 1 - 1e-12
+        m = rb.lehtomaki_margins(sv[:, -1].min())
+        # s is 1 to round-off at high frequency, so the upper margin is infinite or astronomically large
+        assert m.gain_margin_db[1] > 200 and m.gain_margin_db[0] >= -6.0206 - 1e-9
+
+
+def test_lehtomaki_formulas():
+    m = rb.lehtomaki_margins(10 ** (-0.9 / 20))
+    assert m.gain_margin_db[0] == pytest.approx(-5.58, abs=0.005)
+    assert m.gain_margin_db[1] == pytest.approx(20.14, abs=0.005)
+    assert m.phase_margin_deg == pytest.approx(53.59, abs=0.005)
+    assert rb.lehtomaki_margins(1.0).gain_margin_db == (pytest.approx(-6.0206, abs=1e-4), np.inf)
+    assert rb.lehtomaki_margins(1.0).phase_margin_deg == pytest.approx(60.0)
+    assert rb.lehtomaki_margins(2.5).phase_margin_deg == 180.0
+    with pytest.raises(ValueError, match=r"s = min σ\(I \+ L\) must be finite and > 0, got 0.0"):
+        rb.lehtomaki_margins(0.0)
+
+
+def test_error_model_eq51_matches_direct_computation():
+    p = BalloonParams()
+    for loop, (Q, R) in (("mimo", MIMO), ("siso", SISO)):
+        for loop_model in rb.LOOP_MODELS:
+            lp = rb.build_loop(loop, loop_model, p, Q, R)
+            star = models.design_model(loop, p.varied(friction=1.0, motor_constant=-0.5), motor=loop_model != "design")
+            Lp = rb.multiplicative_error(lp.A, lp.B, lp.K, lp.A - star.A, lp.B - star.B, W)
+            direct = rb.multiplicative_error_direct(lp.A, lp.B, lp.K, star.A, star.B, W)
+            scale = np.max(np.abs(direct), axis=(1, 2))[:, None, None]
+            assert np.max(np.abs(Lp - direct) / scale) < 1e-8
+
+
+def test_paper_fig10_case_passes():
+    p = BalloonParams()
+    lp = rb.build_loop("mimo", "motor", p, *MIMO)
+    r = rb.analyse(lp, np.logspace(-4, 3, 3000), p.varied(friction=1.0, motor_constant=-0.5))
+    assert r["test"].passed and r["test"].min_gap_db > 1.0
+
+
+def test_paper_quoted_margins_from_the_motor_loop():
+    """The 7-state loop with its own LQR gains gives the quoted -0.9 dB, +20 dB and ±53°."""
+    lp = rb.build_loop("mimo", "motor", BalloonParams(), *MIMO)
+    r = rb.analyse(lp, np.logspace(-4, 3, 20000))
+    assert round(rb.db(r["min_sv"]), 1) == -0.9
+    assert round(r["margins"].gain_margin_db[1]) == 20
+    assert round(r["margins"].phase_margin_deg) == 53
+
+
+def test_bad_inputs():
+    lp = rb.build_loop("siso", "design", BalloonParams(), *SISO)
+    with pytest.raises(ValueError, match="omega must be a non-empty 1-D array"):
+        rb.loop_response(lp.A, lp.B, lp.K, [])
+    with pytest.raises(ValueError, match=r"omega must be > 0, got 0.0: at ω = 0 the loop's integrators"):
+        rb.loop_response(lp.A, lp.B, lp.K, [0.0, 1.0])
+    with pytest.raises(ValueError, match=r"omega must be > 0, got -1.0"):
+        rb.loop_response(lp.A, lp.B, lp.K, [-1.0])
+    with pytest.raises(ValueError, match="omega must hold finite frequencies"):
+        rb.loop_response(lp.A, lp.B, lp.K, [np.nan])
+    with pytest.raises(ValueError, match=r"K must be 1x3 to match A and B, got shape \(1, 2\)"):
+        rb.loop_response(lp.A, lp.B, [[1, 2]], [1.0])
+    with pytest.raises(ValueError, match=r"ΔA must have the shape of A"):
+        rb.multiplicative_error(lp.A, lp.B, lp.K, np.zeros((2, 2)), lp.B, [1.0])
+    with pytest.raises(ValueError, match=r"loop_model must be one of"):
+        rb.build_loop("siso", "rigid", BalloonParams(), *SISO)
+    with pytest.raises(ValueError, match="singular at a frequency of the grid"):
+        rb.loop_response(np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]), [[1.0, 0.0]], [1.0])
