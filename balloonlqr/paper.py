@@ -30,6 +30,7 @@ __all__ = [
     "compare_eigenvalues",
     "agreement",
     "printed_decimals",
+    "compare_margins",
 ]
 
 #: ``G_printed = PRINTED_SIGN * K`` for K in the convention v = -K x.
@@ -280,3 +281,28 @@ def agreement(params) -> dict:
         x["closed_loop_all_within"] and x["open_loop_all_within"] for x in loops
     )
     return out
+
+
+def compare_margins(min_sv_db: float, gain_margin_db, phase_margin_deg: float) -> list[dict]:
+    """Compare computed Sec. V margins with the quoted ones, at the paper's rounding.
+
+    The paper quotes the minimum of σ(I + L) to 0.1 dB and the margins to
+    whole dB and degrees; a computed value matches when it rounds to the
+    quoted one.
+
+    Returns
+    -------
+    list of dict
+        ``quantity``, ``printed``, ``computed``, ``rounded``, ``matched``.
+    """
+    rows = []
+    for quantity, printed, computed, decimals in (
+        ("min σ(I + L), dB", SEC5["min_sv_return_difference_db"], min_sv_db, 1),
+        ("lower gain margin, dB", SEC5["gain_margin_db"][0], gain_margin_db[0], 0),
+        ("upper gain margin, dB", SEC5["gain_margin_db"][1], gain_margin_db[1], 0),
+        ("phase margin, deg", SEC5["phase_margin_deg"], phase_margin_deg, 0),
+    ):
+        rounded = round(float(computed), decimals)
+        rows.append({"quantity": quantity, "printed": float(printed), "computed": float(computed),
+                     "rounded": rounded, "matched": bool(rounded == printed)})
+    return rows

@@ -13,7 +13,7 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["RC", "style", "eigenvalue_map"]
+__all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot"]
 
 #: Matplotlib settings shared by every figure.  ``svg.hashsalt`` and a fixed
 #: figure DPI keep saved images byte-identical between builds.
@@ -64,3 +64,36 @@ def eigenvalue_map(ax, computed, printed=None, *, label="computed", printed_labe
     return ax
 
 
+
+
+def singular_value_plot(ax, omega, sv, *, label, which="all", mark_min=False, **kw):
+    """Singular values in dB against frequency (rad/s, log scale).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    omega : array_like
+        Frequencies, rad/s.
+    sv : ndarray (nω, m)
+        Singular values, descending.
+    label : str
+    which : {"all", "min", "max"}
+        Plot every singular value, or only the smallest or the largest.
+    mark_min : bool
+        Mark the minimum of the smallest singular value.
+    """
+    sv = np.asarray(sv)
+    cols = {"all": range(sv.shape[1]), "min": [sv.shape[1] - 1], "max": [0]}[which]
+    line = None
+    for i, c in enumerate(cols):
+        (line,) = ax.semilogx(omega, 20 * np.log10(sv[:, c]), label=label if i == 0 else None,
+                              color=None if line is None else line.get_color(), **kw)
+    if mark_min:
+        k = int(np.argmin(sv[:, -1]))
+        smin_db = 20 * np.log10(sv[k, -1])
+        ax.plot(omega[k], smin_db, "v", color=line.get_color(), ms=8)
+        ax.annotate(f"min {smin_db:.2f} dB at {omega[k]:.3f} rad/s", (omega[k], smin_db),
+                    textcoords="offset points", xytext=(10, 12), fontsize=9)
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel("singular value (dB)")
+    return ax

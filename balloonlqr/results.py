@@ -4,6 +4,8 @@ Encoding rules, the same for every chapter:
 
 * NumPy arrays become nested lists, states and rows in the paper's order;
 * complex numbers become ``[re, im]`` pairs;
+* infinities (an infinite gain margin) are written as the strings
+  ``"inf"`` and ``"-inf"``, which JSON can hold; NaN is refused;
 * floats are rounded to 12 significant digits, so that round-off in the last
   bits (which varies with the BLAS build) does not change the file, and
   ``-0.0`` is written as ``0.0``;
@@ -28,8 +30,10 @@ SIGNIFICANT_DIGITS = 12
 
 def _float(x: float):
     x = float(x)
-    if not math.isfinite(x):
-        raise ValueError(f"results must be finite numbers, got {x!r}")
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if math.isnan(x):
+        raise ValueError("results must not contain NaN")
     x = float(f"{x:.{SIGNIFICANT_DIGITS}g}")
     return 0.0 if x == 0.0 else x
 

@@ -25,6 +25,7 @@ import scipy.linalg as sla
 
 __all__ = [
     "check_omega",
+    "frequency_grid",
     "loop_response",
     "singular_values",
     "return_difference_sv",
@@ -42,6 +43,7 @@ __all__ = [
     "build_loop",
     "analyse",
     "disk_margins",
+    "summary",
 ]
 
 
@@ -72,6 +74,27 @@ def check_omega(omega) -> np.ndarray:
             "(jωI - A) singular and L infinite"
         )
     return w
+
+
+def frequency_grid(omega_min: float, omega_max: float, n: int) -> np.ndarray:
+    """``n`` log-spaced frequencies from ``omega_min`` to ``omega_max`` (rad/s).
+
+    Raises
+    ------
+    ValueError
+        Unless ``0 < omega_min < omega_max`` are finite and ``n >= 2`` is an integer.
+    """
+    for name, v in (("omega_min", omega_min), ("omega_max", omega_max)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
+            raise ValueError(
+                f"{name} must be a finite frequency > 0 rad/s, got {v!r}"
+                + (" (at ω = 0 the loop's integrators make L infinite)" if v == 0 else "")
+            )
+    if omega_max <= omega_min:
+        raise ValueError(f"omega_max must exceed omega_min, got {omega_max!r} <= {omega_min!r}")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise ValueError(f"the number of frequencies must be an integer >= 2, got {n!r}")
+    return np.logspace(np.log10(omega_min), np.log10(omega_max), int(n))
 
 
 def _pencil(A, w):
@@ -251,6 +274,13 @@ class Margins:
     phase_margin_deg: float
 
 
+#: ``s`` this close below 1 counts as 1.  A scalar-R LQR loop reaches its
+#: guaranteed ``s = 1`` only as ω → ∞, where round-off leaves the computed
+#: minimum a few units of 1e-16 below 1; ``1/(1 - s)`` would turn that noise
+#: into a meaningless finite "upper gain margin" of hundreds of dB.
+UNIT_ATOL = 1e-9
+
+
 def lehtomaki_margins(s: float) -> Margins:
     """Gain and phase margins guaranteed by ``σ(I + L) >= s`` at all frequencies.
 
@@ -259,7 +289,8 @@ def lehtomaki_margins(s: float) -> Margins:
     loop stable (Lehtomaki, Sandell and Athans, the paper's Ref. 9; the paper
     quotes them in Sec. V).  For ``s >= 1`` the upper gain margin is
     infinite, so an LQR design with ``R = rI`` (s >= 1) has the familiar
-    ``(-6 dB, ∞)`` and ±60°.
+    ``(-6 dB, ∞)`` and ±60°.  An ``s`` within :data:`UNIT_ATOL` below 1 is
+    taken as 1 for the upper gain margin.
 
     Parameters
     ----------
@@ -270,7 +301,7 @@ def lehtomaki_margins(s: float) -> Margins:
     if not np.isfinite(s) or s <= 0:
         raise ValueError(f"s = min σ(I + L) must be finite and > 0, got {s!r}")
     low = 1.0 / (1.0 + s)
-    high = 1.0 / (1.0 - s) if s < 1 else np.inf
+    high = 1.0 / (1.0 - s) if s < 1.0 - UNIT_ATOL else np.inf
     pm = 180.0 if s >= 2 else float(np.degrees(2.0 * np.arcsin(s / 2.0)))
     return Margins(s, (low, high), (float(db(low)), float(db(high)) if np.isfinite(high) else np.inf), pm)
 
@@ -490,3 +521,23 @@ def disk_margins(lp: Loop, omega, skew: float = 0.0) -> dict:
     return {"alpha": alpha, "skew": float(skew),
             "gain_margin_db": [float(db(lo)), float(db(hi)) if np.isfinite(hi) else np.inf],
             "phase_margin_deg": dpm, "control_gain_margin_db": dgm}
+
+
+def summary(result: dict, loop_model: str) -> dict:
+    """The scalar results of :func:`analyse`, under the results-JSON key names."""
+    m = result["margins"]
+    out = {
+        "loop_model": loop_model,
+        "min_sv_return_difference": result["min_sv"],
+        "min_sv_return_difference_db": float(db(result["min_sv"])),
+        "omega_at_min_rad_s": result["omega_at_min"],
+        "gain_margin_db": list(m.gain_margin_db),
+        "phase_margin_deg": m.phase_margin_deg,
+    }
+    if "test" in result:
+        out.update({
+            "robustness_test_passed": result["test"].passed,
+            "min_gap_db": result["test"].min_gap_db,
+            "omega_at_min_gap_rad_s": result["test"].omega_at_min_gap,
+        })
+    return out

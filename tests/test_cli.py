@@ -26,7 +26,7 @@ def test_resolve_notebook(name):
 
 
 def test_resolve_unknown_notebook():
-    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: lqr_synthesis"):
+    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: lqr_synthesis, singular_values"):
         cli.resolve_notebook("nope")
 
 
@@ -77,16 +77,23 @@ def test_list():
 
 
 @pytest.fixture(scope="module")
-def default_run(tmp_path_factory):
+def default_runs(tmp_path_factory):
+    """Every notebook executed once with its defaults, into one directory."""
     out = tmp_path_factory.mktemp("default")
-    r = run_cli("run", "lqr_synthesis", "--out", str(out), "--no-progress")
-    assert r.returncode == 0, r.stderr
+    for path in cli.notebooks():
+        r = run_cli("run", path.stem, "--out", str(out), "--no-progress")
+        assert r.returncode == 0, r.stderr
     return out
+
+
+@pytest.fixture(scope="module")
+def default_run(default_runs):
+    return default_runs
 
 
 def test_run_writes_notebook_and_json(default_run):
     files = sorted(p.name for p in default_run.iterdir())
-    assert files == [f"{STEM}.ipynb", f"{STEM}.json"]
+    assert files == sorted(f"{p.stem}{ext}" for p in cli.notebooks() for ext in (".ipynb", ".json"))
     res = json.loads((default_run / f"{STEM}.json").read_text())
     for loop, shape in (("mimo", (2, 5)), ("siso", (1, 3)), ("elevation", (1, 3))):
         for key in ("K_continuous", "K_discrete_zoh", "K_discrete_lqrd"):
@@ -103,10 +110,34 @@ def test_run_writes_notebook_and_json(default_run):
         assert key not in text
 
 
-def test_committed_results_are_what_the_code_produces(default_run):
+@pytest.mark.parametrize("stem", [p.stem for p in cli.notebooks()])
+def test_committed_results_are_what_the_code_produces(default_runs, stem):
     """The committed book/ results JSON is byte-identical to a fresh run."""
-    committed = (REPO / "book" / f"{STEM}.json").read_text()
-    assert (default_run / f"{STEM}.json").read_text() == committed
+    committed = (REPO / "book" / f"{stem}.json").read_text()
+    assert (default_runs / f"{stem}.json").read_text() == committed
+
+
+def test_singular_values_for_another_variation(tmp_path, default_runs):
+    out = tmp_path / "z"
+    r = run_cli("run", "singular_values", "-p", "friction_variation", "0.5", "-p", "motor_constant_variation",
+                "-0.3", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    new = json.loads((out / "05_singular_values.json").read_text())
+    old = json.loads((default_runs / "05_singular_values.json").read_text())
+    assert new["variation"] == {"friction": 0.5, "motor_constant": -0.3}
+    assert new["robustness_test_passed"] is True
+    assert new["min_gap_db"] != old["min_gap_db"]
+    assert new["min_sv_return_difference_db"] == old["min_sv_return_difference_db"]  # nominal loop unchanged
+
+
+def test_singular_values_rejects_bad_loop_model(tmp_path):
+    out = tmp_path / "w"
+    r = run_cli("run", "singular_values", "-p", "loop_model", "rigid", "--out", str(out), "--no-progress")
+    assert r.returncode == 1
+    assert "loop_model must be one of ('design', 'motor', 'design_gains_on_motor'), got 'rigid'" in r.stderr
+    assert not out.exists() or not any(out.iterdir())
+    r = run_cli("run", "singular_values", "-p", "omega_min", "0", "--out", str(out), "--no-progress")
+    assert r.returncode == 1 and "omega_min must be a finite frequency > 0 rad/s, got 0" in r.stderr
 
 
 def test_run_with_new_weights(tmp_path, default_run):

@@ -123,6 +123,18 @@ def test_paper_quoted_margins_from_the_motor_loop():
     assert round(r["margins"].phase_margin_deg) == 53
 
 
+@pytest.mark.parametrize("args, message", [
+    ((0, 10, 100), r"omega_min must be a finite frequency > 0 rad/s, got 0 \(at ω = 0"),
+    ((1e-3, -1, 100), r"omega_max must be a finite frequency > 0 rad/s, got -1"),
+    ((10, 1, 100), r"omega_max must exceed omega_min, got 1 <= 10"),
+    ((1e-3, 1e3, 1), r"the number of frequencies must be an integer >= 2, got 1"),
+    ((1e-3, 1e3, 10.5), r"the number of frequencies must be an integer >= 2, got 10.5"),
+])
+def test_bad_frequency_grid(args, message):
+    with pytest.raises(ValueError, match=message):
+        rb.frequency_grid(*args)
+
+
 def test_bad_inputs():
     lp = rb.build_loop("siso", "design", BalloonParams(), *SISO)
     with pytest.raises(ValueError, match="omega must be a non-empty 1-D array"):
