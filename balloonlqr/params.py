@@ -68,6 +68,17 @@ class BalloonParams:
         Winding inductances, H (Table 1; Eq. (31)).
     R_D, R_W, R_E : float
         Winding resistances, Ω (Table 1; Eq. (31)).
+    I_B, I_D, I_BH : float
+        Azimuth inertias of the balloon envelope, of the decoupler body on the
+        suspension side, and of the ballast hopper, lbm·ft².  Not in the
+        paper: assumed (see the dynamics chapter).  Table 1's gondola inertia
+        ``I_G`` is read as the gondola *with* its hopper, which the design
+        models treat as rigidly attached (β = 0, Sec. II.B); the nonlinear
+        model's gondola body has ``I_G - I_BH``, so ``I_BH < I_G`` is required.
+    k_BD, k_GBH : float
+        Torsional stiffnesses of the balloon-decoupler and gondola-hopper
+        cable suspensions, lbf·ft/rad, Eqs. (1)-(2).  Not in the paper:
+        assumed from ``k ≈ W r²/L`` (see the dynamics chapter).
     g : float
         Conversion constant, lbm·ft/(lbf·s²), of Eqs. (38)-(40).  The
         standard value is 32.174; the paper's printed open-loop eigenvalue
@@ -77,9 +88,10 @@ class BalloonParams:
     Raises
     ------
     ValueError
-        If an inertia, weight, motor constant, back-emf constant, inductance,
-        resistance or ``g`` is not finite and > 0, or a friction coefficient
-        is not finite and >= 0.  The message names the field and the value.
+        If an inertia, weight, stiffness, motor constant, back-emf constant,
+        inductance, resistance or ``g`` is not finite and > 0, a friction
+        coefficient is not finite and >= 0, or ``I_BH >= I_G``.  The message
+        names the field and the value.
     """
 
     W_gondola: float = _p(2500.0, "W_G", "lbm", "gondola weight", "weight")
@@ -110,6 +122,17 @@ class BalloonParams:
     R_W: float = _p(1.55, "R_W", "Ω", "flywheel winding resistance", "resistance")
     R_E: float = _p(1.23, "R_E", "Ω", "elevation winding resistance", "resistance")
 
+    I_B: float = _p(4.0e7, "I_B", "lbm·ft²", "balloon envelope azimuth inertia", "inertia",
+                    source="assumed, see the dynamics chapter (thin shell, 3000 lbm, radius 140 ft)")
+    I_D: float = _p(50.0, "I_D", "lbm·ft²", "decoupler (suspension side) azimuth inertia", "inertia",
+                    source="assumed, see the dynamics chapter (100 lbm at 0.7 ft)")
+    I_BH: float = _p(2000.0, "I_BH", "lbm·ft²", "ballast hopper azimuth inertia (part of I_G)", "inertia",
+                     source="assumed, see the dynamics chapter (1000 lbm of ballast, radius 2 ft)")
+    k_BD: float = _p(120.0, "k_BD", "lbf·ft/rad", "balloon-decoupler suspension torsional stiffness", "stiffness",
+                     source="assumed, see the dynamics chapter (k = W r²/L: 5500 lbf, 1.5 ft, 100 ft)")
+    k_GBH: float = _p(600.0, "k_GBH", "lbf·ft/rad", "gondola-hopper suspension torsional stiffness", "stiffness",
+                      source="assumed, see the dynamics chapter (k = W r²/L: 1000 lbf, 3 ft, 15 ft)")
+
     g: float = _p(
         32.174,
         "g",
@@ -139,6 +162,16 @@ class BalloonParams:
                     f"BalloonParams.{f.name} ({f.metadata['description']}) must be "
                     f"finite and > 0, got {value!r}"
                 )
+        if self.I_BH >= self.I_G:
+            raise ValueError(
+                f"BalloonParams.I_BH (ballast hopper inertia, part of I_G) must be less than "
+                f"I_G = {self.I_G!r}, got {self.I_BH!r}"
+            )
+
+    @property
+    def I_G_body(self) -> float:
+        """Inertia of the gondola body alone, ``I_G - I_BH`` (nonlinear model), lbm·ft²."""
+        return self.I_G - self.I_BH
 
     # ------------------------------------------------------------------
     @classmethod

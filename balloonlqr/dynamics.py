@@ -1,0 +1,355 @@
+"""Nonlinear dynamics of Sec. II.A and their linearisation, Sec. II.B.
+
+Five rigid bodies turn about the azimuth axis: balloon B, decoupler body D,
+gondola G, flywheel W and ballast hopper BH.  Cable suspensions join B to D
+and G to BH (sine torsional springs, Eqs. (1)-(2)); bearings with viscous
+friction join D to G and G to W (Eqs. (3)-(4)).  The decoupler motor acts
+between D and G, the flywheel motor between G and W, and each is a DC motor
+with the electrical dynamics of Eqs. (30)-(31).
+
+The simulation state uses absolute coordinates, which make the momentum and
+energy checks simple::
+
+    x = [q_B, q_D, q_G, q_W, q_BH, q̇_B, q̇_D, q̇_G, q̇_W, q̇_BH, i_W, i_D]
+
+with inputs ``u = [u_W, u_D]`` (motor voltages).  The paper's variables
+``σ = q_D - q_B``, ``δ = q_G - q_D``, ``β = q_BH - q_G``, ``ψ = q_G``,
+``θ = q_W`` are a linear change of coordinates (:func:`paper_coordinates`).
+
+Units are the paper's: an angular acceleration is ``g · torque / inertia``
+with torques in lbf·ft and inertias in lbm·ft².
+
+Table 1's gondola inertia ``I_G`` is taken to include the ballast hopper,
+which the design models hold rigidly (β = 0); the gondola *body* of the
+nonlinear model has ``I_G - I_BH`` (:attr:`BalloonParams.I_G_body`).  With
+that reading the rigid limit of this model is exactly the design model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import BalloonParams
+
+__all__ = [
+    "AZ_STATES",
+    "AZ_INPUTS",
+    "EL_STATES",
+    "PAPER_STATES",
+    "suspension_torques",
+    "absolute_accelerations",
+    "relative_accelerations",
+    "azimuth_rhs",
+    "elevation_rhs",
+    "azimuth_linear",
+    "elevation_linear",
+    "spring_residual_map",
+    "spring_residual",
+    "paper_coordinates",
+    "paper_linear_model",
+    "angular_momentum",
+    "kinetic_and_spring_energy",
+    "azimuth_equilibrium",
+    "torsional_modes",
+]
+
+AZ_STATES = ("q_B", "q_D", "q_G", "q_W", "q_BH", "qd_B", "qd_D", "qd_G", "qd_W", "qd_BH", "i_W", "i_D")
+AZ_INPUTS = ("u_W", "u_D")
+EL_STATES = ("phi", "phid", "i_E")
+PAPER_STATES = ("sigma", "sigmad", "delta", "deltad", "beta", "betad", "psi", "psid", "theta", "thetad",
+                "i_W", "i_D")
+
+# indices into the absolute state
+QB, QD, QG, QW, QBH, VB, VD, VG, VW, VBH, IW, ID = range(12)
+
+
+def suspension_torques(p: BalloonParams, q):
+    """Cable-suspension torques, Eqs. (1)-(2): ``T_BD = k_BD sin(q_D - q_B)``, ``T_GBH = k_GBH sin(q_BH - q_G)``."""
+    q = np.asarray(q, dtype=float)
+    return p.k_BD * np.sin(q[..., QD] - q[..., QB]), p.k_GBH * np.sin(q[..., QBH] - q[..., QG])
+
+
+def absolute_accelerations(p: BalloonParams, q, qd, T_D, T_W):
+    """Angular accelerations of B, D, G, W, BH from Eqs. (5)-(10).
+
+    Parameters
+    ----------
+    q, qd : array_like, (..., 5)
+        Angles and rates ``[q_B, q_D, q_G, q_W, q_BH]``, rad and rad/s.
+    T_D, T_W : array_like
+        Decoupler and flywheel motor torques, lbf·ft.
+
+    Returns
+    -------
+    ndarray (..., 5), rad/s²
+    """
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    T_BD = p.k_BD * np.sin(q[..., 1] - q[..., 0])                 # Eq. (1)
+    T_GBH = p.k_GBH * np.sin(q[..., 4] - q[..., 2])               # Eq. (2)
+    T_DG = p.mu_D * (qd[..., 2] - qd[..., 1])                     # Eq. (3)
+    T_GW = p.mu_W * (qd[..., 3] - qd[..., 2])                     # Eq. (4)
+    g = p.g
+    return np.stack([
+        g * T_BD / p.I_B,                                         # Eq. (6)
+        g * (T_D - T_BD + T_DG) / p.I_D,                          # Eq. (7)
+        g * (-T_D - T_W + T_GBH - T_DG + T_GW) / p.I_G_body,      # Eq. (8)
+        g * (T_W - T_GW) / p.I_W,                                 # Eq. (9)
+        -g * T_GBH / p.I_BH,                                      # Eq. (10)
+    ], axis=-1)
+
+
+def relative_accelerations(p: BalloonParams, sigma, deltad, beta, psid, thetad, T_D, T_W):
+    """``σ̈, δ̈, β̈, ψ̈, θ̈`` in the paper's variables, Eqs. (12), (13), (15), (17), (19), as derived.
+
+    Derived again from Eqs. (6)-(10) with ``σ = q_D - q_B``, ``δ = q_G - q_D``,
+    ``β = q_BH - q_G``, ``ψ = q_G``, ``θ = q_W``.  Differences from the
+    printed text: Eq. (13) carries no factor ``k_D`` on its ``T_D`` term;
+    Eq. (17)'s ``k_GRH`` is ``k_GBH``.  Here ``I_G`` is the gondola body
+    (``I_G - I_BH``) and every term carries the factor g.
+    """
+    g, IG = p.g, p.I_G_body
+    sb, sg = np.sin(sigma), np.sin(beta)
+    sigma_dd = g * (-p.k_BD * (1 / p.I_B + 1 / p.I_D) * sb + p.mu_D / p.I_D * deltad + T_D / p.I_D)
+    delta_dd = g * (p.k_BD / p.I_D * sb - p.mu_D * (1 / p.I_D + 1 / IG) * deltad + p.k_GBH / IG * sg
+                    - p.mu_W / IG * psid + p.mu_W / IG * thetad - (1 / IG + 1 / p.I_D) * T_D - T_W / IG)
+    beta_dd = g * (p.mu_D / IG * deltad - p.k_GBH * (1 / p.I_BH + 1 / IG) * sg + p.mu_W / IG * psid
+                   - p.mu_W / IG * thetad + T_W / IG + T_D / IG)
+    psi_dd = g * (-p.mu_D / IG * deltad + p.k_GBH / IG * sg - p.mu_W / IG * psid + p.mu_W / IG * thetad
+                  - T_D / IG - T_W / IG)
+    theta_dd = g * (p.mu_W / p.I_W * psid - p.mu_W / p.I_W * thetad + T_W / p.I_W)
+    return sigma_dd, delta_dd, beta_dd, psi_dd, theta_dd
+
+
+def _motor_speeds(x, relative_emf):
+    """Motor speeds in Eq. (31): ``ω_D = q̇_D - q̇_G`` (= -ψ̇ with the balloon still) and
+    ``ω_W = q̇_W - q̇_G`` (relative) or ``q̇_W`` (the paper's design assumption, Sec. II.B)."""
+    w_D = x[..., VD] - x[..., VG]
+    w_W = x[..., VW] - x[..., VG] if relative_emf else x[..., VW]
+    return w_W, w_D
+
+
+def azimuth_rhs(p: BalloonParams, x, u, *, relative_emf: bool = True):
+    """State derivative of the nonlinear azimuth model: Eqs. (1)-(10), (30), (31).
+
+    Parameters
+    ----------
+    p : BalloonParams
+    x : array_like (..., 12)
+        State, see :data:`AZ_STATES`.
+    u : array_like (..., 2)
+        Motor voltages ``[u_W, u_D]``, V.
+    relative_emf : bool
+        Back-emf from the flywheel's speed relative to the gondola (physical,
+        default) or from its absolute speed (the paper's design assumption).
+    """
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    T_W = p.K_W * x[..., IW]                                      # Eq. (30)
+    T_D = p.K_D * x[..., ID]
+    qdd = absolute_accelerations(p, x[..., :5], x[..., 5:10], T_D, T_W)
+    w_W, w_D = _motor_speeds(x, relative_emf)
+    di_W = (-p.Kb_W * w_W - p.R_W * x[..., IW] + u[..., 0]) / p.L_W   # Eq. (31)
+    di_D = (-p.Kb_D * w_D - p.R_D * x[..., ID] + u[..., 1]) / p.L_D
+    return np.concatenate([x[..., 5:10], qdd, di_W[..., None], di_D[..., None]], axis=-1)
+
+
+def elevation_rhs(p: BalloonParams, x, u):
+    """Elevation axis, Eqs. (20), (21), (30), (31): ``x = [φ, φ̇, i_E]``, ``u = u_E``."""
+    x = np.asarray(x, dtype=float)
+    phid, i = x[..., 1], x[..., 2]
+    phidd = p.g * (-p.mu_E * phid + p.K_E * i) / p.I_E
+    di = (-p.Kb_E * phid - p.R_E * i + np.asarray(u, dtype=float)[..., 0]) / p.L_E
+    return np.stack([phid, phidd, di], axis=-1)
+
+
+def azimuth_linear(p: BalloonParams, *, relative_emf: bool = True):
+    """Linearisation of :func:`azimuth_rhs` at rest, Eqs. (22)-(31), in absolute coordinates.
+
+    ``sin`` is replaced by its argument; everything else is already linear.
+
+    Returns
+    -------
+    A : ndarray (12, 12)
+    B : ndarray (12, 2)
+    """
+    g, IG = p.g, p.I_G_body
+    A = np.zeros((12, 12))
+    A[0:5, 5:10] = np.eye(5)
+    kb, kh, mD, mW = p.k_BD, p.k_GBH, p.mu_D, p.mu_W
+    # balloon, Eq. (6)
+    A[VB, [QB, QD]] = g * kb / p.I_B * np.array([-1, 1])
+    # decoupler body, Eq. (7)
+    A[VD, [QB, QD]] = g * kb / p.I_D * np.array([1, -1])
+    A[VD, [VD, VG]] = g * mD / p.I_D * np.array([-1, 1])
+    A[VD, ID] = g * p.K_D / p.I_D
+    # gondola body, Eq. (8)
+    A[VG, [QG, QBH]] = g * kh / IG * np.array([-1, 1])
+    A[VG, [VD, VG, VW]] = g / IG * np.array([mD, -mD - mW, mW])
+    A[VG, [IW, ID]] = -g / IG * np.array([p.K_W, p.K_D])
+    # flywheel, Eq. (9)
+    A[VW, [VG, VW]] = g * mW / p.I_W * np.array([1, -1])
+    A[VW, IW] = g * p.K_W / p.I_W
+    # ballast hopper, Eq. (10)
+    A[VBH, [QG, QBH]] = g * kh / p.I_BH * np.array([1, -1])
+    # motors, Eq. (31)
+    A[IW, VW] = -p.Kb_W / p.L_W
+    if relative_emf:
+        A[IW, VG] = p.Kb_W / p.L_W
+    A[IW, IW] = -p.R_W / p.L_W
+    A[ID, [VD, VG]] = -p.Kb_D / p.L_D * np.array([1, -1])
+    A[ID, ID] = -p.R_D / p.L_D
+    B = np.zeros((12, 2))
+    B[IW, 0] = 1 / p.L_W
+    B[ID, 1] = 1 / p.L_D
+    return A, B
+
+
+def elevation_linear(p: BalloonParams):
+    """Eqs. (20), (21), (30), (31) as ``ẋ = Ax + Bu`` with ``x = [φ, φ̇, i_E]``."""
+    A = np.array([
+        [0, 1, 0],
+        [0, -p.g * p.mu_E / p.I_E, p.g * p.K_E / p.I_E],
+        [0, -p.Kb_E / p.L_E, -p.R_E / p.L_E],
+    ])
+    B = np.array([[0.0], [0.0], [1 / p.L_E]])
+    return A, B
+
+
+def spring_residual_map(p: BalloonParams):
+    """Where the springs' nonlinearity enters: ``ẋ = Ax + Bu + F r(x)``.
+
+    ``r = [k_BD (sin σ - σ), k_GBH (sin β - β)]`` (lbf·ft), see
+    :func:`spring_residual`, and F (12×2) maps those torques to accelerations.
+    """
+    g, IG = p.g, p.I_G_body
+    F = np.zeros((12, 2))
+    F[VB, 0], F[VD, 0] = g / p.I_B, -g / p.I_D
+    F[VG, 1], F[VBH, 1] = g / IG, -g / p.I_BH
+    return F
+
+
+def spring_residual(x, k):
+    """``k ⊙ (sin s - s)`` for the suspension twists ``s = [q_D - q_B, q_BH - q_G]``.
+
+    ``x`` is (..., 12) or longer (extra entries ignored); ``k`` is (..., 2).
+    """
+    s = np.stack([x[..., QD] - x[..., QB], x[..., QBH] - x[..., QG]], axis=-1)
+    return k * (np.sin(s) - s)
+
+
+def paper_coordinates() -> np.ndarray:
+    """T (12×12) with ``x_paper = T x``: ``[σ, σ̇, δ, δ̇, β, β̇, ψ, ψ̇, θ, θ̇, i_W, i_D]``."""
+    T = np.zeros((12, 12))
+    rows = {0: (QD, QB), 2: (QG, QD), 4: (QBH, QG)}
+    for r, (a, b) in rows.items():
+        T[r, a], T[r, b] = 1, -1
+        T[r + 1, a + 5], T[r + 1, b + 5] = 1, -1
+    T[6, QG] = T[7, VG] = T[8, QW] = T[9, VW] = 1
+    T[10, IW] = T[11, ID] = 1
+    return T
+
+
+def paper_linear_model(p: BalloonParams, *, relative_emf: bool = True):
+    """Eqs. (22)-(31) as derived, in the paper's variables (:data:`PAPER_STATES`).
+
+    Written out term by term from Eqs. (23), (24), (26), (28) and (29), with
+    the corrections listed in the errata: Eq. (24) carries ``μ_D`` on its
+    ``δ̇`` term; Eq. (28) is the equation for ``ψ̈`` (printed "ψ̇ ="); Eq. (26)
+    is the β̈ equation whose lines the print interleaves with Eq. (28).
+    """
+    g, IG, ID_, IB, IBH, IW_ = p.g, p.I_G_body, p.I_D, p.I_B, p.I_BH, p.I_W
+    kb, kh, mD, mW = p.k_BD, p.k_GBH, p.mu_D, p.mu_W
+    S, Sd, Dd, Be, Bd, Pd, Th, Td, iW, iD = 0, 1, 3, 4, 5, 7, 8, 9, 10, 11
+    A = np.zeros((12, 12))
+    A[0, 1] = A[2, 3] = A[4, 5] = A[6, 7] = A[8, 9] = 1      # Eqs. (22), (25), (27), ...
+    # Eq. (23)
+    A[Sd, S] = -g * kb * (1 / IB + 1 / ID_)
+    A[Sd, Dd] = g * mD / ID_
+    A[Sd, iD] = g * p.K_D / ID_
+    # Eq. (24)
+    A[Dd, S] = g * kb / ID_
+    A[Dd, Dd] = -g * mD * (1 / ID_ + 1 / IG)
+    A[Dd, Be] = g * kh / IG
+    A[Dd, Pd] = -g * mW / IG
+    A[Dd, Td] = g * mW / IG
+    A[Dd, iD] = -g * p.K_D * (1 / IG + 1 / ID_)
+    A[Dd, iW] = -g * p.K_W / IG
+    # Eq. (26)
+    A[Bd, Be] = -g * kh * (1 / IBH + 1 / IG)
+    A[Bd, Dd] = g * mD / IG
+    A[Bd, Td] = -g * mW / IG
+    A[Bd, Pd] = g * mW / IG
+    A[Bd, iD] = g * p.K_D / IG
+    A[Bd, iW] = g * p.K_W / IG
+    # Eq. (28)
+    A[Pd, Dd] = -g * mD / IG
+    A[Pd, Be] = g * kh / IG
+    A[Pd, Pd] = -g * mW / IG
+    A[Pd, Td] = g * mW / IG
+    A[Pd, iW] = -g * p.K_W / IG
+    A[Pd, iD] = -g * p.K_D / IG
+    # Eq. (29)
+    A[Td, Pd] = g * mW / IW_
+    A[Td, Td] = -g * mW / IW_
+    A[Td, iW] = g * p.K_W / IW_
+    # Eqs. (30)-(31): ω_D = -δ̇, ω_W = θ̇ - ψ̇ (or θ̇)
+    A[iW, Td] = -p.Kb_W / p.L_W
+    if relative_emf:
+        A[iW, Pd] = p.Kb_W / p.L_W
+    A[iW, iW] = -p.R_W / p.L_W
+    A[iD, Dd] = p.Kb_D / p.L_D
+    A[iD, iD] = -p.R_D / p.L_D
+    B = np.zeros((12, 2))
+    B[iW, 0] = 1 / p.L_W
+    B[iD, 1] = 1 / p.L_D
+    return A, B
+
+
+def angular_momentum(p: BalloonParams, x):
+    """Total azimuth angular momentum ``Σ I_i q̇_i / g``, lbf·ft·s.  Internal torques conserve it."""
+    x = np.asarray(x, dtype=float)
+    I = np.array([p.I_B, p.I_D, p.I_G_body, p.I_W, p.I_BH])
+    return x[..., 5:10] @ I / p.g
+
+
+def kinetic_and_spring_energy(p: BalloonParams, x):
+    """Mechanical energy ``Σ ½ I_i q̇_i²/g + k_BD (1 - cos σ) + k_GBH (1 - cos β)``, lbf·ft."""
+    x = np.asarray(x, dtype=float)
+    I = np.array([p.I_B, p.I_D, p.I_G_body, p.I_W, p.I_BH])
+    kin = 0.5 * (x[..., 5:10] ** 2) @ I / p.g
+    sig = x[..., QD] - x[..., QB]
+    beta = x[..., QBH] - x[..., QG]
+    return kin + p.k_BD * (1 - np.cos(sig)) + p.k_GBH * (1 - np.cos(beta))
+
+
+def azimuth_equilibrium(p: BalloonParams, flywheel_rpm: float, *, relative_emf: bool = True):
+    """Steady state with the flywheel spinning and everything else at rest.
+
+    The flywheel motor supplies the friction torque ``μ_W θ̇``; its voltage
+    also covers the back-emf.
+
+    Returns
+    -------
+    x0 : ndarray (12,)
+    u0 : ndarray (2,)
+        Voltages ``[u_W, u_D]`` that hold it.
+    """
+    omega = float(flywheel_rpm) * 2 * np.pi / 60
+    x0 = np.zeros(12)
+    x0[VW] = omega
+    x0[IW] = p.mu_W * omega / p.K_W
+    u0 = np.array([p.R_W * x0[IW] + p.Kb_W * omega, 0.0])
+    return x0, u0
+
+
+def torsional_modes(p: BalloonParams):
+    """Open-loop modes of the linear azimuth model (motor circuits open): frequencies and damping.
+
+    Returns a list of dicts ``{"eigenvalue", "wn", "zeta"}`` for the
+    oscillatory modes, sorted by frequency.
+    """
+    A, _ = azimuth_linear(p)
+    lam = np.linalg.eigvals(A[:10, :10])
+    osc = sorted((l for l in lam if l.imag > 1e-9), key=lambda l: abs(l))
+    return [{"eigenvalue": complex(l), "wn": float(abs(l)), "zeta": float(-l.real / abs(l))} for l in osc]

@@ -1,0 +1,578 @@
+"""Closed-loop simulation: the mechanized LQR controllers of Figs. 3-5 on the nonlinear plant.
+
+The controllers
+---------------
+The LQR gains act on the differentiated design state (Eqs. (38)-(40)); the
+controller that is built is the integral of that law, ``u - u0 = -K ∫x_d dt``
+(Sec. III.A), which gives motor *voltages*.  For the MIMO loop
+``x_d = [E_θ̇, θ̈, E_ψ, Ė_ψ, ψ̈]`` integrates to
+``[∫E_θ̇, θ̇ - θ̇₀, ∫E_ψ, E_ψ - E_ψ₀, ψ̇ - ψ̇₀]``: PI on wheel speed and PID on
+azimuth, with rate feedback (Fig. 4).  The decoupler-only (Fig. 5) and
+elevation (Fig. 3) loops are PID in the same way.  ``u0`` holds the initial
+steady state, so a run starts without a transient; the integrators start at 0.
+
+Two forms are provided:
+
+``mode="continuous"``
+    the integrators and gains act continuously (continuous gains);
+``mode="sampled"``
+    every Δt the controller reads the plant, updates its integrators
+    (rectangle rule) and sets the voltages, which a zero-order hold keeps
+    until the next sample (discrete gains), as in the paper's simulations.
+
+The engine
+----------
+The plant is ``ẋ = Ax + Bu + F r(x)``: linear except for the sine springs,
+whose small residual ``r = k ⊙ (sin s - s)`` is all that is not linear.  Each
+step treats the linear part exactly, with matrix exponentials computed once
+per plant, and the residual with the fourth-order Lawson (integrating-factor)
+Runge-Kutta scheme.  The stiff motor circuits (L/R ≈ 2-3 ms) therefore cost
+nothing, and a 0.1 s controller interval needs only a few steps.  Many plants
+(arrays of parameters) run in one call: every operation is batched over them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from . import dynamics
+from .params import BalloonParams
+
+__all__ = [
+    "SimulationError",
+    "Loop",
+    "LOOPS",
+    "azimuth_loop",
+    "elevation_loop",
+    "SimResult",
+    "simulate",
+    "simulate_reference",
+    "step_metrics",
+]
+
+
+class SimulationError(RuntimeError):
+    """The simulated state became non-finite or diverged; the message gives the time reached."""
+
+
+LOOPS = ("mimo", "siso", "elevation")
+
+
+@dataclass(frozen=True)
+class Loop:
+    """A plant with a mechanized PID-structured LQR controller, batched over plants.
+
+    All arrays carry a leading batch axis of length N (the number of plants).
+
+    Attributes
+    ----------
+    name : str
+    A, B : ndarray (N, n, n), (N, n, m)
+        Linear part of the plant.
+    F : ndarray (N, n, 2) or None
+        Map of the spring residual (azimuth) or None (elevation).
+    k : ndarray (N, 2) or None
+        Spring constants for the residual.
+    x0 : ndarray (N, n)
+        Initial state.
+    u0 : ndarray (N, m)
+        Voltages that hold the initial state.
+    controlled : tuple of int
+        Plant inputs the controller drives; the others stay at ``u0``.
+    Ce, ce : ndarray
+        Integrated errors: ``ξ̇ = Ce x + ce`` (ce holds the commands).
+    Cp, cp, p0 : ndarray
+        Proportional signals ``p = Cp x + cp`` and their value before the step.
+    Ki, Kp : ndarray
+        Gains on ``ξ`` and on ``p - p0``: ``u = u0 - Ki ξ - Kp (p - p0)``.
+    states, inputs : tuple of str
+    """
+
+    name: str
+    A: np.ndarray
+    B: np.ndarray
+    F: np.ndarray | None
+    k: np.ndarray | None
+    x0: np.ndarray
+    u0: np.ndarray
+    controlled: tuple
+    Ce: np.ndarray
+    ce: np.ndarray
+    Cp: np.ndarray
+    cp: np.ndarray
+    p0: np.ndarray
+    Ki: np.ndarray
+    Kp: np.ndarray
+    states: tuple
+    inputs: tuple
+
+    @property
+    def n_plants(self) -> int:
+        return self.A.shape[0]
+
+
+def _as_param_list(params) -> list[BalloonParams]:
+    if isinstance(params, BalloonParams):
+        return [params]
+    if params is None:
+        return [BalloonParams()]
+    plist = list(params)
+    if not plist or not all(isinstance(p, BalloonParams) for p in plist):
+        raise TypeError("params must be a BalloonParams or a non-empty sequence of them")
+    return plist
+
+
+def _gain(K, m, nd, loop):
+    K = np.asarray(K, dtype=float)
+    if K.ndim == 2:
+        K = K[None]
+    if K.ndim != 3 or K.shape[1:] != (m, nd):
+        raise ValueError(f"the {loop} gain K must be {m}x{nd} (or N x {m} x {nd}), got shape {K.shape}")
+    if not np.all(np.isfinite(K)):
+        raise ValueError(f"the {loop} gain K must be finite")
+    return K
+
+
+def _finite(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rpm: float = 60.0,
+                 relative_emf: bool = True) -> Loop:
+    """The azimuth plant with the MIMO (Fig. 4) or decoupler-only (Fig. 5) controller.
+
+    Parameters
+    ----------
+    loop : {"mimo", "siso"}
+    params : BalloonParams or sequence of BalloonParams
+        One plant, or many (a batch).
+    K : array_like
+        Design gain, ``v = -K x_d``: 2×5 on ``[E_θ̇, θ̈, E_ψ, Ė_ψ, ψ̈]`` (MIMO) or
+        1×3 on ``[E_ψ, Ė_ψ, ψ̈]`` (SISO); or one per plant, (N, m, n).
+    command_deg : float
+        Azimuth step command ψ_C, applied at t = 0, degrees.
+    flywheel_rpm : float
+        Flywheel speed, commanded and initial (MIMO).  For the decoupler-only
+        loop the flywheel has failed: it starts at this speed (0 by default
+        in the chapter) and its amplifier output is held at zero volts.
+    relative_emf : bool
+        See :func:`balloonlqr.dynamics.azimuth_rhs`.
+    """
+    if loop not in ("mimo", "siso"):
+        raise ValueError(f"azimuth loop must be 'mimo' or 'siso', got {loop!r}")
+    cmd = math.radians(_finite("command_deg", command_deg))
+    rpm = _finite("flywheel_rpm", flywheel_rpm)
+    plist = _as_param_list(params)
+    N = len(plist)
+    A = np.empty((N, 12, 12))
+    B = np.empty((N, 12, 2))
+    F = np.empty((N, 12, 2))
+    k = np.empty((N, 2))
+    x0 = np.empty((N, 12))
+    u0 = np.empty((N, 2))
+    for j, p in enumerate(plist):
+        A[j], B[j] = dynamics.azimuth_linear(p, relative_emf=relative_emf)
+        F[j] = dynamics.spring_residual_map(p)
+        k[j] = (p.k_BD, p.k_GBH)
+        x0[j], u0[j] = dynamics.azimuth_equilibrium(p, rpm, relative_emf=relative_emf)
+    Om = rpm * 2 * np.pi / 60
+    VW, QG, VG = 8, 2, 7
+    if loop == "mimo":
+        Kb = _gain(K, 2, 5, "MIMO")
+        Ce = np.zeros((2, 12))
+        Ce[0, VW], Ce[1, QG] = -1, -1                 # E_θ̇ = θ̇_C - θ̇,  E_ψ = ψ_C - ψ
+        ce = np.array([Om, cmd])
+        Cp = np.zeros((3, 12))
+        Cp[0, VW], Cp[1, QG], Cp[2, VG] = 1, -1, 1     # θ̇, E_ψ, ψ̇
+        cp = np.array([0.0, cmd, 0.0])
+        p0 = np.array([Om, 0.0, 0.0])                  # before the step: E_ψ = 0
+        Ki, Kp = Kb[:, :, [0, 2]], Kb[:, :, [1, 3, 4]]
+        controlled = (0, 1)
+    else:
+        Kb = _gain(K, 1, 3, "decoupler-only")
+        u0[:, 0] = 0.0                                  # failed flywheel: amplifier at 0 V
+        x0[:, 10] = -(np.array([p.Kb_W for p in plist]) * x0[:, VW]) / np.array([p.R_W for p in plist])
+        Ce = np.zeros((1, 12))
+        Ce[0, QG] = -1
+        ce = np.array([cmd])
+        Cp = np.zeros((2, 12))
+        Cp[0, QG], Cp[1, VG] = -1, 1                   # E_ψ, ψ̇
+        cp = np.array([cmd, 0.0])
+        p0 = np.array([0.0, 0.0])
+        Ki, Kp = Kb[:, :, [0]], Kb[:, :, [1, 2]]
+        controlled = (1,)
+    Ki = np.broadcast_to(Ki, (N, *Ki.shape[1:])).copy()
+    Kp = np.broadcast_to(Kp, (N, *Kp.shape[1:])).copy()
+    return Loop(loop, A, B, F, k, x0, u0, controlled, Ce, ce, Cp, cp, p0, Ki, Kp,
+                dynamics.AZ_STATES, dynamics.AZ_INPUTS)
+
+
+def elevation_loop(params, K, *, command_deg: float = 10.0) -> Loop:
+    """The elevation axis, Eqs. (20)-(21), (30)-(31), with the controller of Fig. 3.
+
+    ``K`` is 1×3 on ``[E_φ, Ė_φ, φ̈]``; the plant starts at rest at φ = 0.
+    """
+    cmd = math.radians(_finite("command_deg", command_deg))
+    plist = _as_param_list(params)
+    N = len(plist)
+    A = np.empty((N, 3, 3))
+    B = np.empty((N, 3, 1))
+    for j, p in enumerate(plist):
+        A[j], B[j] = dynamics.elevation_linear(p)
+    Kb = _gain(K, 1, 3, "elevation")
+    Ce = np.array([[-1.0, 0, 0]])
+    Cp = np.array([[-1.0, 0, 0], [0, 1.0, 0]])
+    Ki = np.broadcast_to(Kb[:, :, [0]], (N, 1, 1)).copy()
+    Kp = np.broadcast_to(Kb[:, :, [1, 2]], (N, 1, 2)).copy()
+    return Loop("elevation", A, B, None, None, np.zeros((N, 3)), np.zeros((N, 1)), (0,),
+                Ce, np.array([cmd]), Cp, np.array([cmd, 0.0]), np.zeros(2), Ki, Kp,
+                dynamics.EL_STATES, ("u_E",))
+
+
+@dataclass
+class SimResult:
+    """A simulated run.
+
+    Attributes
+    ----------
+    t : ndarray (nt,)
+        Sample times, s.
+    x : ndarray (N, nt, n)
+        Plant state at the sample times.
+    u : ndarray (N, nt, m)
+        Voltages applied from each sample time on (held, in sampled mode).
+    loop : Loop
+    mode : str
+    dt : float
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    loop: Loop
+    mode: str
+    dt: float
+    info: dict = field(default_factory=dict)
+
+    def state(self, name: str) -> np.ndarray:
+        """One state by name, (N, nt)."""
+        return self.x[:, :, self.loop.states.index(name)]
+
+    @property
+    def angle_deg(self) -> np.ndarray:
+        """Azimuth ψ (or elevation φ), degrees, (N, nt)."""
+        return np.degrees(self.x[:, :, 2 if self.loop.name != "elevation" else 0])
+
+    @property
+    def flywheel_rpm(self) -> np.ndarray:
+        """Flywheel speed θ̇, rpm, (N, nt) (azimuth loops)."""
+        return self.x[:, :, 8] * 60 / (2 * np.pi)
+
+
+def _check_times(t_final, dt, substeps):
+    t_final = _finite("t_final", t_final)
+    dt = _finite("dt", dt)
+    if t_final <= 0:
+        raise ValueError(f"t_final must be > 0, got {t_final!r}")
+    if dt <= 0:
+        raise ValueError(f"sample interval dt must be > 0, got {dt!r}")
+    n = t_final / dt
+    if abs(n - round(n)) > 1e-9 * max(1.0, n):
+        raise ValueError(f"the sample interval dt = {dt!r} must divide t_final = {t_final!r}")
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
+        raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
+    return t_final, dt, int(round(n))
+
+
+def _mv(M, v):
+    return (M @ v[..., None])[..., 0]
+
+
+def _controller_output(lp: Loop, x, xi):
+    """Voltages from the plant state and the integrators: ``u = u0 - Ki ξ - Kp (p - p0)``."""
+    p = x @ lp.Cp.T + lp.cp
+    u = lp.u0.copy()
+    u[:, list(lp.controlled)] -= _mv(lp.Ki, xi) + _mv(lp.Kp, p - lp.p0)
+    return u
+
+
+def _controller_matrix(lp: Loop, n, ni, layout):
+    """G with ``u = G s`` for the augmented state ``s`` (x, [u,] ξ, 1): the control law as a matrix."""
+    N, _, m = lp.B.shape
+    ns = layout["ns"]
+    G = np.zeros((N, m, ns))
+    G[:, :, -1] = lp.u0
+    ctrl = list(lp.controlled)
+    G[:, ctrl, :n] -= lp.Kp @ lp.Cp
+    G[:, ctrl, layout["xi"]] -= lp.Ki
+    G[:, ctrl, -1] -= _mv(lp.Kp, np.broadcast_to(lp.cp - lp.p0, (N, len(lp.cp))))
+    return G
+
+
+def _first_bad_sample(X, limit):
+    bad = ~np.isfinite(X) | (np.abs(X) > limit)
+    rows = np.nonzero(bad.any(axis=(0, 2)))[0]
+    return None if rows.size == 0 else int(rows[0])
+
+
+def simulate(lp: Loop, t_final: float, dt: float, *, mode: str = "sampled", substeps: int = 1,
+             divergence_limit: float = 1e8) -> SimResult:
+    """Run a closed loop from its initial state, with the step command applied at t = 0.
+
+    Parameters
+    ----------
+    lp : Loop
+        From :func:`azimuth_loop` or :func:`elevation_loop`.
+    t_final : float
+        Duration, s (> 0).
+    dt : float
+        Controller sample interval (``mode="sampled"``) or output interval
+        (``"continuous"``), s (> 0, dividing ``t_final``).
+    mode : {"sampled", "continuous"}
+    substeps : int
+        Integration steps per interval (the linear part is exact whatever
+        the step; the steps only resolve the spring nonlinearity).
+    divergence_limit : float
+        Largest |state| accepted before the run is declared diverged.
+
+    Returns
+    -------
+    SimResult
+
+    Raises
+    ------
+    ValueError
+        For invalid arguments.
+    SimulationError
+        If the state becomes non-finite or exceeds ``divergence_limit``,
+        naming the simulated time reached.
+
+    Notes
+    -----
+    Every step maps the augmented state ``s`` (plant state, held voltages in
+    sampled mode, integrators, and a constant 1) to the next by one Lawson
+    RK4 step of ``ż = Lz + F r(z)``: ``E = e^{Lh}`` and ``E₂ = e^{Lh/2}`` are
+    computed once, and the controller's arithmetic at a sample is folded into
+    the same matrices.  The residual depends only on the two suspension
+    twists, so the four stages work on 2-vectors, and the step ends with one
+    matrix-vector product.
+    """
+    if mode not in ("sampled", "continuous"):
+        raise ValueError(f"mode must be 'sampled' or 'continuous', got {mode!r}")
+    t_final, dt, nsamples = _check_times(t_final, dt, substeps)
+    if not (isinstance(divergence_limit, (int, float)) and divergence_limit > 0):
+        raise ValueError(f"divergence_limit must be > 0, got {divergence_limit!r}")
+    N, n, m = lp.B.shape
+    ni = lp.Ce.shape[0]
+    h = dt / substeps
+    ctrl = list(lp.controlled)
+    eye = np.eye
+    if mode == "sampled":
+        layout = {"ns": n + m + ni + 1, "u": slice(n, n + m), "xi": slice(n + m, n + m + ni)}
+        nz = n + m
+        L = np.zeros((N, nz, nz))
+        L[:, :n, :n] = lp.A
+        L[:, :n, n:] = lp.B
+    else:
+        layout = {"ns": n + ni + 1, "u": None, "xi": slice(n, n + ni)}
+        nz = layout["ns"]
+        Bc = lp.B[:, :, ctrl]
+        L = np.zeros((N, nz, nz))
+        L[:, :n, :n] = lp.A - Bc @ lp.Kp @ lp.Cp
+        L[:, :n, n:n + ni] = -Bc @ lp.Ki
+        L[:, :n, -1] = _mv(lp.B, lp.u0) - _mv(Bc, _mv(lp.Kp, np.broadcast_to(lp.cp - lp.p0, (N, len(lp.cp)))))
+        L[:, n:n + ni, :n] = lp.Ce
+        L[:, n:n + ni, -1] = lp.ce
+    ns = layout["ns"]
+    G = _controller_matrix(lp, n, ni, layout)
+    E = sla.expm(L * h)
+    E2 = sla.expm(L * (h / 2))
+
+    # s -> z (the propagated part) and the pre-maps applied at the start of a step
+    Jz = np.zeros((nz, ns))
+    Jz[:nz, :nz] = eye(nz)
+    if mode == "sampled":
+        pre_sample = np.broadcast_to(eye(ns), (N, ns, ns)).copy()
+        pre_sample[:, layout["u"], :] = G            # set the held voltages from x and ξ
+        pre_hold = np.broadcast_to(eye(ns), (N, ns, ns)).copy()
+    else:
+        pre_sample = pre_hold = np.broadcast_to(eye(ns), (N, ns, ns)).copy()
+
+    def big_matrix(pre, sample):
+        """s_next = Big @ [s, r1, r2 + r3, r4] (the r-columns only when nonlinear)."""
+        Zs = Jz @ pre                                 # z from s
+        M = np.zeros((N, ns, ns))
+        M[:, :nz, :] = E @ Zs
+        if mode == "sampled":
+            M[:, layout["xi"], :] = pre[:, layout["xi"], :]
+            if sample:                               # ξ += Δt (Ce x + ce), with x at the sample
+                M[:, layout["xi"], :n] += dt * lp.Ce
+                M[:, layout["xi"], -1] += dt * lp.ce
+            M[:, -1, :] = 0.0
+            M[:, -1, -1] = 1.0
+        return M, Zs
+
+    nonlinear = lp.F is not None
+    steps = {}
+    for kind, pre in (("sample", pre_sample), ("hold", pre_hold)):
+        M, Zs = big_matrix(pre, kind == "sample")
+        if nonlinear:
+            Fz = np.zeros((N, nz, 2))
+            Fz[:, :n] = lp.F
+            FE, FE2 = E @ Fz, E2 @ Fz
+            S = np.zeros((2, nz))
+            S[0, 1], S[0, 0], S[1, 4], S[1, 2] = 1, -1, 1, -1   # twists q_D - q_B, q_BH - q_G
+            T = np.concatenate([S @ E2 @ Zs, S @ E @ Zs, S @ Zs], axis=1)      # (N, 6, ns)
+            R = np.zeros((N, ns, 6))
+            R[:, :nz, 0:2] = (h / 6) * FE
+            R[:, :nz, 2:4] = (h / 3) * FE2
+            R[:, :nz, 4:6] = (h / 6) * Fz
+            Big = np.concatenate([M, R], axis=2)
+            M2 = (h / 2) * (S @ FE2)
+            M3 = (h / 2) * (S @ Fz)
+            steps[kind] = (Big, T, M2, M3, 2 * M2)
+        else:
+            steps[kind] = (M,)
+
+    s = np.zeros((N, ns))
+    s[:, :n] = lp.x0
+    if mode == "sampled":
+        s[:, layout["u"]] = lp.u0
+    s[:, -1] = 1.0
+    k = lp.k
+    single = N == 1
+    if single:                                       # 1-D arrays: least overhead per step
+        s = s[0]
+        steps = {key: tuple(a[0] for a in val) for key, val in steps.items()}
+        k = None if k is None else k[0]
+        mv = lambda M, v: M @ v                      # noqa: E731
+    else:
+        mv = _mv
+    S_rec = np.empty((nsamples + 1, *s.shape))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for i in range(nsamples * substeps):
+            if i % substeps == 0:
+                S_rec[i // substeps] = s
+            mats = steps["sample" if i % substeps == 0 else "hold"]
+            if nonlinear:
+                Big, T, M2, M3, M4 = mats
+                q = mv(T, s)
+                a, b, c = q[..., 0:2], q[..., 2:4], q[..., 4:6]
+                r1 = k * (np.sin(c) - c)
+                w = a + mv(M2, r1)
+                r2 = k * (np.sin(w) - w)
+                w = a + mv(M3, r2)
+                r3 = k * (np.sin(w) - w)
+                w = b + mv(M4, r3)
+                r4 = k * (np.sin(w) - w)
+                s = mv(Big, np.concatenate([s, r1, r2 + r3, r4], axis=-1))
+            else:
+                s = mv(mats[0], s)
+        S_rec[nsamples] = s
+    if single:
+        S_rec = S_rec[:, None, :]
+    S_rec = np.moveaxis(S_rec, 0, 1)                  # (N, nt, ns)
+    X = S_rec[:, :, :n]
+    bad = _first_bad_sample(X, divergence_limit)
+    if bad is not None:
+        j = int(np.nonzero((~np.isfinite(X[:, bad]) | (np.abs(X[:, bad]) > divergence_limit)).any(axis=1))[0][0])
+        what = "became non-finite" if not np.all(np.isfinite(X[j, bad])) else f"diverged (|x| > {divergence_limit:.3g})"
+        raise SimulationError(f"the state of plant {j} {what} at t = {bad * dt:.6g} s")
+    U = np.einsum("nms,nts->ntm", G, S_rec)
+    t = np.arange(nsamples + 1) * dt
+    return SimResult(t, np.ascontiguousarray(X), U, lp, mode, dt)
+
+
+def simulate_reference(lp: Loop, params: BalloonParams, t_final: float, dt: float, *,
+                       rtol: float = 1e-10, atol: float = 1e-12, relative_emf: bool = True,
+                       method: str = "Radau") -> SimResult:
+    """The sampled loop (one plant) integrated by ``scipy.integrate.solve_ivp``, interval by interval.
+
+    A slow, independent reference for checking :func:`simulate`: it calls the
+    nonlinear right-hand side :func:`balloonlqr.dynamics.azimuth_rhs` (or
+    :func:`~balloonlqr.dynamics.elevation_rhs`) directly, with the same
+    controller arithmetic at the samples.
+    """
+    from scipy.integrate import solve_ivp
+
+    if lp.n_plants != 1:
+        raise ValueError("simulate_reference runs one plant")
+    t_final, dt, nsteps = _check_times(t_final, dt, 1)
+    n, m = lp.B.shape[1:]
+    if lp.name == "elevation":
+        A_el, _ = dynamics.elevation_linear(params)
+        rhs = lambda t, x, u: dynamics.elevation_rhs(params, x, u)  # noqa: E731
+        jac = lambda t, x, u: A_el  # noqa: E731
+    else:
+        A_az, _ = dynamics.azimuth_linear(params, relative_emf=relative_emf)
+        F = dynamics.spring_residual_map(params)
+        kk = np.array([params.k_BD, params.k_GBH])
+        S = np.zeros((2, 12))
+        S[0, 1], S[0, 0], S[1, 4], S[1, 2] = 1, -1, 1, -1
+
+        def rhs(t, x, u):
+            return dynamics.azimuth_rhs(params, x, u, relative_emf=relative_emf)
+
+        def jac(t, x, u):  # exact: the linear part plus the springs' cos terms
+            tw = S @ x
+            return A_az + F @ ((kk * (np.cos(tw) - 1.0))[:, None] * S)
+    x = lp.x0[0].copy()
+    xi = np.zeros((1, lp.Ce.shape[0]))
+    X = np.empty((1, nsteps + 1, n))
+    U = np.empty((1, nsteps + 1, m))
+    for step in range(nsteps + 1):
+        X[0, step] = x
+        u = _controller_output(lp, x[None], xi)[0]
+        xi = xi + dt * (x @ lp.Ce.T + lp.ce)
+        U[0, step] = u
+        if step == nsteps:
+            break
+        sol = solve_ivp(rhs, (step * dt, (step + 1) * dt), x, method=method, args=(u,),
+                        rtol=rtol, atol=atol, jac=jac if method in ("Radau", "BDF", "LSODA") else None)
+        if not sol.success:
+            raise SimulationError(f"reference solver failed at t = {step * dt:.6g} s: {sol.message}")
+        x = sol.y[:, -1]
+    return SimResult(np.arange(nsteps + 1) * dt, X, U, lp, "sampled", dt)
+
+
+def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
+    """Step-response figures of merit, one dict per plant.
+
+    ``overshoot_deg`` (peak beyond the command, >= 0), ``settling_time_s``
+    (last time outside a ±2 % band of the step), ``final_error_deg``,
+    ``max_abs_voltage`` per motor, and for the azimuth loops
+    ``min_flywheel_rpm``, ``max_flywheel_rpm`` and ``final_flywheel_rpm``.
+    """
+    ang = res.angle_deg
+    out = []
+    band = 0.02 * abs(command_deg)
+    for j in range(ang.shape[0]):
+        err = ang[j] - command_deg
+        outside = np.nonzero(np.abs(err) > band)[0]
+        if outside.size == 0:
+            ts = 0.0
+        elif outside[-1] == len(err) - 1:
+            ts = float("nan")  # never settled within the run
+        else:
+            ts = float(res.t[outside[-1] + 1])
+        sign = np.sign(command_deg) or 1.0
+        d = {
+            "overshoot_deg": float(max(0.0, np.max(sign * err))),
+            "settling_time_s": ts,
+            "final_error_deg": float(err[-1]),
+            "max_abs_voltage": {name: float(np.max(np.abs(res.u[j, :, i])))
+                                for i, name in enumerate(res.loop.inputs)},
+        }
+        if res.loop.name != "elevation":
+            rpm = res.flywheel_rpm[j]
+            d.update(min_flywheel_rpm=float(rpm.min()), max_flywheel_rpm=float(rpm.max()),
+                     final_flywheel_rpm=float(rpm[-1]))
+        out.append(d)
+    return out

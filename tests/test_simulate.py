@@ -1,0 +1,126 @@
+"""The simulation engine: accuracy against a tight reference, batching, conservation, errors."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from balloonlqr import dynamics, models, simulate as sm, synthesis
+from balloonlqr.params import BalloonParams
+
+P = BalloonParams()
+
+
+@pytest.fixture(scope="module")
+def gains():
+    out = {}
+    for loop, Q, R in (("mimo", [1, 0, 50, 1000, 0], [1, 10]), ("siso", [2, 20, 0], [1]),
+                       ("elevation", [1, 10, 0], [10])):
+        d = synthesis.design(models.design_model(loop, P, motor=False), Q, R, 0.1)
+        out[loop] = (d.K_continuous, d.K_discrete_zoh)
+    return out
+
+
+@pytest.fixture(scope="module")
+def fig6(gains):
+    lp = sm.azimuth_loop("mimo", P, gains["mimo"][1])
+    return lp, sm.simulate(lp, 300.0, 0.1)
+
+
+def test_fig6_run_against_tight_reference(fig6):
+    """The 300 s Fig. 6 run against solve_ivp (LSODA, rtol 1e-10) interval by interval."""
+    lp, res = fig6
+    ref = sm.simulate_reference(lp, P, 300.0, 0.1, method="LSODA", rtol=1e-10, atol=1e-12)
+    assert np.max(np.abs(ref.state("q_G") - res.state("q_G"))) < 1e-9   # the issue asks for 1e-6 rad
+    np.testing.assert_allclose(ref.u, res.u, atol=1e-8)
+
+
+def test_siso_run_against_reference(gains):
+    lp = sm.azimuth_loop("siso", P, gains["siso"][1], flywheel_rpm=0.0)
+    res = sm.simulate(lp, 60.0, 0.1)
+    ref = sm.simulate_reference(lp, P, 60.0, 0.1, method="LSODA")
+    assert np.max(np.abs(ref.state("q_G") - res.state("q_G"))) < 1e-9
+
+
+def test_continuous_elevation_equals_linear_closed_loop(gains):
+    """The elevation loop is linear: compare with python-control on the closed loop built by hand."""
+    K = gains["elevation"][0]
+    lp = sm.elevation_loop(P, K, command_deg=5.0)
+    res = sm.simulate(lp, 20.0, 0.05, mode="continuous")
+    A, B = dynamics.elevation_linear(P)
+    # states [φ, φ̇, i, ξ]; u = -K1 ξ - K2 (E_φ) - K3 φ̇ with E_φ = c - φ, ξ̇ = c - φ
+    c = np.radians(5.0)
+    K1, K2, K3 = K[0]
+    Acl = np.zeros((4, 4))
+    Acl[:3, :3] = A
+    Acl[:3, :3] += B @ np.array([[K2, -K3, 0.0]])
+    Acl[:3, 3] = -B[:, 0] * K1
+    Acl[3, 0] = -1.0
+    Bcl = np.concatenate([-B[:, 0] * K2, [1.0]])[:, None]
+    sys = ct.ss(Acl, Bcl, np.eye(4), 0)
+    ref = ct.forced_response(sys, T=res.t, U=c * np.ones_like(res.t), X0=np.zeros(4))
+    np.testing.assert_allclose(res.x[0, :, 0], ref.states[0], atol=1e-9)
+
+
+def test_batch_equals_single_runs(gains):
+    plist = [P.varied(friction=f, motor_constant=m) for f, m in ((1.0, -0.5), (-1.0, 0.5), (0.3, 0.1))]
+    batch = sm.simulate(sm.azimuth_loop("mimo", plist, gains["mimo"][1]), 60.0, 0.1)
+    for j, p in enumerate(plist):
+        one = sm.simulate(sm.azimuth_loop("mimo", p, gains["mimo"][1]), 60.0, 0.1)
+        np.testing.assert_allclose(batch.x[j], one.x[0], rtol=1e-12, atol=1e-12)
+
+
+def test_no_startup_transient(gains):
+    """With no step, the integrators' initialisation holds the 60 rpm steady state."""
+    for mode, K in (("sampled", gains["mimo"][1]), ("continuous", gains["mimo"][0])):
+        lp = sm.azimuth_loop("mimo", P, K, command_deg=0.0)
+        res = sm.simulate(lp, 100.0, 0.1, mode=mode)
+        np.testing.assert_allclose(res.x[0, :, 8], 2 * np.pi, atol=1e-12)
+        np.testing.assert_allclose(res.state("q_G"), 0.0, atol=1e-12)
+
+
+def test_closed_loop_conserves_angular_momentum(fig6):
+    """Every torque is internal, so the total momentum stays at its initial value in the closed loop."""
+    _, res = fig6
+    H = dynamics.angular_momentum(P, res.x[0])
+    assert np.max(np.abs(H - H[0])) / abs(H[0]) < 1e-9
+
+
+def test_fig6_metrics(fig6):
+    _, res = fig6
+    m = sm.step_metrics(res, 10.0)[0]
+    assert abs(m["final_error_deg"]) < 1e-3
+    assert abs(m["final_flywheel_rpm"] - 60.0) < 0.01
+    assert 0 < m["overshoot_deg"] < 5 and 0 < m["settling_time_s"] < 300
+
+
+def test_bad_arguments(gains):
+    lp = sm.azimuth_loop("mimo", P, gains["mimo"][1])
+    with pytest.raises(ValueError, match="t_final must be > 0, got 0.0"):
+        sm.simulate(lp, 0.0, 0.1)
+    with pytest.raises(ValueError, match=r"sample interval dt must be > 0, got -0.1"):
+        sm.simulate(lp, 10.0, -0.1)
+    with pytest.raises(ValueError, match=r"the sample interval dt = 0.3 must divide t_final = 1.0"):
+        sm.simulate(lp, 1.0, 0.3)
+    with pytest.raises(ValueError, match="substeps must be an integer >= 1"):
+        sm.simulate(lp, 1.0, 0.1, substeps=0)
+    with pytest.raises(ValueError, match="mode must be 'sampled' or 'continuous'"):
+        sm.simulate(lp, 1.0, 0.1, mode="euler")
+    with pytest.raises(ValueError, match=r"the MIMO gain K must be 2x5"):
+        sm.azimuth_loop("mimo", P, np.zeros((1, 3)))
+    with pytest.raises(ValueError, match="command_deg must be a finite number"):
+        sm.azimuth_loop("mimo", P, gains["mimo"][1], command_deg=np.nan)
+    with pytest.raises(TypeError, match="params must be a BalloonParams"):
+        sm.azimuth_loop("mimo", [1, 2], gains["mimo"][1])
+
+
+def test_divergence_names_the_time(gains):
+    lp = sm.azimuth_loop("mimo", P, -20 * gains["mimo"][1])      # positive feedback
+    with pytest.raises(sm.SimulationError, match=r"the state of plant 0 (diverged|became non-finite) .*at t = \d"):
+        sm.simulate(lp, 3000.0, 0.1, divergence_limit=1e3)
+
+
+def test_substeps_agree(gains):
+    lp = sm.azimuth_loop("mimo", P, gains["mimo"][1])
+    a = sm.simulate(lp, 100.0, 0.1, substeps=1)
+    b = sm.simulate(lp, 100.0, 0.1, substeps=5)
+    assert np.max(np.abs(a.state("q_G") - b.state("q_G"))) < 1e-10
