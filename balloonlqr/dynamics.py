@@ -51,6 +51,7 @@ __all__ = [
     "kinetic_and_spring_energy",
     "azimuth_equilibrium",
     "torsional_modes",
+    "free_motion",
 ]
 
 AZ_STATES = ("q_B", "q_D", "q_G", "q_W", "q_BH", "qd_B", "qd_D", "qd_G", "qd_W", "qd_BH", "i_W", "i_D")
@@ -353,3 +354,36 @@ def torsional_modes(p: BalloonParams):
     lam = np.linalg.eigvals(A[:10, :10])
     osc = sorted((l for l in lam if l.imag > 1e-9), key=lambda l: abs(l))
     return [{"eigenvalue": complex(l), "wn": float(abs(l)), "zeta": float(-l.real / abs(l))} for l in osc]
+
+
+def free_motion(p: BalloonParams, y0, t_final: float, n_out: int = 1001, *, rtol: float = 1e-12):
+    """Mechanics only (motor torques zero), Eqs. (6)-(10), integrated with DOP853.
+
+    For the conservation checks: with no friction, momentum and energy are
+    constant; with friction, energy falls and momentum stays.
+
+    Parameters
+    ----------
+    y0 : array_like (10,)
+        ``[q_B, q_D, q_G, q_W, q_BH, q̇_B, q̇_D, q̇_G, q̇_W, q̇_BH]``.
+
+    Returns
+    -------
+    t : ndarray (n_out,)
+    x : ndarray (n_out, 12)
+        States with zero motor currents appended.
+    """
+    from scipy.integrate import solve_ivp
+
+    if not (np.isfinite(t_final) and t_final > 0):
+        raise ValueError(f"t_final must be finite and > 0, got {t_final!r}")
+
+    def f(t, y):
+        return np.concatenate([y[5:], absolute_accelerations(p, y[:5], y[5:], 0.0, 0.0)])
+
+    t_eval = np.linspace(0.0, t_final, n_out)
+    sol = solve_ivp(f, (0.0, t_final), np.asarray(y0, dtype=float), method="DOP853", rtol=rtol,
+                    atol=rtol * 1e-1, t_eval=t_eval)
+    x = np.zeros((n_out, 12))
+    x[:, :10] = sol.y.T
+    return sol.t, x

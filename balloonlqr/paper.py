@@ -31,6 +31,7 @@ __all__ = [
     "agreement",
     "printed_decimals",
     "compare_margins",
+    "ERRATA",
 ]
 
 #: ``G_printed = PRINTED_SIGN * K`` for K in the convention v = -K x.
@@ -306,3 +307,39 @@ def compare_margins(min_sv_db: float, gain_margin_db, phase_margin_deg: float) -
         rows.append({"quantity": quantity, "printed": float(printed), "computed": float(computed),
                      "rounded": rounded, "matched": bool(rounded == printed)})
     return rows
+
+
+#: Differences between the printed paper and what its equations and numbers
+#: require, with the test or computation that shows each.
+ERRATA = [
+    {"location": "Table 2, gains", "printed": "G with the signs shown",
+     "should_read": "every sign reversed for v = -Gx of Eq. (43)",
+     "evidence": "tests/test_synthesis.py::test_printed_sign_is_opposite_to_eq43"},
+    {"location": "Table 2, first gain row", "printed": "entries in a scrambled order (OCR)",
+     "should_read": "0.4931, -0.8570, -6.1516, -68.8725, 294.7756, 0, 0",
+     "evidence": "tests/test_synthesis.py::test_table2_continuous_gains_within_half_percent"},
+    {"location": "Table 1, K_D; Table 2", "printed": "K_D = 0.31 lbf·ft/A, g = 32.174 implied",
+     "should_read": "Table 2 was computed with g = 32.2 and K_D ≈ 0.3105",
+     "evidence": "tests/test_synthesis.py::test_reconstructed_plant_matches_every_printed_digit"},
+    {"location": "Eq. (13)", "printed": "-k_D (1/I_G + 1/I_D) T_D",
+     "should_read": "-(1/I_G + 1/I_D) T_D",
+     "evidence": "tests/test_dynamics.py::test_errata_eq13_no_kD_on_TD"},
+    {"location": "Eq. (17)", "printed": "k_GRH", "should_read": "k_GBH",
+     "evidence": "tests/test_dynamics.py::test_relative_form_equals_eqs_6_to_10"},
+    {"location": "Eq. (24)", "printed": "-(1/I_D + 1/I_G) δ̇",
+     "should_read": "-μ_D (1/I_D + 1/I_G) δ̇",
+     "evidence": "tests/test_dynamics.py::test_errata_eq24_mu_D_on_deltadot"},
+    {"location": "Eqs. (26), (28)", "printed": "lines of the two equations interleaved",
+     "should_read": "β̈ = -k_GBH(1/I_BH + 1/I_G)β + (μ_D/I_G)δ̇ + (μ_W/I_G)ψ̇ - (μ_W/I_G)θ̇ + (1/I_G)T_D + (1/I_G)T_W",
+     "evidence": "tests/test_dynamics.py::test_eq26_deinterleaved_matches_derivation"},
+    {"location": "Eq. (28)", "printed": "ψ̇ = ...", "should_read": "ψ̈ = ...",
+     "evidence": "tests/test_dynamics.py::test_errata_eq28_is_psi_double_dot"},
+    {"location": "Eq. (40), state vector", "printed": "[E_θ, θ̇, E_ψ, Ė_ψ, ψ̇, …]",
+     "should_read": "[E_θ̇, θ̈, E_ψ, Ė_ψ, ψ̈, d/dt(i_W), d/dt(i_D)]",
+     "evidence": "tests/test_models.py::test_eq40_entries"},
+    {"location": "Eq. (40), Bᵀ", "printed": "1/L_Z", "should_read": "1/L_D",
+     "evidence": "tests/test_models.py::test_eq40_entries"},
+    {"location": "Sec. V, gain margin", "printed": "(-5, +20) dB from a minimum of -0.9 dB",
+     "should_read": "Ref. 9's formula gives (-5.6, +20.1) dB from -0.9 dB",
+     "evidence": "tests/test_robustness.py::test_lehtomaki_formulas"},
+]

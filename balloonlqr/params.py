@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
-__all__ = ["BalloonParams", "MOTORS", "parameter_table"]
+__all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation"]
 
 #: Motor labels used in field names: elevation, decoupler, flywheel.
 MOTORS = ("E", "D", "W")
@@ -122,13 +122,13 @@ class BalloonParams:
     R_W: float = _p(1.55, "R_W", "Ω", "flywheel winding resistance", "resistance")
     R_E: float = _p(1.23, "R_E", "Ω", "elevation winding resistance", "resistance")
 
-    I_B: float = _p(4.0e7, "I_B", "lbm·ft²", "balloon envelope azimuth inertia", "inertia",
+    I_B: float = _p(3.92e7, "I_B", "lbm·ft²", "balloon envelope azimuth inertia", "inertia",
                     source="assumed, see the dynamics chapter (thin shell, 3000 lbm, radius 140 ft)")
-    I_D: float = _p(50.0, "I_D", "lbm·ft²", "decoupler (suspension side) azimuth inertia", "inertia",
+    I_D: float = _p(49.0, "I_D", "lbm·ft²", "decoupler (suspension side) azimuth inertia", "inertia",
                     source="assumed, see the dynamics chapter (100 lbm at 0.7 ft)")
     I_BH: float = _p(2000.0, "I_BH", "lbm·ft²", "ballast hopper azimuth inertia (part of I_G)", "inertia",
                      source="assumed, see the dynamics chapter (1000 lbm of ballast, radius 2 ft)")
-    k_BD: float = _p(120.0, "k_BD", "lbf·ft/rad", "balloon-decoupler suspension torsional stiffness", "stiffness",
+    k_BD: float = _p(123.75, "k_BD", "lbf·ft/rad", "balloon-decoupler suspension torsional stiffness", "stiffness",
                      source="assumed, see the dynamics chapter (k = W r²/L: 5500 lbf, 1.5 ft, 100 ft)")
     k_GBH: float = _p(600.0, "k_GBH", "lbf·ft/rad", "gondola-hopper suspension torsional stiffness", "stiffness",
                       source="assumed, see the dynamics chapter (k = W r²/L: 1000 lbf, 3 ft, 15 ft)")
@@ -292,3 +292,44 @@ def parameter_table(params: BalloonParams | None = None) -> list[dict[str, Any]]
         }
         for f in dataclasses.fields(params)
     ]
+
+
+#: Inputs of the estimates of the parameters the paper does not give.
+ASSUMED = {
+    "balloon_envelope_mass_lbm": 3000.0,   # a zero-pressure balloon of ~11 million ft³ for a ~6000 lb load
+    "balloon_radius_ft": 140.0,            # its radius at float
+    "decoupler_mass_lbm": 100.0,           # motor stator, housing and suspension fittings
+    "decoupler_gyration_radius_ft": 0.7,
+    "hopper_mass_lbm": 1000.0,             # the ballast of Table 1
+    "hopper_radius_ft": 2.0,
+    "upper_suspension_radius_ft": 1.5,     # line spacing at the decoupler
+    "upper_suspension_length_ft": 100.0,   # parachute and ladder, balloon to decoupler
+    "lower_suspension_radius_ft": 3.0,     # hopper cable spacing
+    "lower_suspension_length_ft": 15.0,
+}
+
+
+def assumed_parameter_derivation(a: dict | None = None) -> list[dict]:
+    """How the five missing parameters are estimated: name, formula, value.
+
+    * ``I_B``: the envelope as a thin spherical shell, ``(2/3) m r²``.
+    * ``I_D``: ``m k²`` with a radius of gyration k.
+    * ``I_BH``: the hopper as a solid cylinder, ``½ m r²``.
+    * ``k_BD``, ``k_GBH``: a multi-line cable suspension of length L with the
+      lines at radius r carrying a weight W resists a twist θ with
+      ``W r² sin θ / L`` (for small twists), so ``k = W r²/L``.  The upper
+      suspension carries gondola, payload and ballast (Table 1's weights,
+      5500 lbf); the lower one carries the ballast.
+    """
+    a = dict(ASSUMED if a is None else a)
+    W_upper = BalloonParams.W_gondola + BalloonParams.W_payload + BalloonParams.W_ballast
+    rows = [
+        ("I_B", "(2/3) m r²", 2 / 3 * a["balloon_envelope_mass_lbm"] * a["balloon_radius_ft"] ** 2),
+        ("I_D", "m k²", a["decoupler_mass_lbm"] * a["decoupler_gyration_radius_ft"] ** 2),
+        ("I_BH", "½ m r²", 0.5 * a["hopper_mass_lbm"] * a["hopper_radius_ft"] ** 2),
+        ("k_BD", "W r² / L, W = 5500 lbf",
+         W_upper * a["upper_suspension_radius_ft"] ** 2 / a["upper_suspension_length_ft"]),
+        ("k_GBH", "W r² / L, W = 1000 lbf",
+         a["hopper_mass_lbm"] * a["lower_suspension_radius_ft"] ** 2 / a["lower_suspension_length_ft"]),
+    ]
+    return [{"name": n, "formula": f, "value": float(v)} for n, f, v in rows]

@@ -13,7 +13,7 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot"]
+__all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot"]
 
 #: Matplotlib settings shared by every figure.  ``svg.hashsalt`` and a fixed
 #: figure DPI keep saved images byte-identical between builds.
@@ -96,4 +96,19 @@ def singular_value_plot(ax, omega, sv, *, label, which="all", mark_min=False, **
                     textcoords="offset points", xytext=(10, 12), fontsize=9)
     ax.set_xlabel("frequency (rad/s)")
     ax.set_ylabel("singular value (dB)")
+    return ax
+
+
+def response_plot(ax, t, curves, *, ylabel, title=None, styles=("-", "--", ":", "-.")):
+    """Time responses, one labelled curve per entry of ``curves`` (label -> values).
+
+    Time in seconds on the x axis, the quantity in the paper's units on the y axis.
+    """
+    for i, (label, y) in enumerate(curves.items()):
+        ax.plot(t, y, styles[i % len(styles)], label=label)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="best")
     return ax

@@ -53,6 +53,7 @@ __all__ = [
     "simulate",
     "simulate_reference",
     "step_metrics",
+    "design_model_step",
 ]
 
 
@@ -576,3 +577,48 @@ def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
                      final_flywheel_rpm=float(rpm[-1]))
         out.append(d)
     return out
+
+
+def design_model_step(loop: str, params: BalloonParams, K, command_deg: float, t) -> np.ndarray:
+    """Azimuth step response of the *design model* (Eq. (40) or (39), motor states kept).
+
+    The closed loop ``ẋ_d = (A - B[K, 0]) x_d`` in the differentiated state
+    space, continuous gains.  A step ``ψ_C`` at t = 0 makes ``E_ψ`` jump by
+    the command and, through the proportional gain on ``Ė_ψ``, the voltages
+    jump by ``-K_Ėψ ψ_C``, so the current rates jump by that over L.  This is
+    the limit that the nonlinear loop must approach as the suspensions
+    stiffen and the balloon's inertia grows (with the paper's back-emf
+    assumption).
+
+    Returns
+    -------
+    ndarray
+        ψ(t), rad, at the times ``t``.
+    """
+    from . import models
+
+    c = math.radians(_finite("command_deg", command_deg))
+    t = np.asarray(t, dtype=float)
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    if loop == "mimo":
+        m = models.mimo_azimuth_design(params, motor=True)
+        Kf = np.hstack([K, np.zeros((2, 2))])
+        x0 = np.array([0, 0, c, 0, 0, -K[0, 3] * c / params.L_W, -K[1, 3] * c / params.L_D])
+        i_E = 2
+    elif loop == "siso":
+        m = models.siso_azimuth_design(params, motor=True)
+        Kf = np.hstack([K, np.zeros((1, 1))])
+        x0 = np.array([c, 0, 0, -K[0, 1] * c / params.L_D])
+        i_E = 0
+    else:
+        raise ValueError(f"loop must be 'mimo' or 'siso', got {loop!r}")
+    Acl = m.A - m.B @ Kf
+    dt = np.diff(t)
+    if dt.size and not np.allclose(dt, dt[0]):
+        raise ValueError("t must be evenly spaced")
+    Phi = sla.expm(Acl * (dt[0] if dt.size else 0.0))
+    X = np.empty((t.size, x0.size))
+    X[0] = sla.expm(Acl * t[0]) @ x0
+    for k in range(1, t.size):
+        X[k] = Phi @ X[k - 1]
+    return c - X[:, i_E]

@@ -124,3 +124,30 @@ def test_substeps_agree(gains):
     a = sm.simulate(lp, 100.0, 0.1, substeps=1)
     b = sm.simulate(lp, 100.0, 0.1, substeps=5)
     assert np.max(np.abs(a.state("q_G") - b.state("q_G"))) < 1e-10
+
+
+@pytest.mark.parametrize("loop", ["mimo", "siso"])
+def test_stiff_limit_approaches_design_model(gains, loop):
+    """k_BD, k_GBH, I_B scaled up: the nonlinear continuous loop tends to the Eq. (40)/(39) response.
+
+    Eq. (39) has no flywheel at all, so for the decoupler-only loop the failed wheel's bearing
+    friction is removed too (μ_W = 0), which leaves it uncoupled.
+    """
+    K = gains[loop][0]
+    base = P if loop == "mimo" else P.replace(mu_W=0.0)
+    t = np.arange(0, 300.0 + 1e-9, 0.1)
+    ref = sm.design_model_step(loop, base, K, 10.0, t)
+    errs = []
+    for scale in (1.0, 100.0, 1e6):
+        q = base.replace(k_BD=P.k_BD * scale, k_GBH=P.k_GBH * scale, I_B=P.I_B * scale)
+        res = sm.simulate(sm.azimuth_loop(loop, q, K, flywheel_rpm=60.0 if loop == "mimo" else 0.0,
+                                          relative_emf=False), 300.0, 0.1, mode="continuous")
+        errs.append(np.max(np.abs(res.state("q_G")[0] - ref)))
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-7
+
+
+def test_assumed_defaults_follow_their_derivation():
+    from balloonlqr.params import assumed_parameter_derivation
+    for row in assumed_parameter_derivation():
+        assert getattr(P, row["name"]) == pytest.approx(row["value"], rel=1e-12)
