@@ -175,3 +175,20 @@ def test_plant_overrides_are_validated(tmp_path):
     assert r.returncode == 1
     assert "BalloonParams.K_D (decoupler motor constant) must be finite and > 0, got -1.0" in r.stderr
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_time_responses_for_a_20_degree_step(tmp_path, default_runs):
+    out = tmp_path / "y"
+    r = run_cli("run", "time_responses", "-p", "command_deg", "20", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    new = json.loads((out / "04_time_responses.json").read_text())
+    old = json.loads((default_runs / "04_time_responses.json").read_text())
+    assert new["parameters"]["notebook"]["command_deg"] == 20
+    assert abs(new["mimo"]["nominal"]["final_error_deg"]) < 1e-2
+    # a linear loop would double every angle; the sine springs make it nearly so
+    assert new["mimo"]["nominal"]["overshoot_deg"] == pytest.approx(2 * old["mimo"]["nominal"]["overshoot_deg"], rel=0.02)
+    for loop in ("mimo", "siso"):
+        assert set(new[loop]) == {"nominal", "P", "M"}
+        for case in new[loop].values():
+            assert {"overshoot_deg", "settling_time_s", "final_error_deg", "max_abs_voltage"} <= set(case)
+    assert {"min_flywheel_rpm", "max_flywheel_rpm", "final_flywheel_rpm"} <= set(new["mimo"]["P"])
