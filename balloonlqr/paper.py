@@ -32,6 +32,7 @@ __all__ = [
     "printed_decimals",
     "compare_margins",
     "ERRATA",
+    "sec5_response_claims",
 ]
 
 #: ``G_printed = PRINTED_SIGN * K`` for K in the convention v = -K x.
@@ -343,3 +344,64 @@ ERRATA = [
      "should_read": "Ref. 9's formula gives (-5.6, +20.1) dB from -0.9 dB",
      "evidence": "tests/test_robustness.py::test_lehtomaki_formulas"},
 ]
+
+
+def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_rpm: float,
+                         siso_decoupler_change: float, mimo_motor_change: float) -> list[dict]:
+    """Check the Sec. V claims about Figs. 6-8 against computed step metrics.
+
+    Parameters
+    ----------
+    mimo, siso : dict
+        ``{"nominal": m, "P": m, "M": m}`` of :func:`balloonlqr.simulate.step_metrics` dicts.
+    sensitivity : dict
+        ``{"friction": (mimo_m, siso_m), "motor_constant": (mimo_m, siso_m)}`` for
+        one-at-a-time changes of equal size.
+    flywheel_rpm : float
+        Commanded wheel speed.
+    siso_decoupler_change, mimo_motor_change : float
+        The relative motor-constant changes of the two loops' P cases.
+
+    Returns
+    -------
+    list of dict
+        ``claim``, ``evidence`` (the numbers, as text) and ``holds``.
+
+    Notes
+    -----
+    "Not seriously degraded" is read as neither overshoot nor settling time
+    doubling; "more sensitive" is judged per unit of parameter change.
+    """
+    n, s = mimo["nominal"], siso["nominal"]
+    r = lambda case, key, base=n: case[key] / base[key]  # noqa: E731
+    per_unit_siso = (r(siso["P"], "settling_time_s", s) - 1) / abs(siso_decoupler_change)
+    per_unit_mimo = (r(mimo["P"], "settling_time_s") - 1) / abs(mimo_motor_change)
+    fr, mc = sensitivity["friction"], sensitivity["motor_constant"]
+    less_friction = all(
+        abs(fr[i]["overshoot_deg"] - base["overshoot_deg"]) < abs(mc[i]["overshoot_deg"] - base["overshoot_deg"])
+        for i, base in enumerate((n, s)))
+    return [
+        {"claim": "the flywheel returns to its commanded speed",
+         "evidence": f"final {n['final_flywheel_rpm']:.3f} rpm (P {mimo['P']['final_flywheel_rpm']:.3f}, "
+                     f"M {mimo['M']['final_flywheel_rpm']:.3f})",
+         "holds": all(abs(v["final_flywheel_rpm"] - flywheel_rpm) < 0.01 for v in mimo.values())},
+        {"claim": "MIMO not seriously degraded by P or M",
+         "evidence": f"overshoot ×{r(mimo['P'], 'overshoot_deg'):.2f} (P), ×{r(mimo['M'], 'overshoot_deg'):.2f} (M); "
+                     f"settling ×{r(mimo['P'], 'settling_time_s'):.2f} (P), ×{r(mimo['M'], 'settling_time_s'):.2f} (M)",
+         "holds": all(r(mimo[c], k) < 2 for c in ("P", "M") for k in ("overshoot_deg", "settling_time_s"))},
+        {"claim": "decoupler-only is poorer than MIMO",
+         "evidence": f"overshoot {s['overshoot_deg']:.2f} vs {n['overshoot_deg']:.2f} deg; "
+                     f"settling {s['settling_time_s']:.1f} vs {n['settling_time_s']:.1f} s",
+         "holds": s["overshoot_deg"] > n["overshoot_deg"] and s["settling_time_s"] > n["settling_time_s"]},
+        {"claim": "decoupler-only is more sensitive, above all to a lower K_D",
+         "evidence": f"settling ×{r(siso['P'], 'settling_time_s', s):.2f} for K_D {siso_decoupler_change:+.0%} vs MIMO "
+                     f"×{r(mimo['P'], 'settling_time_s'):.2f} for all K {mimo_motor_change:+.0%} "
+                     f"(per unit of change: {per_unit_siso:.2f} vs {per_unit_mimo:.2f})",
+         "holds": per_unit_siso > per_unit_mimo},
+        {"claim": "both loops less sensitive to friction than to motor constants",
+         "evidence": f"friction change: overshoot MIMO {fr[0]['overshoot_deg']:.2f}, decoupler-only "
+                     f"{fr[1]['overshoot_deg']:.2f} deg; motor-constant change: MIMO {mc[0]['overshoot_deg']:.2f}, "
+                     f"decoupler-only {mc[1]['overshoot_deg']:.2f} deg (nominal {n['overshoot_deg']:.2f}, "
+                     f"{s['overshoot_deg']:.2f})",
+         "holds": less_friction},
+    ]

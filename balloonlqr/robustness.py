@@ -40,6 +40,7 @@ __all__ = [
     "db",
     "LOOP_MODELS",
     "Loop",
+    "check_loop_model",
     "build_loop",
     "analyse",
     "disk_margins",
@@ -415,6 +416,13 @@ class Loop:
     inputs: tuple
 
 
+def check_loop_model(loop_model: str) -> str:
+    """Return ``loop_model`` if it is one of :data:`LOOP_MODELS`, else raise ValueError naming it."""
+    if loop_model not in LOOP_MODELS:
+        raise ValueError(f"loop_model must be one of {LOOP_MODELS}, got {loop_model!r}")
+    return loop_model
+
+
 def build_loop(loop: str, loop_model: str, params, Q_diag, R_diag) -> Loop:
     """Plant and gain of one of :data:`LOOP_MODELS` for a loop of Eqs. (38)-(40).
 
@@ -429,8 +437,7 @@ def build_loop(loop: str, loop_model: str, params, Q_diag, R_diag) -> Loop:
     """
     from . import models, synthesis
 
-    if loop_model not in LOOP_MODELS:
-        raise ValueError(f"loop_model must be one of {LOOP_MODELS}, got {loop_model!r}")
+    check_loop_model(loop_model)
     free = models.design_model(loop, params, motor=False)
     full = models.design_model(loop, params, motor=True)
     n, nf = free.nstates, full.nstates
