@@ -1,12 +1,13 @@
 # balloonlqr: the two commands of the README, and the environment they share.
 #   make book   set up .venv from environment.lock, execute the notebooks, build the HTML book
 #   make test   set up .venv, run the unit tests and nbval on the executed notebooks
+#   make browser-test   after make book: read every page offline in headless Chromium
 PYTHON ?= python3.11
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: book test venv lock clean
+.PHONY: book test browser-test venv lock clean
 
 venv: $(STAMP)
 
@@ -27,6 +28,13 @@ book: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest tests
 	$(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider book
+
+# Open every page of the built book in headless Chromium (Debian's chromium package), offline.
+browser-test: $(STAMP)
+	@test -f _build/html/index.html || { echo "error: no built book; run 'make book' first"; exit 1; }
+	@command -v chromium >/dev/null 2>&1 || { echo "error: chromium not found; apt-get install chromium"; exit 1; }
+	rm -rf _build/screenshots
+	$(BIN)/python -m pytest -p no:cacheprovider browser_tests
 
 # Regenerate environment.lock from requirements.in (needs network access to PyPI).
 lock:

@@ -4,7 +4,7 @@ title: "balloonlqr: LQR pointing control of a balloon payload, reproduced"
 author: balloonlqr developers
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [".venv/*", ".lockvenv/*", "_build/*", "notebooks/*", "runs/*", "tests/*", "benchmarks/*", ".pytest_cache/*", ".git/*", ".ci/*", "README.md", "**/.ipynb_checkpoints", "book/.*"]
+exclude_patterns: [".venv/*", ".lockvenv/*", "_build/*", "notebooks/*", "runs/*", "tests/*", "benchmarks/*", "browser_tests/*", ".pytest_cache/*", ".git/*", ".ci/*", "README.md", "**/.ipynb_checkpoints", "book/.*"]
 
 execute:
   execute_notebooks: "off"
@@ -25,6 +25,7 @@ html:
 sphinx:
   extra_extensions:
     - sphinx-mathjax-offline
+    - balloonlqr.sphinx_offline
   config:
     # No network at build or reading time: no intersphinx, MathJax bundled.
     intersphinx_mapping: {}

@@ -1,0 +1,96 @@
+"""The built book, read offline in a real browser (headless Debian Chromium, driven by Playwright).
+
+For every HTML page of ``_build/html`` served on localhost: MathJax typesets every equation
+(no raw ``$$`` and no untypeset math element left), every image loads, no request leaves
+localhost, and the console shows no errors.  One full-page screenshot per page goes to
+``_build/screenshots/``.  Run by ``make browser-test`` after ``make book``.
+"""
+
+import functools
+import http.server
+import os
+import threading
+from pathlib import Path
+from urllib.parse import urlparse
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+HTML = REPO / "_build" / "html"
+SHOTS = REPO / "_build" / "screenshots"
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+# every page of the book; _static/ holds theme template fragments, not pages
+PAGES = sorted(p.relative_to(HTML).as_posix() for p in HTML.rglob("*.html")
+               if not p.relative_to(HTML).as_posix().startswith(("_static/", "_sources/"))) if HTML.exists() else []
+LOCAL = {"127.0.0.1", "localhost"}
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@pytest.fixture(scope="module")
+def server():
+    if not (HTML / "index.html").exists():
+        pytest.fail("no built book: run `make book` first")
+    httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(HTML)))
+    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{httpd.server_address[1]}"
+    httpd.shutdown()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"Chromium not found at {CHROMIUM} (install Debian's chromium package)")
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(
+            executable_path=CHROMIUM, headless=True,
+            args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+        yield b
+        b.close()
+
+
+def test_there_are_pages():
+    assert "index.html" in PAGES and len(PAGES) >= 5
+
+
+@pytest.mark.parametrize("page_path", PAGES)
+def test_page_reads_offline(server, browser, page_path):
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    external, errors = [], []
+
+    def route(r):
+        if urlparse(r.request.url).hostname in LOCAL:
+            r.continue_()
+        else:
+            external.append(r.request.url)
+            r.abort()
+
+    context.route("**/*", route)
+    page = context.new_page()
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(f"{server}/{page_path}", wait_until="networkidle")
+    page.evaluate("async () => { if (window.MathJax && MathJax.startup) { await MathJax.startup.promise; } }")
+    page.wait_for_load_state("networkidle")
+    untypeset = page.evaluate(
+        "() => Array.from(document.querySelectorAll('.math')).filter(e => !e.querySelector('mjx-container')).length")
+    text = page.inner_text("body")
+    broken = page.evaluate("() => Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)")
+    n_math = page.evaluate("() => document.querySelectorAll('mjx-container').length")
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / (page_path.replace("/", "__").removesuffix(".html") + ".png")), full_page=True)
+    context.close()
+    assert external == [], f"requests left localhost: {external}"
+    assert errors == [], f"console errors: {errors}"
+    assert broken == [], f"images that did not load: {broken}"
+    assert untypeset == 0, f"{untypeset} math elements were not typeset by MathJax"
+    assert "$$" not in text, "raw $$ left in the page text"
+    if page_path.startswith("book/") and page_path != "book/intro.html":
+        assert n_math > 0, "a chapter page with no typeset math: is MathJax loading?"
