@@ -1,7 +1,14 @@
 format: jb-book
 root: book/intro
-chapters:
-  - file: book/01_dynamics
-  - file: book/03_lqr_synthesis
-  - file: book/04_time_responses
-  - file: book/05_singular_values
+parts:
+  - caption: The paper, section by section
+    chapters:
+      - file: book/01_dynamics
+      - file: book/02_state_spaces
+      - file: book/03_lqr_synthesis
+      - file: book/05_singular_values
+      - file: book/04_time_responses
+  - caption: Reference
+    chapters:
+      - file: book/06_errata
+      - file: book/glossary

@@ -65,17 +65,20 @@ def matrix_table(M, row_labels: Sequence[str], col_labels: Sequence[str], digits
     )
 
 
-def latex_matrix(M, digits: int = 4) -> str:
-    """A ``bmatrix`` of a real matrix at fixed precision (small entries in e-notation)."""
+def latex_matrix(M, digits: int = 5) -> str:
+    """A ``bmatrix`` of a real matrix with ``digits`` significant figures.
+
+    Entries below 0.01 or from 1e5 up in magnitude are written as powers of ten.
+    """
     M = np.atleast_2d(np.asarray(M, dtype=float))
 
     def cell(v):
         if v == 0:
             return "0"
-        if abs(v) < 10.0 ** -digits or abs(v) >= 1e5:
-            m, e = sci(v, 3).split("e")
-            return rf"{m}\times10^{{{int(e)}}}"
-        return num(v, digits)
+        if 1e-2 <= abs(v) < 1e5:
+            return f"{v:.{digits}g}"
+        m, e = f"{v:.{digits - 1}e}".split("e")
+        return rf"{m}\times10^{{{int(e)}}}"
 
     body = r" \\ ".join(" & ".join(cell(v) for v in row) for row in M)
     return r"\begin{bmatrix} " + body + r" \end{bmatrix}"

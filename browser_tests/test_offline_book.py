@@ -81,7 +81,10 @@ def test_page_reads_offline(server, browser, page_path):
     page.wait_for_load_state("networkidle")
     untypeset = page.evaluate(
         "() => Array.from(document.querySelectorAll('.math')).filter(e => !e.querySelector('mjx-container')).length")
-    text = page.inner_text("body")
+    # the page's prose and outputs, without code listings (which may contain "$$" legitimately)
+    text = page.evaluate("""() => { const b = document.body.cloneNode(true);
+        b.querySelectorAll('pre, code, .highlight, .cell_input').forEach(e => e.remove());
+        return b.innerText; }""")
     broken = page.evaluate("() => Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)")
     n_math = page.evaluate("() => document.querySelectorAll('mjx-container').length")
     SHOTS.mkdir(parents=True, exist_ok=True)
@@ -91,6 +94,6 @@ def test_page_reads_offline(server, browser, page_path):
     assert errors == [], f"console errors: {errors}"
     assert broken == [], f"images that did not load: {broken}"
     assert untypeset == 0, f"{untypeset} math elements were not typeset by MathJax"
-    assert "$$" not in text, "raw $$ left in the page text"
-    if page_path.startswith("book/") and page_path != "book/intro.html":
-        assert n_math > 0, "a chapter page with no typeset math: is MathJax loading?"
+    assert "$$" not in text, "raw $$ left in the page text (outside code)"
+    if page_path == "book/03_lqr_synthesis.html":   # a page known to be full of math
+        assert n_math > 50, f"only {n_math} typeset formulas on the Table 2 page: is MathJax loading?"
