@@ -1,6 +1,9 @@
 format: jb-book
 root: book/intro
 parts:
+  - caption: Summary
+    chapters:
+      - file: book/00_summary
   - caption: The paper, section by section
     chapters:
       - file: book/01_dynamics
