@@ -9,6 +9,9 @@ exclude_patterns: [".venv/*", ".lockvenv/*", "_build/*", "notebooks/*", "runs/*"
 execute:
   execute_notebooks: "off"
 
+bibtex_bibfiles:
+  - book/references.bib
+
 parse:
   myst_enable_extensions:
     - dollarmath

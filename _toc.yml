@@ -14,4 +14,6 @@ parts:
   - caption: Reference
     chapters:
       - file: book/06_errata
+      - file: book/07_reproducing
       - file: book/glossary
+      - file: book/references

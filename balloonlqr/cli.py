@@ -41,6 +41,8 @@ __all__ = [
     "input_hash",
     "execute",
     "build_book",
+    "list_text",
+    "environment_record",
     "main",
 ]
 
@@ -103,6 +105,51 @@ def notebook_parameters(path: Path) -> dict[str, dict[str, Any]]:
                 f"{path.name}: the default of parameter {name!r} ({text}) is not a literal"
             ) from None
         out[name] = {"default": default, "text": text, "help": info.get("help", "")}
+    return out
+
+
+def list_text() -> str:
+    """What ``balloonlqr list`` prints: each notebook with its parameters and defaults."""
+    parts = []
+    for path in notebooks():
+        parts.append(f"{path.stem.split('_', 1)[1]}  (notebooks/{path.name})")
+        parts.append(_describe(notebook_parameters(path)))
+    return "\n".join(parts)
+
+
+def environment_record() -> dict:
+    """Versions of the main packages and the SHA-256 of ``environment.lock``."""
+    from importlib import metadata
+
+    lock = REPO / "environment.lock"
+    names = ["balloonlqr", "numpy", "scipy", "control", "slycot", "matplotlib", "papermill", "nbval",
+             "jupyter-book", "sphinx", "myst-nb", "playwright"]
+    versions = {}
+    for name in names:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return {"python": sys.version.split()[0], "versions": versions,
+            "environment_lock_sha256": hashlib.sha256(lock.read_bytes()).hexdigest() if lock.exists() else None}
+
+
+def _write_build_record(timings: Mapping[str, float], executed: set) -> Path:
+    """Write ``book/_generated/build_record.md`` (not committed) for the Reproducing chapter."""
+    env = environment_record()
+    lines = ["| notebook | execution time in this build |", "|---|---|"]
+    for path in notebooks():
+        if path.stem in executed:
+            lines.append(f"| `{path.stem}` | {timings[path.stem]:.1f} s |")
+        else:
+            lines.append(f"| `{path.stem}` | not executed (inputs unchanged since its committed run; "
+                         "`balloonlqr book --force` times it) |")
+    lines += ["", f"Environment: Python {env['python']}; `environment.lock` SHA-256 "
+              f"`{env['environment_lock_sha256']}`.", "", "| package | version |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in env["versions"].items()]
+    out = BOOK_DIR / "_generated" / "build_record.md"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return out
 
 
@@ -324,6 +371,7 @@ def build_book(*, force: bool = False, html: bool = True, out=sys.stdout) -> int
     if TIMINGS_FILE.exists():
         timings = json.loads(TIMINGS_FILE.read_text(encoding="utf-8"))
     start = time.perf_counter()
+    executed = set()
     for i, path in enumerate(nbs, 1):
         h = input_hash(path, {})
         target = BOOK_DIR / f"{path.stem}.ipynb"
@@ -333,9 +381,11 @@ def build_book(*, force: bool = False, html: bool = True, out=sys.stdout) -> int
         print(f"[{i}/{len(nbs)}] {path.stem}: executing", file=out, flush=True)
         _, _, seconds = execute(path, {}, BOOK_DIR, hash_=h)
         timings[path.stem] = round(seconds, 1)
+        executed.add(path.stem)
         print(f"[{i}/{len(nbs)}] {path.stem}: done in {seconds:.1f} s", file=out, flush=True)
     BUILD_DIR.mkdir(exist_ok=True)
     TIMINGS_FILE.write_text(json.dumps(timings, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    _write_build_record(timings, executed)
     if not html:
         return 0
     print("building HTML with Jupyter Book (-W -n --keep-going)", file=out, flush=True)
@@ -381,9 +431,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "list":
-            for path in notebooks():
-                print(f"{path.stem.split('_', 1)[1]}  (notebooks/{path.name})")
-                print(_describe(notebook_parameters(path)))
+            print(list_text())
             return 0
         if args.command == "book":
             return build_book(force=args.force, html=not args.no_html)

@@ -13,7 +13,7 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot"]
+__all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot", "provenance", "show"]
 
 #: Matplotlib settings shared by every figure.  ``svg.hashsalt`` and a fixed
 #: figure DPI keep saved images byte-identical between builds.
@@ -112,3 +112,16 @@ def response_plot(ax, t, curves, *, ylabel, title=None, styles=("-", "--", ":", 
         ax.set_title(title)
     ax.legend(loc="best")
     return ax
+
+
+def provenance(notebook: str, parameters: dict) -> str:
+    """The line that names where a figure comes from: the notebook and its parameter values."""
+    items = ", ".join(f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}" for k, v in parameters.items())
+    return f"balloonlqr · notebooks/{notebook}.ipynb" + (f" · {items}" if items else "")
+
+
+def show(fig, source: str):
+    """Stamp ``source`` (see :func:`provenance`) at the foot of ``fig`` and display it."""
+    fig.text(0.01, 0.005, source, fontsize=6.5, color="0.45", ha="left", va="bottom")
+    fig.subplots_adjust(bottom=max(fig.subplotpars.bottom, 0.14))
+    plt.show()

@@ -114,8 +114,14 @@ def eigenvalue_comparison_table(rows, digits: int = 5) -> str:
     )
 
 
-def show(markdown: str) -> None:
-    """Display Markdown in a notebook (its text is what nbval compares)."""
+def show(markdown: str, source: str | None = None) -> None:
+    """Display Markdown in a notebook (its text is what nbval compares).
+
+    With ``source`` (see :func:`balloonlqr.plotting.provenance`), a caption line naming the
+    notebook and parameters that produced the table follows it.
+    """
     from IPython.display import Markdown, display
 
+    if source:
+        markdown = f"{markdown}\n\n*{source}*"
     display(Markdown(markdown))

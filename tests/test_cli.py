@@ -26,7 +26,7 @@ def test_resolve_notebook(name):
 
 
 def test_resolve_unknown_notebook():
-    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, time_responses, singular_values, errata"):
+    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, time_responses, singular_values, errata, reproducing"):
         cli.resolve_notebook("nope")
 
 
