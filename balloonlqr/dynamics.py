@@ -44,7 +44,7 @@ __all__ = [
     "azimuth_linear",
     "elevation_linear",
     "spring_residual_map",
-    "spring_residual",
+    "twist_matrix",
     "paper_coordinates",
     "paper_linear_model",
     "angular_momentum",
@@ -220,8 +220,8 @@ def elevation_linear(p: BalloonParams):
 def spring_residual_map(p: BalloonParams):
     """Where the springs' nonlinearity enters: ``ẋ = Ax + Bu + F r(x)``.
 
-    ``r = [k_BD (sin σ - σ), k_GBH (sin β - β)]`` (lbf·ft), see
-    :func:`spring_residual`, and F (12×2) maps those torques to accelerations.
+    ``r = [k_BD (sin σ - σ), k_GBH (sin β - β)]`` (lbf·ft), with the twists
+    from :func:`twist_matrix`, and F (12×2) maps those torques to accelerations.
     """
     g, IG = p.g, p.I_G_body
     F = np.zeros((12, 2))
@@ -230,13 +230,11 @@ def spring_residual_map(p: BalloonParams):
     return F
 
 
-def spring_residual(x, k):
-    """``k ⊙ (sin s - s)`` for the suspension twists ``s = [q_D - q_B, q_BH - q_G]``.
-
-    ``x`` is (..., 12) or longer (extra entries ignored); ``k`` is (..., 2).
-    """
-    s = np.stack([x[..., QD] - x[..., QB], x[..., QBH] - x[..., QG]], axis=-1)
-    return k * (np.sin(s) - s)
+def twist_matrix() -> np.ndarray:
+    """S (2×12) with ``S x = [q_D - q_B, q_BH - q_G]``: the suspension twists σ and β."""
+    S = np.zeros((2, 12))
+    S[0, QD], S[0, QB], S[1, QBH], S[1, QG] = 1, -1, 1, -1
+    return S
 
 
 def paper_coordinates() -> np.ndarray:

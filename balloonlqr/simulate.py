@@ -46,7 +46,6 @@ from .params import BalloonParams
 __all__ = [
     "SimulationError",
     "Loop",
-    "LOOPS",
     "azimuth_loop",
     "elevation_loop",
     "SimResult",
@@ -59,9 +58,6 @@ __all__ = [
 
 class SimulationError(RuntimeError):
     """The simulated state became non-finite or diverged; the message gives the time reached."""
-
-
-LOOPS = ("mimo", "siso", "elevation")
 
 
 @dataclass(frozen=True)
@@ -296,14 +292,6 @@ def _mv(M, v):
     return (M @ v[..., None])[..., 0]
 
 
-def _controller_output(lp: Loop, x, xi):
-    """Voltages from the plant state and the integrators: ``u = u0 - Ki ξ - Kp (p - p0)``."""
-    p = x @ lp.Cp.T + lp.cp
-    u = lp.u0.copy()
-    u[:, list(lp.controlled)] -= _mv(lp.Ki, xi) + _mv(lp.Kp, p - lp.p0)
-    return u
-
-
 def _controller_matrix(lp: Loop, n, ni, layout):
     """G with ``u = G s`` for the augmented state ``s`` (x, [u,] ξ, 1): the control law as a matrix."""
     N, _, m = lp.B.shape
@@ -315,6 +303,13 @@ def _controller_matrix(lp: Loop, n, ni, layout):
     G[:, ctrl, layout["xi"]] -= lp.Ki
     G[:, ctrl, -1] -= _mv(lp.Kp, np.broadcast_to(lp.cp - lp.p0, (N, len(lp.cp))))
     return G
+
+
+def _control_law(lp: Loop):
+    """The controller as a function ``(x, ξ) -> u`` for one plant, from :func:`_controller_matrix`."""
+    n, ni = lp.A.shape[1], lp.Ce.shape[0]
+    G = _controller_matrix(lp, n, ni, {"ns": n + ni + 1, "xi": slice(n, n + ni)})[0]
+    return lambda x, xi: G @ np.concatenate([x, xi, [1.0]])
 
 
 def _first_bad_sample(X, limit):
@@ -429,7 +424,7 @@ def simulate(lp: Loop, t_final: float, dt: float, *, mode: str = "sampled", subs
             Fz[:, :n] = lp.F
             FE, FE2 = E @ Fz, E2 @ Fz
             S = np.zeros((2, nz))
-            S[0, 1], S[0, 0], S[1, 4], S[1, 2] = 1, -1, 1, -1   # twists q_D - q_B, q_BH - q_G
+            S[:, :12] = dynamics.twist_matrix()               # twists q_D - q_B, q_BH - q_G
             T = np.concatenate([S @ E2 @ Zs, S @ E @ Zs, S @ Zs], axis=1)      # (N, 6, ns)
             R = np.zeros((N, ns, 6))
             R[:, :nz, 0:2] = (h / 6) * FE
@@ -515,8 +510,7 @@ def simulate_reference(lp: Loop, params: BalloonParams, t_final: float, dt: floa
         A_az, _ = dynamics.azimuth_linear(params, relative_emf=relative_emf)
         F = dynamics.spring_residual_map(params)
         kk = np.array([params.k_BD, params.k_GBH])
-        S = np.zeros((2, 12))
-        S[0, 1], S[0, 0], S[1, 4], S[1, 2] = 1, -1, 1, -1
+        S = dynamics.twist_matrix()
 
         def rhs(t, x, u):
             return dynamics.azimuth_rhs(params, x, u, relative_emf=relative_emf)
@@ -524,14 +518,15 @@ def simulate_reference(lp: Loop, params: BalloonParams, t_final: float, dt: floa
         def jac(t, x, u):  # exact: the linear part plus the springs' cos terms
             tw = S @ x
             return A_az + F @ ((kk * (np.cos(tw) - 1.0))[:, None] * S)
+    law = _control_law(lp)
     x = lp.x0[0].copy()
-    xi = np.zeros((1, lp.Ce.shape[0]))
+    xi = np.zeros(lp.Ce.shape[0])
     X = np.empty((1, nsteps + 1, n))
     U = np.empty((1, nsteps + 1, m))
     for step in range(nsteps + 1):
         X[0, step] = x
-        u = _controller_output(lp, x[None], xi)[0]
-        xi = xi + dt * (x @ lp.Ce.T + lp.ce)
+        u = law(x, xi)
+        xi = xi + dt * (lp.Ce @ x + lp.ce)
         U[0, step] = u
         if step == nsteps:
             break
