@@ -25,9 +25,19 @@ $(STAMP): environment.lock pyproject.toml
 book: $(STAMP)
 	$(BIN)/balloonlqr book
 
+# nbval executes each notebook with its folder as the working directory, and the notebooks
+# write their results JSON there: run it on a copy in _build/nbval, so that book/ (tracked)
+# is left as it was. The last step checks that the tests changed nothing that git tracks.
+NBVAL_DIR := _build/nbval
+
 test: $(STAMP)
+	@{ git status --porcelain --untracked-files=all; git diff; } 2>/dev/null | sha256sum > $(VENV)/.status-before
 	$(BIN)/python -m pytest tests
-	$(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider book
+	rm -rf $(NBVAL_DIR) && mkdir -p $(NBVAL_DIR) && cp book/*.ipynb $(NBVAL_DIR)/
+	$(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider $(NBVAL_DIR)
+	@{ git status --porcelain --untracked-files=all; git diff; } 2>/dev/null | sha256sum > $(VENV)/.status-after
+	@cmp -s $(VENV)/.status-before $(VENV)/.status-after || { echo "error: make test changed files in the tree:"; \
+	    git status --short; exit 1; }
 
 # Open every page of the built book in headless Chromium (Debian's chromium package), offline.
 browser-test: $(STAMP)

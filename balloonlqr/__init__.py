@@ -9,6 +9,7 @@ paper       The paper's printed numbers, for comparisons.
 report      Fixed-precision tables for the notebooks.
 results     The results JSON written by every notebook.
 plotting    The figure style.
+verify      Results compared by tolerance; displayed outputs compared exactly.
 cli         The ``balloonlqr`` command.
 """
 

@@ -10,14 +10,21 @@
     unchanged) and build the HTML book with Jupyter Book.
 ``balloonlqr list``
     List the notebooks and their parameters with defaults.
+``balloonlqr verify [DIR] [--rtol R] [--atol A] [--perturb D]``
+    Compare every ``DIR/<stem>.json`` with ``book/<stem>.json`` by tolerance
+    (see :mod:`balloonlqr.verify`); without DIR, execute every notebook into
+    a temporary folder first.  Exit status 0 when everything agrees, 1 when
+    anything differs (each differing key is listed), 2 for a usage error.
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import hashlib
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -43,6 +50,7 @@ __all__ = [
     "build_book",
     "list_text",
     "environment_record",
+    "verify_run",
     "main",
 ]
 
@@ -279,16 +287,53 @@ def input_hash(path: Path, values: Mapping[str, Any]) -> str:
 
 
 def _strip_execution_metadata(nb) -> float | None:
-    """Remove papermill's and nbclient's timestamps and durations; return the run time."""
+    """Remove papermill's and nbclient's timestamps and durations; return the run time.
+
+    Consecutive pieces of one stream are joined too: the kernel splits
+    printed text into outputs wherever its flushes happen to fall, which
+    would make two executions of the same code differ.
+    """
     duration = nb.metadata.pop("papermill", {}).get("duration")
     for cell in nb.cells:
         cell.metadata.pop("papermill", None)
         cell.metadata.pop("execution", None)
+        if cell.cell_type == "code":
+            cell.outputs = _join_streams(cell.outputs)
     return duration
 
 
+def _join_streams(outputs: list) -> list:
+    joined = []
+    for o in outputs:
+        if (o.get("output_type") == "stream" and joined and joined[-1].get("output_type") == "stream"
+                and joined[-1].get("name") == o.get("name")):
+            joined[-1]["text"] = joined[-1]["text"] + o["text"]
+        else:
+            joined.append(o)
+    return joined
+
+
+@contextlib.contextmanager
+def _perturbation(perturb: float):
+    """Set the round-off check's ``BALLOONLQR_PERTURB`` for the kernels started inside."""
+    from .params import PERTURB_ENV
+
+    old = os.environ.get(PERTURB_ENV)
+    if perturb:
+        os.environ[PERTURB_ENV] = repr(float(perturb))
+    else:
+        os.environ.pop(PERTURB_ENV, None)
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(PERTURB_ENV, None)
+        else:
+            os.environ[PERTURB_ENV] = old
+
+
 def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: bool = True,
-            hash_: str | None = None) -> tuple[Path, Path, float]:
+            hash_: str | None = None, perturb: float = 0.0) -> tuple[Path, Path, float]:
     """Execute one notebook with papermill into ``out_dir``.
 
     The notebook runs in a temporary directory inside ``out_dir``; only when
@@ -306,6 +351,10 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
     ------
     NotebookFailed
         If a cell raises, naming the cell; or if no results JSON was written.
+
+    With ``perturb`` = δ ≠ 0, every default plant value is changed by a
+    relative ±δ in the kernel (the round-off check, see
+    :mod:`balloonlqr.params`), and the notebook's metadata records δ.
     """
     import nbformat
     import papermill as pm
@@ -317,15 +366,16 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
         tmp = Path(tmp)
         nb_tmp = tmp / f"{stem}.ipynb"
         try:
-            pm.execute_notebook(
-                str(path),
-                str(nb_tmp),
-                parameters=dict(values),
-                kernel_name=KERNEL,
-                cwd=str(tmp),
-                progress_bar=progress,
-                log_output=False,
-            )
+            with _perturbation(perturb):
+                pm.execute_notebook(
+                    str(path),
+                    str(nb_tmp),
+                    parameters=dict(values),
+                    kernel_name=KERNEL,
+                    cwd=str(tmp),
+                    progress_bar=progress,
+                    log_output=False,
+                )
         except pm.PapermillExecutionError as exc:
             raise NotebookFailed(
                 f"{path.name}: cell {exc.cell_index} (execution count {exc.exec_count}) "
@@ -342,6 +392,8 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
             "parameters": dict(values),
             "input_hash": hash_ or input_hash(path, values),
         }
+        if perturb:
+            nb.metadata["balloonlqr"]["perturbation"] = float(perturb)
         nbformat.write(nb, nb_tmp)
         targets = (out_dir / f"{stem}.ipynb", out_dir / f"{stem}.json")
         os.replace(json_tmp, targets[1])
@@ -397,6 +449,67 @@ def build_book(*, force: bool = False, html: bool = True, out=sys.stdout) -> int
     return rc
 
 
+def verify_run(directory: str | None, *, rtol: float, atol: float, perturb: float = 0.0,
+               out=sys.stdout) -> int:
+    """``balloonlqr verify``: compare results with the book's; returns the exit status.
+
+    Without ``directory``, every notebook is first executed with its defaults
+    into a temporary folder (removed afterwards).
+    """
+    from . import verify
+
+    with contextlib.ExitStack() as stack:
+        if directory is None:
+            tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="balloonlqr-verify-")))
+            nbs = notebooks()
+            for i, path in enumerate(nbs, 1):
+                print(f"[{i}/{len(nbs)}] {path.stem}: executing", file=out, flush=True)
+                execute(path, {}, tmp, progress=False, perturb=perturb)
+            directory = tmp
+            where = "a fresh run of every notebook" + (f" (perturbation {perturb:g})" if perturb else "")
+        else:
+            directory = Path(directory)
+            if not directory.is_dir():
+                raise UsageError(f"verify: DIR {str(directory)!r} is not a directory")
+            where = str(directory)
+        try:
+            stems, diffs, notes = verify.verify_dir(directory, BOOK_DIR, rtol=rtol, atol=atol)
+        except FileNotFoundError as exc:
+            raise UsageError(f"verify: {exc}") from None
+    rule = f"|a - b| <= {atol:g} + {rtol:g} |b|"
+    if notes:
+        print("note: this machine's environment differs from the book's (not a difference of results):",
+              file=out)
+        print(verify.format_differences(notes), file=out)
+    if not diffs:
+        print(f"reproduced: {len(stems)} results files of {where} agree with book/ ({rule}): "
+              + ", ".join(stems), file=out)
+        return 0
+    print(f"NOT reproduced: {len(diffs)} values of {where} differ from book/ ({rule}):", file=out)
+    print(verify.format_differences(diffs), file=out)
+    return 1
+
+
+def _tolerance(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return value
+
+
+def _perturb_value(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and abs(value) < 1e-3):
+        raise argparse.ArgumentTypeError(f"must be a finite number with |value| < 1e-3, got {text!r}")
+    return value
+
+
 # ----------------------------------------------------------------------------
 # Command line
 
@@ -417,12 +530,27 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="runs", metavar="DIR",
                      help="output directory (default: ./runs)")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    run.add_argument("--perturb", type=_perturb_value, default=0.0, metavar="DELTA",
+                     help="change every default plant value by a relative ±DELTA (round-off check)")
 
     book = sub.add_parser("book", help="execute every notebook into book/ and build the HTML")
     book.add_argument("--force", action="store_true", help="re-execute even unchanged notebooks")
     book.add_argument("--no-html", action="store_true", help="execute only; skip Jupyter Book")
 
     sub.add_parser("list", help="list the notebooks and their parameters")
+
+    from .verify import ATOL, RTOL
+
+    ver = sub.add_parser("verify", help="did this machine reproduce the book? compare results JSON by tolerance",
+                         description="Compare DIR/<stem>.json with book/<stem>.json key by key; without DIR, "
+                                     "execute every notebook into a temporary folder first.")
+    ver.add_argument("dir", nargs="?", default=None, metavar="DIR",
+                     help="folder of results JSON, e.g. the --out of balloonlqr run")
+    ver.add_argument("--rtol", type=_tolerance, default=RTOL, help=f"relative tolerance (default {RTOL:g})")
+    ver.add_argument("--atol", type=_tolerance, default=ATOL,
+                     help=f"absolute floor for round-off-sized values (default {ATOL:g})")
+    ver.add_argument("--perturb", type=_perturb_value, default=0.0, metavar="DELTA",
+                     help="without DIR: change every default plant value by a relative ±DELTA (round-off check)")
     return ap
 
 
@@ -435,10 +563,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.command == "book":
             return build_book(force=args.force, html=not args.no_html)
+        if args.command == "verify":
+            if args.dir is not None and args.perturb:
+                raise UsageError("verify: --perturb applies only without DIR (it changes the execution)")
+            return verify_run(args.dir, rtol=args.rtol, atol=args.atol, perturb=args.perturb)
         path = resolve_notebook(args.notebook)
         values = parse_overrides(args.parameter, args.file)
         check_parameters(path, values)
-        nb, js, seconds = execute(path, values, Path(args.out), progress=not args.no_progress)
+        nb, js, seconds = execute(path, values, Path(args.out), progress=not args.no_progress,
+                                  perturb=args.perturb)
         print(f"wrote {nb} and {js} ({seconds:.1f} s)")
         return 0
     except UsageError as exc:

@@ -9,24 +9,65 @@ explicitly in the design matrices of Eqs. (38)-(40):
 Every field of :class:`BalloonParams` records its symbol, unit and source in
 its dataclass metadata, so tables of parameters are generated from the code
 rather than typed by hand (see :func:`parameter_table`).
+
+**Round-off check.**  When the environment variable ``BALLOONLQR_PERTURB``
+holds a number δ (``balloonlqr run/verify --perturb δ`` sets it for the
+notebook kernel), every default value is multiplied by ``1 + δ`` or
+``1 - δ``, alternately in declaration order, once, when this module is
+imported.  With δ = 1e-12 this moves every result by far more than the
+round-off of another CPU would, and the test suite requires the book's
+displayed digits to survive it (see the Reproducing chapter).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
-__all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation"]
+__all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation",
+           "PERTURB_ENV", "perturbation_from_env"]
 
 #: Motor labels used in field names: elevation, decoupler, flywheel.
 MOTORS = ("E", "D", "W")
 
 _TABLE1 = "Table 1"
 
+#: Name of the environment variable of the round-off check (see the module docstring).
+PERTURB_ENV = "BALLOONLQR_PERTURB"
+
+
+def perturbation_from_env() -> float:
+    """The relative perturbation δ of the round-off check; 0 when it is not set.
+
+    Raises
+    ------
+    ValueError
+        If ``BALLOONLQR_PERTURB`` is set but is not a finite number with
+        ``|δ| < 1e-3`` (a perturbation, not a new parameter set).
+    """
+    text = os.environ.get(PERTURB_ENV, "").strip()
+    if not text:
+        return 0.0
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and abs(value) < 1e-3):
+        raise ValueError(f"{PERTURB_ENV} must be a finite number with |value| < 1e-3, got {text!r}")
+    return value
+
+
+_PERTURB = perturbation_from_env()
+_SIGNS = itertools.cycle((1.0, -1.0))
+
 
 def _p(value, symbol, unit, description, kind, source=_TABLE1):
+    if _PERTURB:
+        value = value * (1.0 + next(_SIGNS) * _PERTURB)
     return field(
         default=value,
         metadata={

@@ -1,7 +1,32 @@
-"""Fixed-precision text and Markdown tables for the notebooks.
+"""Fixed-precision text and Markdown tables for the notebooks: the precision policy.
 
-Notebook outputs are compared digit by digit by nbval, so every number shown
-in the book goes through these formatters: fixed precision, no ``-0``.
+Notebook outputs are compared digit by digit by nbval, on whatever machine
+runs the tests, so every number shown in the book goes through these
+formatters, and shows only digits that round-off cannot move:
+
+* **A well-conditioned value** (a gain, an eigenvalue, an overshoot, a
+  margin) is shown with at most :data:`MAX_SIGNIFICANT` = 6 significant
+  digits, or fewer where the chapter needs fewer.  :func:`num` caps its
+  decimals accordingly; :func:`sig` gives significant digits directly.
+* **A quantity that is itself round-off** (a conservation drift, a Jacobian
+  or transformation error at machine precision, a Riccati residual, the
+  lqrd−ZOH gap where it is below the Riccati solutions' accuracy) is shown as
+  a bound stated in advance, never as raw digits: :func:`below` prints
+  ``< 1e-12``, and prints the value itself only when the bound is broken,
+  which nbval then reports.
+* **A condition number** κ is known only to a relative accuracy of about
+  κ·ε (ε = 2.2e-16): :func:`condition_number` shows up to three significant
+  digits, fewer as κ·ε grows, and ``> 1/ε`` from 1/ε on, where the matrix
+  is numerically singular and the computed κ is itself round-off.
+* **A glued value** (a number quoted in the prose through myst-nb's glue)
+  is stored already rounded to the digits it is displayed with
+  (:func:`glue`), since nbval compares the stored text too.
+* ``-0`` is never shown, and NaN is an em dash.
+
+The round-off check of the test suite (``tests/test_roundoff.py``) reruns
+every chapter with every plant value changed by a relative 1e-12, which moves
+results by far more than another CPU's round-off would, and requires every
+displayed output to stay identical.
 """
 
 from __future__ import annotations
@@ -11,16 +36,129 @@ from typing import Iterable, Sequence
 import numpy as np
 
 __all__ = [
+    "MAX_SIGNIFICANT", "EPS", "round_sig", "sig", "below", "accuracy_floor", "condition_number",
+    "condition_value", "glue",
     "num", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
     "gain_comparison_table", "eigenvalue_comparison_table", "show",
 ]
 
 
-def num(x, digits: int = 4) -> str:
-    """A real number with ``digits`` decimals; NaN as an em dash."""
+#: The most significant digits the book shows of any computed value.
+MAX_SIGNIFICANT = 6
+#: Machine epsilon of IEEE double precision.
+EPS = float(np.finfo(float).eps)
+
+
+def round_sig(x, digits: int = MAX_SIGNIFICANT) -> float:
+    """``x`` rounded to ``digits`` significant digits (as a float; 0 stays 0)."""
+    x = float(x)
+    if x == 0.0 or not np.isfinite(x):
+        return x
+    r = float(f"{x:.{digits - 1}e}")
+    return 0.0 if r == 0.0 else r
+
+
+def sig(x, digits: int = MAX_SIGNIFICANT) -> str:
+    """A real number with ``digits`` significant digits (``%g`` style); NaN as an em dash."""
     x = float(x)
     if np.isnan(x):
         return "—"
+    s = f"{round_sig(x, digits):.{digits}g}"
+    return s.lstrip("-") if float(s) == 0.0 else s
+
+
+def _power_of_ten(bound: float) -> str:
+    e = np.log10(bound)
+    if not (np.isfinite(e) and abs(e - round(e)) < 1e-9):
+        raise ValueError(f"a bound must be a power of ten, got {bound!r}")
+    return f"1e{int(round(e))}"
+
+
+def below(x, bound: float) -> str:
+    """A round-off-sized quantity shown as the bound it satisfies.
+
+    Parameters
+    ----------
+    x : float
+        The quantity (its magnitude is compared).
+    bound : float
+        A power of ten, chosen in advance from what the computation can
+        achieve (not from ``x``).
+
+    Returns
+    -------
+    str
+        ``"< 1e-12"`` when ``|x| < bound``; otherwise the value itself with
+        two significant digits and the broken bound, e.g.
+        ``"3.1e-11 (not < 1e-12)"``, so that a real change is seen.
+    """
+    text = _power_of_ten(bound)
+    if abs(float(x)) < bound:
+        return f"< {text}"
+    return f"{sci(x, 1)} (not < {text})"
+
+
+def _condition_digits(kappa: float) -> int:
+    """Significant digits of a computed condition number κ that round-off leaves: 3 down to 1."""
+    return int(np.clip(np.floor(-np.log10(kappa * EPS)) - 2, 1, 3))
+
+
+def condition_value(kappa: float):
+    """A condition number for the results JSON: rounded as :func:`condition_number` shows it.
+
+    Returns the string ``"> 1/eps"`` from 1/ε on (the computed value is then round-off).
+    """
+    kappa = float(kappa)
+    if not np.isfinite(kappa) or kappa * EPS >= 1.0:
+        return "> 1/eps"
+    return round_sig(kappa, _condition_digits(kappa))
+
+
+def condition_number(kappa: float) -> str:
+    """A condition number κ with the digits that survive round-off, κ·ε relative.
+
+    Three significant digits while κ·ε ≤ 1e-5, two up to 1e-4, one beyond, and
+    ``"> 1/ε"`` from κ = 1/ε ≈ 4.5e15 on.
+    """
+    kappa = float(kappa)
+    if not np.isfinite(kappa) or kappa * EPS >= 1.0:
+        return "> 1/ε"
+    return sci(kappa, _condition_digits(kappa) - 1)
+
+
+def accuracy_floor(kappa: float) -> float:
+    """The relative accuracy of a solution with condition number κ: ``10 κ ε``, up to a power of ten.
+
+    Used as the bound below which a difference of two such solutions is
+    shown as round-off (see :func:`below`).
+    """
+    return float(10.0 ** np.ceil(np.log10(10.0 * max(float(kappa), 1.0) * EPS)))
+
+
+def glue(name: str, value, digits: int = MAX_SIGNIFICANT) -> None:
+    """Glue a number for the prose (myst-nb), stored rounded to ``digits`` significant digits.
+
+    The prose formats it further (``{glue:text}`name:.2f```); what is stored,
+    and compared by nbval, carries no digit that round-off can move.
+    """
+    from myst_nb import glue as _glue
+
+    _glue(name, round_sig(value, digits), display=False)
+
+
+def num(x, digits: int = 4) -> str:
+    """A real number with ``digits`` decimals, at most :data:`MAX_SIGNIFICANT` significant digits.
+
+    Decimals are dropped from the right where the integer part already uses
+    some of the six digits (``num(294.77561, 4)`` is ``294.776``).  NaN is
+    an em dash.
+    """
+    x = float(x)
+    if np.isnan(x):
+        return "—"
+    if np.isfinite(x) and x != 0.0:
+        integer_digits = int(np.floor(np.log10(abs(x)))) + 1
+        digits = max(0, min(digits, MAX_SIGNIFICANT - integer_digits))
     s = f"{x:.{digits}f}"
     if float(s) == 0.0:
         s = s.lstrip("-")
@@ -28,7 +166,7 @@ def num(x, digits: int = 4) -> str:
 
 
 def sci(x, digits: int = 3) -> str:
-    """A real number in scientific notation with ``digits`` decimals."""
+    """A real number in scientific notation with ``digits`` decimals (``digits + 1`` significant)."""
     s = f"{float(x):.{digits}e}"
     return s.lstrip("-") if float(s) == 0.0 else s
 

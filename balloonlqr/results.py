@@ -6,9 +6,14 @@ Encoding rules, the same for every chapter:
 * complex numbers become ``[re, im]`` pairs;
 * infinities (an infinite gain margin) are written as the strings
   ``"inf"`` and ``"-inf"``, which JSON can hold; NaN is refused;
-* floats are rounded to 12 significant digits, so that round-off in the last
-  bits (which varies with the BLAS build) does not change the file, and
-  ``-0.0`` is written as ``0.0``;
+* floats are rounded to 12 significant digits and ``-0.0`` is written as
+  ``0.0``.  Round-off on another machine can still move the last of those
+  digits, so results are compared by tolerance (:mod:`balloonlqr.verify`,
+  ``balloonlqr verify``), never by bytes;
+* quantities that are themselves round-off (drifts, residuals, condition
+  numbers beyond 1/ε) are recorded as the bounds the book shows, strings
+  such as ``"< 1e-12"`` or ``"> 1/eps"`` (see :mod:`balloonlqr.report`);
+* files are written with ordinary permissions (0644 under the usual umask);
 * keys keep their insertion order; the file ends with a newline.
 """
 
@@ -72,11 +77,14 @@ def save(stem: str, results: Mapping[str, Any], directory: str | os.PathLike = "
     """
     text = dumps(results)
     directory = Path(directory)
+    umask = os.umask(0)
+    os.umask(umask)
     path = directory / f"{stem}.json"
     fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=".json.tmp", dir=directory)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
+        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary file (0644 under the usual umask), not mkstemp's 0600
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -110,11 +110,47 @@ def test_run_writes_notebook_and_json(default_run):
         assert key not in text
 
 
-@pytest.mark.parametrize("stem", [p.stem for p in cli.notebooks()])
-def test_committed_results_are_what_the_code_produces(default_runs, stem):
-    """The committed book/ results JSON is byte-identical to a fresh run."""
-    committed = (REPO / "book" / f"{stem}.json").read_text()
-    assert (default_runs / f"{stem}.json").read_text() == committed
+def test_committed_results_are_what_the_code_produces(default_runs):
+    """A fresh run reproduces the committed book/ results, by verify's tolerances (not by bytes)."""
+    r = run_cli("verify", str(default_runs))
+    assert r.returncode == 0, r.stdout + r.stderr
+    n = len(cli.notebooks())
+    assert f"reproduced: {n} results files of {default_runs} agree with book/ (|a - b| <= 1e-09 + 1e-06 |b|)" in r.stdout
+
+
+def test_results_files_are_ordinary_files(default_runs):
+    for path in default_runs.iterdir():
+        assert path.stat().st_mode & 0o777 == 0o644, path.name
+
+
+@pytest.mark.parametrize("args, message", [
+    (["/no/such/dir"], "verify: DIR '/no/such/dir' is not a directory"),
+    (["tests"], "verify: tests holds no results JSON (<stem>.json)"),
+    (["book", "--perturb", "1e-12"], "verify: --perturb applies only without DIR"),
+    (["book", "--rtol", "-1"], "argument --rtol: must be a finite number >= 0, got '-1'"),
+])
+def test_verify_usage_errors_exit_2(args, message):
+    r = run_cli("verify", *args)
+    assert r.returncode == 2
+    assert message in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_verify_lists_each_difference(tmp_path):
+    res = json.loads((REPO / "book" / "04_time_responses.json").read_text())
+    res["mimo"]["nominal"]["overshoot_deg"] += 1e-3
+    res["mode"] = "continuous"
+    del res["siso"]["P"]
+    (tmp_path / "04_time_responses.json").write_text(json.dumps(res))
+    (tmp_path / "99_nothing.json").write_text("{}")
+    r = run_cli("verify", str(tmp_path))
+    assert r.returncode == 1
+    out = r.stdout
+    assert "NOT reproduced: 4 values of" in out
+    assert "04_time_responses.mimo.nominal.overshoot_deg: book " in out
+    assert "04_time_responses.mode: book continuous" not in out and "04_time_responses.mode: book sampled, this run continuous (exact)" in out
+    assert "04_time_responses.siso.P: book {" in out and "this run (missing) (exact)" in out
+    assert "99_nothing: book (no such chapter in the book), this run 99_nothing.json (exact)" in out
 
 
 def test_singular_values_for_another_variation(tmp_path, default_runs):

@@ -1,0 +1,97 @@
+"""The round-off check: the book's displayed digits and verify's tolerances survive another CPU.
+
+One machine cannot run another CPU's BLAS kernels, but it can move every
+result by more than they would.  Every chapter is executed again with every
+default plant value (Table 1, the assumed values and g) changed by a relative
+±1e-12, alternately (``balloonlqr run --perturb``).  Round-off on another
+machine perturbs the computation by a few ulps, about 1e-16 relative per
+operation; this perturbation is some four decades larger and goes through
+the same conditioning.  Then
+
+* every output that nbval compares must be identical to the committed
+  book's, so no displayed digit depends on round-off;
+* ``balloonlqr verify`` must accept the run, so its tolerances hold.
+
+The same checks fail when a digit is shown that round-off can move (the
+tests at the end prove that they can fail).
+"""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from balloonlqr import cli, verify
+
+REPO = Path(__file__).resolve().parents[1]
+BOOK = REPO / "book"
+PERTURBATION = 1e-12
+STEMS = [p.stem for p in cli.notebooks()]
+
+
+@pytest.fixture(scope="module")
+def perturbed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("perturbed")
+    for path in cli.notebooks():
+        cli.execute(path, {}, out, progress=False, perturb=PERTURBATION)
+    return out
+
+
+def _nb(path):
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_displayed_outputs_survive_a_round_off_perturbation(perturbed, stem):
+    nb = _nb(perturbed / f"{stem}.ipynb")
+    assert nb["metadata"]["balloonlqr"]["perturbation"] == PERTURBATION
+    assert verify.compare_displayed(_nb(BOOK / f"{stem}.ipynb"), nb) == []
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_results_survive_a_round_off_perturbation(perturbed, stem):
+    ref = json.loads((BOOK / f"{stem}.json").read_text(encoding="utf-8"))
+    new = json.loads((perturbed / f"{stem}.json").read_text(encoding="utf-8"))
+    assert new["parameters"]["plant"] != ref["parameters"]["plant"]  # the perturbation did arrive
+    assert verify.compare(ref, new, path=stem) == []
+
+
+def test_verify_command_accepts_the_perturbed_run(perturbed):
+    r = subprocess.run([sys.executable, "-m", "balloonlqr", "verify", str(perturbed)], capture_output=True,
+                       text=True, cwd=REPO, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"reproduced: {len(STEMS)} results files of {perturbed} agree with book/" in r.stdout
+
+
+# ---------------------------------------------------------------------------
+# The checks can fail
+
+
+def test_a_moved_digit_is_caught():
+    ref = _nb(BOOK / "03_lqr_synthesis.ipynb")
+    cand = json.loads(json.dumps(ref))
+    cell = next(c for c in cand["cells"] if c["cell_type"] == "code" and any(
+        "text/markdown" in o.get("data", {}) for o in c.get("outputs", [])))
+    out = next(o for o in cell["outputs"] if "text/markdown" in o.get("data", {}))
+    text = "".join(out["data"]["text/markdown"])
+    digit = next(ch for ch in text if ch.isdigit())
+    out["data"]["text/markdown"] = text.replace(digit, str((int(digit) + 1) % 10), 1)
+    diffs = verify.compare_displayed(ref, cand)
+    assert len(diffs) == 1 and "text/markdown" in diffs[0]
+
+
+def test_a_gain_changed_by_0p1_percent_is_named(tmp_path):
+    res = json.loads((BOOK / "03_lqr_synthesis.json").read_text(encoding="utf-8"))
+    k = res["mimo"]["K_continuous"][0][3]
+    res["mimo"]["K_continuous"][0][3] = k * 1.001
+    (tmp_path / "03_lqr_synthesis.json").write_text(json.dumps(res), encoding="utf-8")
+    shutil.copy(BOOK / "04_time_responses.json", tmp_path)
+    r = subprocess.run([sys.executable, "-m", "balloonlqr", "verify", str(tmp_path)], capture_output=True,
+                       text=True, cwd=REPO, timeout=120)
+    assert r.returncode == 1
+    assert "NOT reproduced: 1 values of" in r.stdout
+    tol = 1e-9 + 1e-6 * abs(k)
+    assert f"03_lqr_synthesis.mimo.K_continuous[0][3]: book {k!r}, this run {k * 1.001!r} (tolerance {tol:.3g})" in r.stdout

@@ -1,0 +1,68 @@
+"""balloonlqr.verify: results compared by tolerance, displayed outputs compared exactly."""
+
+import pytest
+
+from balloonlqr import verify
+
+
+def test_numbers_within_tolerance_agree():
+    assert verify.compare({"a": 1.0}, {"a": 1.0 + 0.9e-6}) == []
+    d = verify.compare({"a": 1.0}, {"a": 1.0 + 1.1e-6})
+    assert [(x.path, x.reference, x.candidate) for x in d] == [("a", 1.0, 1.0 + 1.1e-6)]
+    assert d[0].tolerance == pytest.approx(1e-9 + 1e-6)
+
+
+def test_absolute_floor_for_round_off_sized_values():
+    assert verify.compare([1.4e-14], [3.0e-12]) == []          # both round-off: agree
+    assert verify.compare([1.4e-14], [2e-9]) != []             # not round-off any more
+    assert verify.compare([0.0], [-0.0]) == []
+
+
+def test_nested_paths_and_structure():
+    ref = {"m": {"K": [[1.0, 2.0]], "ok": True, "name": "x"}, "gone": 1}
+    cand = {"m": {"K": [[1.0, 2.1]], "ok": False, "name": "y"}, "new": 1}
+    paths = [d.path for d in verify.compare(ref, cand)]
+    assert paths == ["m.K[0][1]", "m.ok", "m.name", "gone", "new"]
+    assert [d.path for d in verify.compare({"a": [1, 2]}, {"a": [1]})] == ["a (length)"]
+
+
+def test_exact_types_and_infinities():
+    assert verify.compare({"a": "inf"}, {"a": "inf"}) == []
+    assert verify.compare({"a": "inf"}, {"a": 1e300}) != []
+    assert verify.compare({"a": True}, {"a": 1}) != []          # a bool is not a number
+    assert verify.compare({"a": None}, {"a": 0.0}) != []         # "did not settle" is not 0
+    assert verify.compare({"a": 3}, {"a": 3.0}) == []
+
+
+def test_bad_tolerances_refused():
+    with pytest.raises(ValueError, match="rtol must be a finite number >= 0, got -1"):
+        verify.compare(1, 1, rtol=-1)
+
+
+def test_environment_differences_are_notes(tmp_path):
+    ref, run = tmp_path / "ref", tmp_path / "run"
+    ref.mkdir(), run.mkdir()
+    (ref / "07_x.json").write_text('{"environment": {"python": "3.11.9"}, "v": 1.0}')
+    (run / "07_x.json").write_text('{"environment": {"python": "3.11.7"}, "v": 1.0}')
+    stems, diffs, notes = verify.verify_dir(run, ref)
+    assert stems == ["07_x"] and diffs == []
+    assert [n.path for n in notes] == ["07_x.environment.python"]
+
+
+def _nb(*outputs):
+    return {"cells": [{"cell_type": "code", "metadata": {}, "outputs": list(outputs)}]}
+
+
+def test_displayed_outputs_join_streams_and_include_glue():
+    a = _nb({"output_type": "stream", "name": "stdout", "text": "x = 1\n"},
+            {"output_type": "stream", "name": "stdout", "text": "y = 2\n"},
+            {"output_type": "display_data", "data": {"application/papermill.record/text/plain": "0.364958"},
+             "metadata": {}})
+    b = _nb({"output_type": "stream", "name": "stdout", "text": "x = 1\ny = 2\n"},
+            {"output_type": "display_data", "data": {"application/papermill.record/text/plain": "0.364958"},
+             "metadata": {}})
+    assert verify.compare_displayed(a, b) == []
+    c = _nb({"output_type": "stream", "name": "stdout", "text": "x = 1\ny = 3\n"},
+            {"output_type": "display_data", "data": {"application/papermill.record/text/plain": "0.364958"},
+             "metadata": {}})
+    assert verify.compare_displayed(a, c) == ["cell 0 (stream stdout), line 2: 'y = 2' against 'y = 3'"]
