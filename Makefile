@@ -46,12 +46,12 @@ browser-test: $(STAMP)
 	rm -rf _build/screenshots
 	$(BIN)/python -m pytest -p no:cacheprovider browser_tests
 
-# Regenerate environment.lock from requirements.in (needs network access to PyPI).
+# Regenerate environment.lock from requirements.in, from the package index that pip and uv are
+# configured to use (their defaults; no index is named here).
 lock:
 	rm -rf .lockvenv && $(PYTHON) -m venv .lockvenv && .lockvenv/bin/python -m pip install --quiet uv
 	.lockvenv/bin/uv pip compile requirements.in --generate-hashes --no-header \
-	    --python-version 3.11 --python-platform x86_64-unknown-linux-gnu \
-	    --index-url https://pypi.org/simple -o environment.lock
+	    --python-version 3.11 --python-platform x86_64-unknown-linux-gnu -o environment.lock
 	rm -rf .lockvenv
 
 clean:

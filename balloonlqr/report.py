@@ -185,11 +185,20 @@ def pct(x, digits: int = 3) -> str:
     return num(100.0 * float(x), digits) + " %"
 
 
+def _cell(text: object) -> str:
+    """One table cell: a bar inside it (``max |u_W|``) is escaped, so that it cannot end the cell."""
+    return str(text).replace("\\|", "|").replace("|", "\\|").replace("\n", " ")
+
+
 def markdown_table(headers: Sequence[str], rows: Iterable[Sequence[object]]) -> str:
-    """A GitHub/MyST Markdown table from already-formatted cells."""
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    """A GitHub/MyST Markdown table from already-formatted cells.
+
+    Bars inside headers and cells (absolute values, norms) are escaped as
+    ``\\|``, and line breaks become spaces, so every row stays one row.
+    """
+    lines = ["| " + " | ".join(_cell(h) for h in headers) + " |", "|" + "---|" * len(headers)]
     for r in rows:
-        lines.append("| " + " | ".join(str(c) for c in r) + " |")
+        lines.append("| " + " | ".join(_cell(c) for c in r) + " |")
     return "\n".join(lines)
 
 

@@ -37,3 +37,14 @@ def test_executed_copies_are_deterministic(path):
     assert (path.with_suffix(".json")).exists()
     assert not any("0x" in o.get("data", {}).get("text/plain", "")
                    for c in nb["cells"] if c["cell_type"] == "code" for o in c.get("outputs", []))
+
+
+def test_no_package_index_is_named():
+    """The project relies on the installers' configured index: no host or index URL in any tracked file."""
+    import subprocess
+
+    files = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True).stdout.split()
+    needles = ["index" + "-url", "pypi" + ".org", "pythonhosted" + ".org", "extra-" + "index"]
+    hits = [(f, n) for f in files if (REPO / f).is_file() and not f.endswith((".png", ".ipynb"))
+            for n in needles if n in (REPO / f).read_text(encoding="utf-8", errors="replace")]
+    assert hits == []

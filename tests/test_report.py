@@ -53,3 +53,12 @@ def test_accuracy_floor():
 
 def test_markdown_table():
     assert report.markdown_table(["a", "b"], [[1, "x"]]) == "| a | b |\n|---|---|\n| 1 | x |"
+
+
+def test_markdown_table_escapes_bars_inside_cells():
+    table = report.markdown_table(["case", "max |u_W| (V)"], [["P", "|λ| = 2"], ["M", "a\\|b"]])
+    assert table.splitlines() == ["| case | max \\|u_W\\| (V) |", "|---|---|",
+                                  "| P | \\|λ\\| = 2 |", "| M | a\\|b |"]
+    # every row has exactly as many unescaped separators as the header
+    for line in table.splitlines():
+        assert line.replace("\\|", "").count("|") == 3
