@@ -2,13 +2,18 @@
 
 For every HTML page of ``_build/html`` served on localhost: MathJax typesets every equation
 (no raw ``$$`` and no untypeset math element left), every image loads, no request leaves
-localhost, and the console shows no errors.  One full-page screenshot per page goes to
-``_build/screenshots/``.  Run by ``make browser-test`` after ``make book``.
+localhost, and the console shows no errors.  As a reader sees it: no paragraph holds raw
+Markdown table syntax, every Markdown table that a notebook output emits arrives as an HTML
+table, code cells are folded away except the parameters cell, which stays visible, and no
+code or output line, unfolded, is wider than the text column.  One full-page screenshot per page
+goes to ``_build/screenshots/``.  Run by ``make browser-test`` after ``make book``.
 """
 
 import functools
 import http.server
+import json
 import os
+import re
 import threading
 from pathlib import Path
 from urllib.parse import urlparse
@@ -23,6 +28,22 @@ CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 PAGES = sorted(p.relative_to(HTML).as_posix() for p in HTML.rglob("*.html")
                if not p.relative_to(HTML).as_posix().startswith(("_static/", "_sources/"))) if HTML.exists() else []
 LOCAL = {"127.0.0.1", "localhost"}
+TABLE_RULE = re.compile(r"^\|(?:\s*:?-{3,}:?\s*\|)+\s*$", re.M)
+
+
+def markdown_tables_in_outputs(page_path):
+    """Number of Markdown tables in the text/markdown outputs of the page's executed notebook."""
+    nb_path = REPO / page_path.replace(".html", ".ipynb")
+    if not nb_path.exists():
+        return 0
+    nb = json.loads(nb_path.read_text(encoding="utf-8"))
+    n = 0
+    for cell in nb["cells"]:
+        for o in cell.get("outputs", []):
+            md = o.get("data", {}).get("text/markdown")
+            if md:
+                n += len(TABLE_RULE.findall("".join(md)))
+    return n
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):
@@ -87,6 +108,19 @@ def test_page_reads_offline(server, browser, page_path):
         return b.innerText; }""")
     broken = page.evaluate("() => Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)")
     n_math = page.evaluate("() => document.querySelectorAll('mjx-container').length")
+    raw_tables = page.evaluate(r"""() => Array.from(document.querySelectorAll('p, li, dd'))
+        .map(e => e.innerText).filter(t => /\|\s*:?-{3,}:?\s*\|/.test(t) || /^\s*\|.*\|.*\|\s*$/m.test(t))""")
+    n_output_tables = page.evaluate("() => document.querySelectorAll('.cell_output table').length")
+    # code a reader sees without a click: only the parameters cell
+    visible_code = page.evaluate("""() => Array.from(document.querySelectorAll('div.cell'))
+        .filter(c => { const i = c.querySelector('.cell_input'); return i && i.offsetParent !== null; })
+        .map(c => c.className)""")
+    n_code_cells = page.evaluate("() => document.querySelectorAll('div.cell').length")
+    # unfold everything, then look for lines wider than their box
+    page.evaluate("() => document.querySelectorAll('details').forEach(d => { d.open = true; })")
+    too_wide = page.evaluate("""() => Array.from(document.querySelectorAll('article pre'))
+        .filter(p => p.offsetParent !== null && p.scrollWidth > p.clientWidth + 1)
+        .map(p => p.innerText.split('\\n').reduce((a, b) => a.length > b.length ? a : b).slice(0, 80))""")
     SHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SHOTS / (page_path.replace("/", "__").removesuffix(".html") + ".png")), full_page=True)
     context.close()
@@ -95,5 +129,13 @@ def test_page_reads_offline(server, browser, page_path):
     assert broken == [], f"images that did not load: {broken}"
     assert untypeset == 0, f"{untypeset} math elements were not typeset by MathJax"
     assert "$$" not in text, "raw $$ left in the page text (outside code)"
+    assert raw_tables == [], f"raw Markdown table text in the page: {raw_tables[:3]}"
+    assert n_output_tables == markdown_tables_in_outputs(page_path), \
+        "a Markdown table of a notebook output did not arrive as an HTML table"
+    assert all("tag_parameters" in c or "tag_injected-parameters" in c for c in visible_code), \
+        f"code cells shown unfolded: {[c for c in visible_code if 'tag_parameters' not in c]}"
+    if n_code_cells:
+        assert any("tag_parameters" in c for c in visible_code), "the parameters cell is not visible"
+    assert too_wide == [], f"lines wider than the text column: {too_wide[:3]}"
     if page_path == "book/03_lqr_synthesis.html":   # a page known to be full of math
         assert n_math > 50, f"only {n_math} typeset formulas on the Table 2 page: is MathJax loading?"

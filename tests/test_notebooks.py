@@ -23,6 +23,10 @@ def test_sources_have_no_outputs_and_one_parameters_cell(path):
     tagged = [c for c in code if "parameters" in c["metadata"].get("tags", [])]
     assert len(tagged) == 1
     assert nb["metadata"]["kernelspec"]["name"] == "python3"
+    # the reader sees the parameters; all other code is folded (hide-input) or removed (remove-input)
+    for c in code:
+        tags = set(c["metadata"].get("tags", []))
+        assert len(tags & {"parameters", "hide-input", "remove-input"}) == 1, "".join(c["source"])[:80]
 
 
 @pytest.mark.parametrize("path", EXECUTED, ids=lambda p: p.name)

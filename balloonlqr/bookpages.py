@@ -1,0 +1,82 @@
+"""Pages generated for the book from the executed chapters: the landing page's at-a-glance view.
+
+``balloonlqr book`` writes these into ``book/_generated/`` (not committed) before Jupyter
+Book renders, from what is committed: the results JSON of the summary chapter and the figures
+of the executed notebooks.  Nothing is computed again.
+
+* :func:`scoreboard` counts the summary chapter's verdicts and lists the claims that differ;
+* :func:`tagged_figure` takes a figure out of an executed notebook by its cell tag
+  (``fig-6``, ``fig-9``: the cells that draw those figures carry them);
+* :func:`write_at_a_glance` writes ``at_a_glance.md`` and the two figures, which the
+  introduction includes.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+from pathlib import Path
+
+__all__ = ["LANDING_FIGURES", "scoreboard", "tagged_figure", "write_at_a_glance"]
+
+#: The figures of the landing page: cell tag, file name, caption.
+LANDING_FIGURES = (
+    ("fig-6", "fig6.png", "Fig. 6 reproduced: the MIMO controller's 10° step, nominal and with the "
+                          "paper's off-nominal parameters P and M, on the nonlinear plant."),
+    ("fig-9", "fig9.png", "Fig. 9 reproduced: singular values of the return difference of the MIMO loop; "
+                          "its minimum is the −0.9 dB that Sec. V quotes."),
+)
+
+
+def scoreboard(summary: dict) -> str:
+    """Markdown: how many of the paper's claims are matched, differ or cannot be checked."""
+    counts = summary["counts"]
+    total = sum(counts.values())
+    lines = ["| claims of Secs. III–VI | matched | differ | not checkable |", "|---|---|---|---|",
+             f"| {total} | {counts['matched']} | {counts['differs']} | {counts['not checkable']} |", ""]
+    differ = [c for c in summary["claims"] if c["verdict"].startswith("differs")]
+    if differ:
+        lines.append("The claims that differ:")
+        lines.append("")
+        lines += [f"* Sec. {c['section']}, {c['claim']}: paper {c['paper']}, this study {c['ours']}."
+                  for c in differ]
+    return "\n".join(lines)
+
+
+def tagged_figure(book_dir: Path, tag: str) -> bytes:
+    """The PNG drawn by the one cell tagged ``tag`` in the executed notebooks of ``book_dir``.
+
+    Raises
+    ------
+    LookupError
+        If no cell, or more than one, carries the tag, or the cell drew no PNG.
+    """
+    found = []
+    for path in sorted(Path(book_dir).glob("[0-9][0-9]_*.ipynb")):
+        nb = json.loads(path.read_text(encoding="utf-8"))
+        for cell in nb["cells"]:
+            if tag in cell.get("metadata", {}).get("tags", []):
+                found.append((path.name, cell))
+    if len(found) != 1:
+        raise LookupError(f"expected one cell tagged {tag!r} in {book_dir}, found {len(found)}")
+    name, cell = found[0]
+    for o in cell.get("outputs", []):
+        png = o.get("data", {}).get("image/png")
+        if png:
+            return base64.b64decode("".join(png) if isinstance(png, list) else png)
+    raise LookupError(f"the cell tagged {tag!r} in {name} has no PNG output")
+
+
+def write_at_a_glance(book_dir: Path) -> Path:
+    """Write ``book_dir/_generated/at_a_glance.md`` and the landing figures; return the page's path."""
+    book_dir = Path(book_dir)
+    out = book_dir / "_generated"
+    out.mkdir(exist_ok=True)
+    summary = json.loads((book_dir / "00_summary.json").read_text(encoding="utf-8"))
+    parts = [scoreboard(summary), ""]
+    for tag, filename, caption in LANDING_FIGURES:
+        (out / filename).write_bytes(tagged_figure(book_dir, tag))
+        parts += [f"```{{figure}} _generated/{filename}", ":width: 640px", "", caption, "```", ""]
+    page = out / "at_a_glance.md"
+    page.write_text("\n".join(parts), encoding="utf-8")
+    return page
