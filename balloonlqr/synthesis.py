@@ -25,7 +25,9 @@ from .models import pbh_test
 __all__ = [
     "METHOD",
     "as_weight",
+    "R_COND_MAX",
     "check_problem",
+    "check_detectable",
     "lqr",
     "dlqr",
     "zoh",
@@ -44,6 +46,15 @@ __all__ = [
 METHOD = "scipy"
 
 _SYM_RTOL = 1e-10
+
+#: Largest condition number accepted for R.  The Riccati solvers invert R;
+#: with ``cond(R) = 1e12`` about four of the sixteen significant digits are
+#: left for the gain, and by ``1e14`` SciPy's solvers already fail
+#: ("symplectic pencil"), at ``1e16`` R is numerically singular.
+R_COND_MAX = 1e12
+
+#: Relative tolerance of the detectability test of ``(A, Q)``.
+_DETECT_RTOL = 1e-10
 
 
 def _matrix(name, M):
@@ -113,8 +124,8 @@ def check_problem(A, B, Q, R, N=None, *, require_controllable: bool = True):
 
     Checks that A is square, B has as many rows as A, Q (n×n) is symmetric
     positive semidefinite, R (m×m) symmetric positive definite, N is n×m, and
-    (A, B) is controllable by the PBH test.  ``Q`` and ``R`` are returned
-    exactly symmetric.
+    (A, B) is controllable by the PBH test.  R's condition number must not
+    exceed :data:`R_COND_MAX`.  ``Q`` and ``R`` are returned exactly symmetric.
 
     Raises
     ------
@@ -131,6 +142,12 @@ def check_problem(A, B, Q, R, N=None, *, require_controllable: bool = True):
     m = B.shape[1]
     Q = _check_symmetric("Q", as_weight("Q", Q, n), definite=False)
     R = _check_symmetric("R", as_weight("R", R, m), definite=True)
+    lam_R = np.linalg.eigvalsh(R)
+    if lam_R[-1] / lam_R[0] > R_COND_MAX:
+        raise ValueError(
+            f"R is too ill-conditioned: its condition number {lam_R[-1] / lam_R[0]:.3g} exceeds "
+            f"{R_COND_MAX:.0e}, beyond which the Riccati solution cannot be computed reliably"
+        )
     if N is None:
         N = np.zeros((n, m))
     else:
@@ -145,6 +162,52 @@ def check_problem(A, B, Q, R, N=None, *, require_controllable: bool = True):
                 f"min σ([λI - A, B]) = {pbh.min_sigma:.3g} at λ = {pbh.worst_eigenvalue:.6g}"
             )
     return A, B, Q, R, N
+
+
+def check_detectable(A, Q, *, discrete: bool = False) -> None:
+    """Refuse a state weight that leaves an unstable or marginal mode of A unweighted.
+
+    The LQR problem has a stabilising solution only if ``(A, Q)`` is
+    detectable: every mode of A with ``Re λ >= 0`` (continuous time) or
+    ``|λ| >= 1`` (discrete time) must be seen by ``Q``.  By the PBH test,
+    ``[λI - A; Q^½]`` must have full column rank at each such λ, judged by
+    its smallest singular value against ``1e-10 · max(1, ||[A; Q^½]||₂)``.
+    Without the check the Riccati solver fails with a message about a
+    symplectic pencil or a Hamiltonian.
+
+    Parameters
+    ----------
+    A : array_like (n, n)
+        State matrix.
+    Q : array_like (n, n)
+        Symmetric positive semidefinite state weight.
+    discrete : bool
+        Judge the modes for a discrete-time system.
+
+    Raises
+    ------
+    ValueError
+        Naming the unweighted mode.
+    """
+    A = _matrix("A", A)
+    Q = _matrix("Q", Q)
+    n = A.shape[0]
+    w, V = np.linalg.eigh(0.5 * (Q + Q.T))
+    Qh = (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
+    tol = _DETECT_RTOL * max(1.0, float(np.linalg.norm(np.vstack([A, Qh]), 2)))
+    for lam in np.linalg.eigvals(A):
+        marginal = abs(lam) >= 1.0 - 1e-12 if discrete else lam.real >= -1e-12 * max(1.0, abs(lam))
+        if not marginal:
+            continue
+        sig = np.linalg.svd(np.vstack([lam * np.eye(n) - A, Qh]), compute_uv=False)[-1]
+        if sig <= tol:
+            kind = "|λ| >= 1" if discrete else "Re λ >= 0"
+            raise ValueError(
+                f"Q leaves the mode of A at λ = {complex(lam).real:.6g}"
+                + (f"{complex(lam).imag:+.6g}j" if abs(complex(lam).imag) > 0 else "")
+                + f" unweighted ((A, Q) is not detectable): every mode with {kind} must be "
+                "weighted, or the LQR problem has no stabilising solution"
+            )
 
 
 def _check_dt(dt):
@@ -193,6 +256,7 @@ def lqr(sys, Q, R, N=None, *, B=None):
     """
     A, B = _ab(sys, B)
     A, B, Q, R, N = check_problem(A, B, Q, R, N)
+    check_detectable(A - B @ np.linalg.solve(R, N.T), Q - N @ np.linalg.solve(R, N.T))
     K, S, E = ct.lqr(A, B, Q, R, N, method=METHOD)
     return np.asarray(K), np.asarray(S), np.asarray(E)
 
@@ -210,6 +274,7 @@ def dlqr(Ad, Bd, Q, R, N=None):
         Gain, Riccati solution, and closed-loop eigenvalues (z-plane).
     """
     Ad, Bd, Q, R, N = check_problem(Ad, Bd, Q, R, N)
+    check_detectable(Ad - Bd @ np.linalg.solve(R, N.T), Q - N @ np.linalg.solve(R, N.T), discrete=True)
     K, S, E = ct.dlqr(Ad, Bd, Q, R, N, method=METHOD)
     return np.asarray(K), np.asarray(S), np.asarray(E)
 
