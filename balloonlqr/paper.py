@@ -15,6 +15,8 @@ eigenvalues.  This package reports ``K`` with ``v = -K x`` throughout, so
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -346,6 +348,10 @@ ERRATA = [
 ]
 
 
+def _settling(ts) -> str:
+    return "did not settle" if ts is None else f"{ts:.1f} s"
+
+
 def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_rpm: float,
                          siso_decoupler_change: float, mimo_motor_change: float) -> list[dict]:
     """Check the Sec. V claims about Figs. 6-8 against computed step metrics.
@@ -373,7 +379,22 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
     doubling; "more sensitive" is judged per unit of parameter change.
     """
     n, s = mimo["nominal"], siso["nominal"]
-    r = lambda case, key, base=n: case[key] / base[key]  # noqa: E731
+
+    def r(case, key, base=n):
+        """Ratio of a metric to its nominal value; a run that did not settle counts as infinitely slow."""
+        a, b = case[key], base[key]
+        a = math.inf if a is None else a
+        b = math.inf if b is None else b
+        if math.isinf(b):
+            return math.nan if math.isinf(a) else 0.0
+        if b == 0:
+            return math.nan if a == 0 else math.inf
+        return a / b
+
+    def later(a, b):
+        """Whether settling time a is longer than b (None: did not settle)."""
+        return (math.inf if a is None else a) > (math.inf if b is None else b)
+
     per_unit_siso = (r(siso["P"], "settling_time_s", s) - 1) / abs(siso_decoupler_change)
     per_unit_mimo = (r(mimo["P"], "settling_time_s") - 1) / abs(mimo_motor_change)
     fr, mc = sensitivity["friction"], sensitivity["motor_constant"]
@@ -391,8 +412,8 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
          "holds": all(r(mimo[c], k) < 2 for c in ("P", "M") for k in ("overshoot_deg", "settling_time_s"))},
         {"claim": "decoupler-only is poorer than MIMO",
          "evidence": f"overshoot {s['overshoot_deg']:.2f} vs {n['overshoot_deg']:.2f} deg; "
-                     f"settling {s['settling_time_s']:.1f} vs {n['settling_time_s']:.1f} s",
-         "holds": s["overshoot_deg"] > n["overshoot_deg"] and s["settling_time_s"] > n["settling_time_s"]},
+                     f"settling {_settling(s['settling_time_s'])} vs {_settling(n['settling_time_s'])}",
+         "holds": s["overshoot_deg"] > n["overshoot_deg"] and later(s["settling_time_s"], n["settling_time_s"])},
         {"claim": "decoupler-only is more sensitive, above all to a lower K_D",
          "evidence": f"settling ×{r(siso['P'], 'settling_time_s', s):.2f} for K_D {siso_decoupler_change:+.0%} vs MIMO "
                      f"×{r(mimo['P'], 'settling_time_s'):.2f} for all K {mimo_motor_change:+.0%} "

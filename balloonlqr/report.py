@@ -11,7 +11,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 __all__ = [
-    "num", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
+    "num", "settling", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
     "gain_comparison_table", "eigenvalue_comparison_table", "show",
 ]
 
@@ -25,6 +25,15 @@ def num(x, digits: int = 4) -> str:
     if float(s) == 0.0:
         s = s.lstrip("-")
     return s
+
+
+def settling(ts, digits: int = 1, unit: str = "") -> str:
+    """A settling time in seconds followed by ``unit``, or "did not settle" for ``None``.
+
+    ``None`` is what :func:`balloonlqr.simulate.step_metrics` gives for a run
+    that never entered its settling band.
+    """
+    return "did not settle" if ts is None else num(ts, digits) + unit
 
 
 def sci(x, digits: int = 3) -> str:

@@ -6,6 +6,10 @@ Encoding rules, the same for every chapter:
 * complex numbers become ``[re, im]`` pairs;
 * infinities (an infinite gain margin) are written as the strings
   ``"inf"`` and ``"-inf"``, which JSON can hold; NaN is refused;
+* ``null`` (Python ``None``) marks a quantity that does not exist, and only
+  that: a ``settling_time_s`` of a step response that never entered its ±2 %
+  band within the run ("did not settle", see
+  :func:`balloonlqr.simulate.step_metrics`).  It is never a stand-in for NaN;
 * floats are rounded to 12 significant digits, so that round-off in the last
   bits (which varies with the BLAS build) does not change the file, and
   ``-0.0`` is written as ``0.0``;

@@ -545,7 +545,21 @@ def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
     (last time outside a ±2 % band of the step), ``final_error_deg``,
     ``max_abs_voltage`` per motor, and for the azimuth loops
     ``min_flywheel_rpm``, ``max_flywheel_rpm`` and ``final_flywheel_rpm``.
+
+    A run whose last sample is still outside the band never settled within
+    its length: its ``settling_time_s`` is ``None`` (``null`` in the results
+    JSON, "did not settle" in the tables, see :func:`balloonlqr.report.settling`).
+
+    Raises
+    ------
+    ValueError
+        If ``command_deg`` is not a finite, nonzero angle: the band and the
+        overshoot are measured relative to the step.
     """
+    command_deg = _finite("command_deg", command_deg)
+    if command_deg == 0.0:
+        raise ValueError("command_deg must be nonzero: the ±2 % settling band and the overshoot "
+                         "are relative to the step")
     ang = res.angle_deg
     out = []
     band = 0.02 * abs(command_deg)
@@ -555,7 +569,7 @@ def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
         if outside.size == 0:
             ts = 0.0
         elif outside[-1] == len(err) - 1:
-            ts = float("nan")  # never settled within the run
+            ts = None  # never settled within the run
         else:
             ts = float(res.t[outside[-1] + 1])
         sign = np.sign(command_deg) or 1.0

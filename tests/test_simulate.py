@@ -151,3 +151,24 @@ def test_assumed_defaults_follow_their_derivation():
     from balloonlqr.params import assumed_parameter_derivation
     for row in assumed_parameter_derivation():
         assert getattr(P, row["name"]) == pytest.approx(row["value"], rel=1e-12)
+
+
+def test_a_run_that_never_settles_saves_null(tmp_path):
+    """Settling time of a run too short to settle: None, written as JSON null, shown as "did not settle"."""
+    import json
+
+    from balloonlqr import report, results
+
+    d = synthesis.design(models.design_model("mimo", BalloonParams(), motor=False), [1, 0, 50, 1000, 0], [1, 10], 0.1)
+    res = sm.simulate(sm.azimuth_loop("mimo", BalloonParams(), d.K_discrete_zoh), 5.0, 0.1)
+    m = sm.step_metrics(res, 10.0)[0]
+    assert m["settling_time_s"] is None
+    path = results.save("never", {"metrics": m}, tmp_path)
+    assert json.loads(path.read_text())["metrics"]["settling_time_s"] is None
+    assert '"settling_time_s": null' in path.read_text()
+    assert report.settling(m["settling_time_s"]) == "did not settle"
+    assert report.settling(12.34) == "12.3" and report.settling(12.34, unit=" s") == "12.3 s"
+    with pytest.raises(ValueError, match="results must not contain NaN"):
+        results.dumps({"settling_time_s": float("nan")})
+    with pytest.raises(ValueError, match="command_deg must be nonzero"):
+        sm.step_metrics(res, 0.0)
