@@ -18,6 +18,7 @@ linear solve and one batched SVD, no Python loop over frequencies.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,8 @@ import scipy.linalg as sla
 __all__ = [
     "check_omega",
     "frequency_grid",
+    "MIN_POINTS_PER_DECADE",
+    "min_grid_points",
     "loop_response",
     "singular_values",
     "return_difference_sv",
@@ -96,6 +99,26 @@ def frequency_grid(omega_min: float, omega_max: float, n: int) -> np.ndarray:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise ValueError(f"the number of frequencies must be an integer >= 2, got {n!r}")
     return np.logspace(np.log10(omega_min), np.log10(omega_max), int(n))
+
+
+#: Fewest log-spaced frequencies per decade that resolve the minimum of
+#: σ(I + L).  The dip of the MIMO loops' return difference near their
+#: crossover is narrow: over the loops and loop models of the singular-value
+#: chapter, and grids shifted within a grid step, the minimum found on a
+#: grid overestimates the dense-grid value by up to 0.25 dB at 5 points per
+#: decade, 0.009 dB at 30 and 0.0017 dB at 50.  The chapter prints the
+#: minimum to 0.01 dB, so 50 points per decade keep it exact to the digits shown.
+MIN_POINTS_PER_DECADE = 50
+
+
+def min_grid_points(omega_min: float, omega_max: float) -> int:
+    """The fewest frequencies for a log grid from ``omega_min`` to ``omega_max`` (rad/s).
+
+    :data:`MIN_POINTS_PER_DECADE` per decade, plus one; the frequencies are
+    checked as by :func:`frequency_grid`.
+    """
+    frequency_grid(omega_min, omega_max, 2)
+    return int(math.ceil(MIN_POINTS_PER_DECADE * math.log10(omega_max / omega_min))) + 1
 
 
 def _pencil(A, w):
