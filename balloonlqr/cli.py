@@ -2,9 +2,13 @@
 
 ``balloonlqr run NOTEBOOK [-p NAME VALUE]... [-f params.yaml] [--out DIR]``
     Execute ``notebooks/NOTEBOOK`` with papermill and write
-    ``DIR/<stem>.ipynb`` and ``DIR/<stem>.json``.  Values are parsed as YAML.
-    Unknown names and values of the wrong type are refused (exit status 2)
-    before anything is written.  A notebook that fails leaves DIR untouched.
+    ``DIR/<stem>.ipynb`` and ``DIR/<stem>.json``.  Values are parsed as YAML
+    (numbers as YAML 1.2 spells them: ``1e-2`` is a float).  Unknown names,
+    values of the wrong type or out of range, a ``-p NAME`` given twice, a
+    notebook parameter set again inside ``plant``, and a DIR that cannot be
+    a directory are refused (exit status 2) before the kernel starts.  A
+    notebook that fails (exit 1) or is interrupted (exit 130) leaves DIR as
+    it was: it runs in a temporary directory outside DIR.
 ``balloonlqr book [--force] [--no-html]``
     Execute every notebook into ``book/`` (skipping those whose inputs are
     unchanged) and build the HTML book with Jupyter Book.
@@ -38,6 +42,8 @@ __all__ = [
     "notebook_parameters",
     "parse_overrides",
     "check_parameters",
+    "check_values",
+    "check_out_dir",
     "input_hash",
     "execute",
     "build_book",
@@ -164,11 +170,49 @@ def _describe(spec: Mapping[str, Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+_YAML_LOADER = None
+
+
+def _yaml_loader():
+    """A SafeLoader that reads numbers as YAML 1.2 does, and refuses duplicate keys.
+
+    PyYAML implements YAML 1.1, where a float needs a decimal point: ``1e-2``
+    and ``1e6`` would be strings.  The loader adds the YAML 1.2 core-schema
+    float pattern, so the ordinary spellings are numbers; integers stay
+    integers.  A mapping that gives a key twice is an error, not "last wins".
+    """
+    global _YAML_LOADER
+    if _YAML_LOADER is not None:
+        return _YAML_LOADER
+    import re
+
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"found the key {key!r} twice", key_node.start_mark)
+                seen.add(key)
+            return super().construct_mapping(node, deep=deep)
+
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
+        list("-+.0123456789"))
+    _YAML_LOADER = Loader
+    return Loader
+
+
 def _yaml(text: str, what: str):
     import yaml
 
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_yaml_loader())
     except yaml.YAMLError as exc:
         raise UsageError(f"{what} is not valid YAML: {exc}") from None
 
@@ -176,8 +220,15 @@ def _yaml(text: str, what: str):
 def parse_overrides(pairs: Sequence[Sequence[str]] = (), files: Sequence[str] = ()) -> dict[str, Any]:
     """Collect parameter values from ``-f`` YAML files, then ``-p NAME VALUE`` pairs.
 
-    Each VALUE is parsed as YAML, so ``'[1, 3]'`` is a list and ``0.2`` a
-    float.  Later values override earlier ones.
+    Each VALUE is parsed as YAML, so ``'[1, 3]'`` is a list and ``0.2``,
+    ``1e-2`` and ``1e6`` are floats.  A ``-p`` value overrides a file's, and
+    a later file an earlier one; the same ``-p NAME`` given twice is refused.
+
+    Raises
+    ------
+    UsageError
+        For an unreadable or non-UTF-8 file, invalid YAML, a file that is
+        not a mapping, or a ``-p NAME`` given twice.
     """
     values: dict[str, Any] = {}
     for f in files:
@@ -185,13 +236,21 @@ def parse_overrides(pairs: Sequence[Sequence[str]] = (), files: Sequence[str] = 
             text = Path(f).read_text(encoding="utf-8")
         except OSError as exc:
             raise UsageError(f"cannot read parameter file {f}: {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise UsageError(f"parameter file {f} is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
+                             f"at offset {exc.start}); save it as UTF-8") from None
         data = _yaml(text, f"parameter file {f}")
         if data is None:
             continue
         if not isinstance(data, dict):
             raise UsageError(f"parameter file {f} must hold a mapping of name: value")
         values.update({str(k): v for k, v in data.items()})
+    given: dict[str, str] = {}
     for name, text in pairs:
+        if name in given:
+            raise UsageError(f"-p {name} is given twice ({given[name]!r} and {text!r}); give each "
+                             "parameter once")
+        given[name] = text
         values[name] = _yaml(text, f"value of -p {name}")
     return values
 
@@ -253,6 +312,64 @@ def check_parameters(path: Path, values: Mapping[str, Any]) -> None:
         )
 
 
+def check_values(path: Path, values: Mapping[str, Any]) -> None:
+    """Everything that can be checked before the kernel starts.
+
+    Names and types (:func:`check_parameters`), then the values themselves
+    with the notebook's defaults filled in (:func:`balloonlqr.checks.check_notebook`):
+    ranges, Table 1 fields inside ``plant``, conflicts between a notebook
+    parameter and the same field in ``plant``, and whether the designs exist.
+
+    Raises
+    ------
+    UsageError
+        Naming the notebook parameter and its value.
+    """
+    from . import checks
+
+    check_parameters(path, values)
+    full = {name: info["default"] for name, info in notebook_parameters(path).items()}
+    full.update(values)
+    try:
+        checks.check_notebook(path.stem, full)
+    except ValueError as exc:
+        raise UsageError(f"{path.name}: {exc}") from None
+
+
+def check_out_dir(out: str | os.PathLike) -> Path:
+    """Refuse an output directory that cannot be created or written, before anything runs.
+
+    Nothing is created: the nearest existing ancestor must be a directory in
+    which a directory can be made (probed with a temporary one, removed at
+    once), and ``out`` itself, if it exists, must be a writable directory.
+
+    Raises
+    ------
+    UsageError
+        Naming ``--out`` and the path.
+    """
+    text = os.fspath(out)
+    if text.strip() == "":
+        raise UsageError("--out '' is empty; name an output directory (default: runs)")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"--out {text}: exists and is not a directory")
+    probe = path
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UsageError(f"--out {text}: cannot be a directory, because {probe} is a file")
+    try:
+        tempfile.TemporaryDirectory(prefix=".balloonlqr-probe-", dir=probe).cleanup()
+    except OSError as exc:
+        where = "" if probe == path else f" (in {probe})"
+        raise UsageError(f"--out {text}: cannot create a directory there{where}: "
+                         f"{exc.strerror or exc}") from None
+    return path
+
+
 # ----------------------------------------------------------------------------
 # Execution
 
@@ -287,13 +404,35 @@ def _strip_execution_metadata(nb) -> float | None:
     return duration
 
 
+def _kernel_manager(log: Path):
+    """A kernel manager whose kernel writes its stderr to ``log``, not to the terminal.
+
+    The kernel's own warnings (transport, and the tracebacks of its message
+    loop when it is interrupted) are noise on the command line; a failing
+    cell is reported from the notebook's error output instead.
+    """
+    from jupyter_client.manager import AsyncKernelManager
+
+    class QuietKernelManager(AsyncKernelManager):
+        async def _async_launch_kernel(self, kernel_cmd, **kw):
+            with open(log, "ab") as fh:  # the child gets its own copy of the descriptor
+                kw["stderr"] = fh
+                await super()._async_launch_kernel(kernel_cmd, **kw)
+
+    return QuietKernelManager
+
+
 def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: bool = True,
             hash_: str | None = None) -> tuple[Path, Path, float]:
     """Execute one notebook with papermill into ``out_dir``.
 
-    The notebook runs in a temporary directory inside ``out_dir``; only when
-    it has finished and written its results JSON are the two files moved
-    into place.  A failure therefore never overwrites a good earlier run.
+    The notebook runs in a temporary directory under
+    :func:`tempfile.gettempdir`, outside ``out_dir``; only when it has
+    finished and written its results JSON is ``out_dir`` created (if need
+    be) and are the two files moved into place (copied first when the
+    temporary directory is on another file system, then renamed).  A
+    failure, an interrupt or a kill therefore never leaves anything in
+    ``out_dir``, not even the directory, and never overwrites a good earlier run.
 
     Returns
     -------
@@ -311,9 +450,8 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
     import papermill as pm
 
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     stem = path.stem
-    with tempfile.TemporaryDirectory(prefix=f".{stem}-", dir=out_dir) as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"balloonlqr-{stem}-") as tmp:
         tmp = Path(tmp)
         nb_tmp = tmp / f"{stem}.ipynb"
         try:
@@ -325,8 +463,11 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
                 cwd=str(tmp),
                 progress_bar=progress,
                 log_output=False,
+                kernel_manager_class=_kernel_manager(tmp / "kernel.log"),
             )
         except pm.PapermillExecutionError as exc:
+            if exc.ename == "KeyboardInterrupt":
+                raise KeyboardInterrupt from None
             raise NotebookFailed(
                 f"{path.name}: cell {exc.cell_index} (execution count {exc.exec_count}) "
                 f"failed with {exc.ename}: {exc.evalue}\n"
@@ -344,9 +485,34 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
         }
         nbformat.write(nb, nb_tmp)
         targets = (out_dir / f"{stem}.ipynb", out_dir / f"{stem}.json")
-        os.replace(json_tmp, targets[1])
-        os.replace(nb_tmp, targets[0])
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise NotebookFailed(f"{path.name} ran, but --out {out_dir} cannot be created: "
+                                 f"{exc.strerror or exc}") from None
+        _install(json_tmp, targets[1])
+        _install(nb_tmp, targets[0])
     return targets[0], targets[1], float(seconds)
+
+
+def _install(src: Path, dst: Path) -> None:
+    """Move ``src`` to ``dst`` atomically, also across file systems.
+
+    A rename when both are on one file system; otherwise a copy to a hidden
+    name beside ``dst``, then a rename over it.
+    """
+    try:
+        os.replace(src, dst)
+        return
+    except OSError:
+        pass
+    part = dst.with_name(f".{dst.name}.{os.getpid()}.part")
+    try:
+        shutil.copyfile(src, part)
+        os.replace(part, dst)
+    finally:
+        if part.exists():
+            part.unlink()
 
 
 def _up_to_date(target: Path, hash_: str) -> bool:
@@ -436,11 +602,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "book":
             return build_book(force=args.force, html=not args.no_html)
         path = resolve_notebook(args.notebook)
+        out = check_out_dir(args.out)
         values = parse_overrides(args.parameter, args.file)
-        check_parameters(path, values)
-        nb, js, seconds = execute(path, values, Path(args.out), progress=not args.no_progress)
+        check_values(path, values)
+        nb, js, seconds = execute(path, values, out, progress=not args.no_progress)
         print(f"wrote {nb} and {js} ({seconds:.1f} s)")
         return 0
+    except KeyboardInterrupt:
+        import logging
+
+        # nbclient's cell tasks die with the kernel; asyncio would report each at exit
+        logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+        print("balloonlqr: interrupted; nothing was written", file=sys.stderr)
+        return 130
     except UsageError as exc:
         print(f"balloonlqr: error: {exc}", file=sys.stderr)
         return 2

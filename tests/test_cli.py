@@ -1,8 +1,11 @@
 """The balloonlqr command: parameter parsing, refusal of bad input, atomic outputs."""
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -133,11 +136,12 @@ def test_singular_values_for_another_variation(tmp_path, default_runs):
 def test_singular_values_rejects_bad_loop_model(tmp_path):
     out = tmp_path / "w"
     r = run_cli("run", "singular_values", "-p", "loop_model", "rigid", "--out", str(out), "--no-progress")
-    assert r.returncode == 1
+    assert r.returncode == 2  # decided before the kernel starts
     assert "loop_model must be one of ('design', 'motor', 'design_gains_on_motor'), got 'rigid'" in r.stderr
-    assert not out.exists() or not any(out.iterdir())
+    assert not out.exists()
     r = run_cli("run", "singular_values", "-p", "omega_min", "0", "--out", str(out), "--no-progress")
-    assert r.returncode == 1 and "omega_min must be a finite frequency > 0 rad/s, got 0" in r.stderr
+    assert r.returncode == 2 and "omega_min must be a finite frequency > 0 rad/s, got 0" in r.stderr
+    assert not out.exists()
 
 
 def test_run_with_new_weights(tmp_path, default_run):
@@ -156,25 +160,32 @@ def test_run_with_new_weights(tmp_path, default_run):
     assert len(injected) == 1 and "mimo_R_diag = [1, 3]" in "".join(injected[0]["source"])
 
 
-def test_failing_notebook_keeps_previous_output(tmp_path, default_run):
+def test_failing_notebook_keeps_previous_output(tmp_path, default_run, monkeypatch, capsys):
     out = tmp_path / "keep"
     out.mkdir()
     for name in (f"{STEM}.ipynb", f"{STEM}.json"):
         (out / name).write_bytes((default_run / name).read_bytes())
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     r = run_cli("run", "lqr_synthesis", "-p", "mimo_Q_diag", "[1, 2]", "--out", str(out), "--no-progress")
-    assert r.returncode == 1
-    assert "failed with ValueError: Q must be 5x5 to match the system, got shape (2, 2)" in r.stderr
-    assert "cell 3" in r.stderr and "design_loops" in r.stderr
+    assert r.returncode == 2  # refused before the kernel starts
+    assert "mimo_Q_diag = [1, 2]: must have 5 entries, one per state of the MIMO loop" in r.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # the same value reaching the notebook (as with papermill directly) fails in its setup cell
+    monkeypatch.setattr(cli, "check_values", lambda path, values: None)
+    assert cli.main(["run", "lqr_synthesis", "-p", "mimo_Q_diag", "[1, 2]", "--out", str(out),
+                     "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "failed with ValueError: mimo_Q_diag = [1, 2]: must have 5 entries" in err
+    assert "cell 2" in err and "check_notebook" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
 def test_plant_overrides_are_validated(tmp_path):
     out = tmp_path / "bad"
     r = run_cli("run", "lqr_synthesis", "-p", "plant", "{K_D: -1}", "--out", str(out), "--no-progress")
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "BalloonParams.K_D (decoupler motor constant) must be finite and > 0, got -1.0" in r.stderr
-    assert not out.exists() or not any(out.iterdir())
+    assert not out.exists()
 
 
 def test_time_responses_for_a_20_degree_step(tmp_path, default_runs):
@@ -192,3 +203,172 @@ def test_time_responses_for_a_20_degree_step(tmp_path, default_runs):
         for case in new[loop].values():
             assert {"overshoot_deg", "settling_time_s", "final_error_deg", "max_abs_voltage"} <= set(case)
     assert {"min_flywheel_rpm", "max_flywheel_rpm", "final_flywheel_rpm"} <= set(new["mimo"]["P"])
+
+
+# ----------------------------------------------------------------------------
+# Bad input: one clear message, exit status 2 before the kernel starts, nothing written
+
+
+def assert_refused(r, out, *messages):
+    assert r.returncode == 2, r.stderr
+    for m in messages:
+        assert m in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("notebook, args, messages", [
+    ("time_responses", ["-p", "siso_t_final", "-400"],
+     ["siso_t_final = -400: must be > 0 (the length of the decoupler-only runs, s)"]),
+    ("dynamics", ["-p", "conservation_t_final", "-1000"],
+     ["conservation_t_final = -1000: must be > 0 (the length of the frictionless run, s)"]),
+    ("lqr_synthesis", ["-p", "siso_R_diag", "[0]"],
+     ["siso_R_diag = [0]: control weights must be > 0 (R must be positive definite)"]),
+    ("lqr_synthesis", ["-p", "mimo_R_diag", "[0, 1]"],
+     ["mimo_R_diag = [0, 1]: control weights must be > 0"]),
+    ("lqr_synthesis", ["-p", "elevation_R_diag", "[0]"],
+     ["elevation_R_diag = [0]: control weights must be > 0"]),
+    ("lqr_synthesis", ["-p", "mimo_R_diag", "[1]"],
+     ["mimo_R_diag = [1]: must have 2 entries, one per control of the MIMO loop [di_W, di_D], got 1"]),
+    ("lqr_synthesis", ["-p", "dt", "1.0e+6"],
+     ["dt = 1000000.0: the MIMO design model sampled every 1e+06 s (zero-order hold) is not controllable",
+      "so no discrete gain exists"]),
+    ("lqr_synthesis", ["-p", "mimo_Q_diag", "[0,0,0,0,0]"],
+     ["mimo_Q_diag = [0, 0, 0, 0, 0]: on [E_thetadot, thetaddot, E_psi, E_psidot, psiddot]: Q leaves "
+      "the mode of A at λ = 0 unweighted ((A, Q) is not detectable)"]),
+    ("lqr_synthesis", ["-p", "mimo_R_diag", "[1, 1.0e+300]"],
+     ["mimo_R_diag = [1, 1e+300]: the ratio of the largest to the smallest control weight, 1e+300, "
+      "exceeds 1e+12"]),
+    ("time_responses", ["-p", "command_deg", "0"],
+     ["command_deg = 0: must be a nonzero step, deg"]),
+    ("time_responses", ["-p", "t_final", "0.1", "-p", "siso_t_final", "0.1"],
+     ["t_final = 0.1: the nominal MIMO step has not settled", "use a longer run (the paper's: 300 s)"]),
+    ("lqr_synthesis", ["-p", "plant", "{bogus: 1}"],
+     ["plant = {'bogus': 1}: unknown Table 1 field(s) 'bogus'; the fields are: W_gondola"]),
+    ("singular_values", ["-p", "n_omega", "2"],
+     ["n_omega = 2: too coarse a grid: at least 351 frequencies are needed from 0.0001 to 1000 rad/s "
+      "(50 per decade over 7 decades)"]),
+    ("dynamics", ["-p", "I_B", "1e6", "-p", "plant", "{I_B: 5e7}"],
+     ["plant['I_B'] = 50000000.0 conflicts with the notebook parameter I_B = 1000000.0"]),
+    ("lqr_synthesis", ["-p", "dt", "0.1", "-p", "dt", "0.2"],
+     ["-p dt is given twice ('0.1' and '0.2'); give each parameter once"]),
+])
+def test_bad_values_are_refused_before_execution(tmp_path, notebook, args, messages):
+    out = tmp_path / "out"
+    assert_refused(run_cli("run", notebook, *args, "--out", str(out), "--no-progress"), out, *messages)
+
+
+def test_distinct_messages_for_each_weight(tmp_path):
+    """The three zero control weights are told apart by the parameter they name."""
+    texts = set()
+    for name in ("siso_R_diag", "elevation_R_diag"):
+        r = run_cli("run", "lqr_synthesis", "-p", name, "[0]", "--out", str(tmp_path / "o"))
+        texts.add(r.stderr.strip())
+        assert name in r.stderr
+    assert len(texts) == 2
+
+
+def test_conflict_between_file_and_plant(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("I_B: 1e6\n")
+    out = tmp_path / "out"
+    r = run_cli("run", "time_responses", "-f", str(f), "-p", "plant", "{I_B: 5e7}", "--out", str(out))
+    assert_refused(r, out, "plant['I_B'] = 50000000.0 conflicts with the notebook parameter I_B = 1000000.0")
+
+
+def test_non_utf8_parameter_file(tmp_path):
+    f = tmp_path / "latin1.yaml"
+    f.write_bytes("dt: 0.1  # Δt\n".encode("utf-16"))
+    out = tmp_path / "out"
+    r = run_cli("run", "lqr_synthesis", "-f", str(f), "--out", str(out))
+    assert_refused(r, out, f"parameter file {f} is not UTF-8 text")
+
+
+@pytest.mark.parametrize("kind", ["file", "under_file", "proc", "empty"])
+def test_bad_out_dir(tmp_path, kind):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    out, message = {
+        "file": (str(a_file), f"--out {a_file}: exists and is not a directory"),
+        "under_file": (str(a_file / "sub"), f"--out {a_file / 'sub'}: cannot be a directory, because {a_file} is a file"),
+        "proc": ("/proc/x", "--out /proc/x: cannot create a directory there (in /proc)"),
+        "empty": ("", "--out '' is empty; name an output directory"),
+    }[kind]
+    r = run_cli("run", "lqr_synthesis", "--out", out, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert a_file.read_text() == "x"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing written, not even in cwd
+    assert not Path("/proc/x").exists()
+
+
+def test_numbers_spelled_with_exponents(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("dt: 1e6\nmimo_R_diag: [1, 1E1]\nsiso_R_diag: [2]\n")
+    vals = cli.parse_overrides([["dt", "1e-2"], ["plant", "{I_B: 5e7, g: 32.2}"]], [str(f)])
+    assert vals == {"dt": 0.01, "mimo_R_diag": [1.0, 10.0], "siso_R_diag": [2], "plant": {"I_B": 5e7, "g": 32.2}}
+    assert isinstance(vals["dt"], float) and isinstance(vals["siso_R_diag"][0], int)
+    assert cli.parse_overrides([["x", "1e6"]]) == {"x": 1e6}
+    assert cli.parse_overrides([["x", "'1e6'"]]) == {"x": "1e6"}  # quoted stays a string
+    cli.check_values(cli.resolve_notebook("lqr_synthesis"), {"dt": 0.01})  # accepted
+    with pytest.raises(cli.UsageError, match="found the key 'dt' twice"):
+        f.write_text("dt: 0.1\ndt: 0.2\n")
+        cli.parse_overrides([], [str(f)])
+
+
+def _children(pid):
+    try:
+        return Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except OSError:
+        return []
+
+
+def _start_run(tmp_path, out):
+    """``balloonlqr run time_responses`` in its own session, once its kernel has started."""
+    env = dict(os.environ, TMPDIR=str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    p = subprocess.Popen([sys.executable, "-m", "balloonlqr", "run", "time_responses", "--out", str(out),
+                          "--no-progress"], cwd=REPO, env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while not _children(p.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _children(p.pid), "the kernel did not start"
+    time.sleep(3)  # the kernel is executing cells
+    assert p.poll() is None
+    return p
+
+
+@pytest.mark.parametrize("to_group", [True, False], ids=["ctrl-c", "sigint-to-pid"])
+def test_sigint_prints_one_line_and_exits_130(tmp_path, to_group):
+    out = tmp_path / "out"
+    p = _start_run(tmp_path, out)
+    if to_group:  # as Ctrl-C in a terminal: the kernel gets it too
+        os.killpg(p.pid, signal.SIGINT)
+    else:
+        os.kill(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130
+    assert err == "balloonlqr: interrupted; nothing was written\n"
+    assert not out.exists()
+    assert not any((tmp_path / "tmp").iterdir())  # the temporary execution folder is gone too
+
+
+def test_sigkill_leaves_nothing_in_out(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("earlier")
+    p = _start_run(tmp_path, out)
+    assert not any(n.startswith(".") for n in os.listdir(out))
+    os.killpg(p.pid, signal.SIGKILL)
+    p.communicate(timeout=60)
+    assert sorted(os.listdir(out)) == ["keep.txt"]
+    assert any(d.name.startswith("balloonlqr-04_time_responses-") for d in (tmp_path / "tmp").iterdir())
+
+
+def test_sigkill_leaves_no_out_dir(tmp_path):
+    out = tmp_path / "new"
+    p = _start_run(tmp_path, out)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.communicate(timeout=60)
+    assert not out.exists()
