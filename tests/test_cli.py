@@ -372,3 +372,13 @@ def test_sigkill_leaves_no_out_dir(tmp_path):
     os.killpg(p.pid, signal.SIGKILL)
     p.communicate(timeout=60)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("path", cli.notebooks(), ids=lambda p: p.stem)
+def test_every_notebook_parameter_is_checked(path):
+    """The check of each chapter takes exactly its parameters, and accepts the defaults."""
+    from balloonlqr import checks
+
+    spec = cli.notebook_parameters(path)
+    assert checks.parameter_names(path.stem) == tuple(spec)
+    checks.check_notebook(path.stem, {name: info["default"] for name, info in spec.items()})

@@ -217,3 +217,13 @@ def test_dlqr_accepts_roundoff_asymmetry():
         ct.dlqr(A, B, Q, np.eye(1), method="scipy")
     K, _, _ = synthesis.dlqr(A, B, Q, np.eye(1))
     assert np.all(np.isfinite(K))
+
+
+def test_unweighted_integrator_and_ill_conditioned_R_are_named():
+    from balloonlqr.params import BalloonParams
+
+    m = models.design_model("mimo", BalloonParams(), motor=False)
+    with pytest.raises(ValueError, match=r"Q leaves the mode of A at λ = 0 unweighted \(\(A, Q\) is not detectable\)"):
+        synthesis.lqr(m, [0, 0, 0, 0, 0], [1, 10])
+    with pytest.raises(ValueError, match="R is too ill-conditioned: its condition number 1e\\+300 exceeds 1e\\+12"):
+        synthesis.lqr(m, [1, 0, 50, 1000, 0], [1, 1e300])
