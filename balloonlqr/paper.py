@@ -348,8 +348,8 @@ ERRATA = [
 ]
 
 
-def _settling(ts) -> str:
-    return "did not settle" if ts is None else f"{ts:.1f} s"
+def _settling(ts, unit: str = " s") -> str:
+    return "did not settle" if ts is None else f"{ts:.1f}{unit}"
 
 
 def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_rpm: float,
@@ -412,7 +412,7 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
          "holds": all(r(mimo[c], k) < 2 for c in ("P", "M") for k in ("overshoot_deg", "settling_time_s"))},
         {"claim": "decoupler-only is poorer than MIMO",
          "evidence": f"overshoot {s['overshoot_deg']:.2f} vs {n['overshoot_deg']:.2f} deg; "
-                     f"settling {_settling(s['settling_time_s'])} vs {_settling(n['settling_time_s'])}",
+                     f"settling {_settling(s['settling_time_s'], '')} vs {_settling(n['settling_time_s'])}",
          "holds": s["overshoot_deg"] > n["overshoot_deg"] and later(s["settling_time_s"], n["settling_time_s"])},
         {"claim": "decoupler-only is more sensitive, above all to a lower K_D",
          "evidence": f"settling ×{r(siso['P'], 'settling_time_s', s):.2f} for K_D {siso_decoupler_change:+.0%} vs MIMO "

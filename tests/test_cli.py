@@ -176,7 +176,7 @@ def test_failing_notebook_keeps_previous_output(tmp_path, default_run, monkeypat
                      "--no-progress"]) == 1
     err = capsys.readouterr().err
     assert "failed with ValueError: mimo_Q_diag = [1, 2]: must have 5 entries" in err
-    assert "cell 2" in err and "check_notebook" in err
+    assert "cell 3" in err and "check_notebook" in err  # cell 3: papermill injects the parameters cell
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
