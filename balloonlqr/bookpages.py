@@ -8,7 +8,9 @@ of the executed notebooks.  Nothing is computed again.
 * :func:`tagged_figure` takes a figure out of an executed notebook by its cell tag
   (``fig-6``, ``fig-9``: the cells that draw those figures carry them);
 * :func:`write_at_a_glance` writes ``at_a_glance.md`` and the two figures, which the
-  introduction includes.
+  introduction includes;
+* :func:`write_build_record` writes ``build_record.md``, the execution times and the
+  environment of this build, which the Reproducing chapter includes.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import base64
 import json
 from pathlib import Path
 
-__all__ = ["LANDING_FIGURES", "scoreboard", "tagged_figure", "write_at_a_glance"]
+__all__ = ["LANDING_FIGURES", "scoreboard", "tagged_figure", "write_at_a_glance", "write_build_record"]
 
 #: The figures of the landing page: cell tag, file name, caption.
 LANDING_FIGURES = (
@@ -80,3 +82,33 @@ def write_at_a_glance(book_dir: Path) -> Path:
     page = out / "at_a_glance.md"
     page.write_text("\n".join(parts), encoding="utf-8")
     return page
+
+
+def write_build_record(book_dir: Path, stems: list[str], timings: dict, executed: set, env: dict) -> Path:
+    """Write ``book_dir/_generated/build_record.md``: each chapter's execution time and the environment.
+
+    Parameters
+    ----------
+    stems : list of str
+        The chapters, in book order.
+    timings : dict
+        Seconds by stem, from this or an earlier build.
+    executed : set of str
+        The stems that this build executed (the others were up to date).
+    env : dict
+        :func:`balloonlqr.cli.environment_record`.
+    """
+    lines = ["| notebook | execution time in this build |", "|---|---|"]
+    for stem in stems:
+        if stem in executed:
+            lines.append(f"| `{stem}` | {timings[stem]:.1f} s |")
+        else:
+            lines.append(f"| `{stem}` | not executed (inputs unchanged since its committed run; "
+                         "`balloonlqr book --force` times it) |")
+    lines += ["", f"Environment: Python {env['python']}; `environment.lock` SHA-256 "
+              f"`{env['environment_lock_sha256']}`.", "", "| package | version |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in env["versions"].items()]
+    out = Path(book_dir) / "_generated" / "build_record.md"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return out
