@@ -9,11 +9,11 @@ parts:
       - file: book/01_dynamics
       - file: book/02_state_spaces
       - file: book/03_lqr_synthesis
-      - file: book/05_singular_values
-      - file: book/04_time_responses
+      - file: book/04_singular_values
+      - file: book/05_time_responses
   - caption: Reference
     chapters:
-      - file: book/06_errata
-      - file: book/07_reproducing
+      - file: book/08_errata
+      - file: book/09_reproducing
       - file: book/glossary
       - file: book/references

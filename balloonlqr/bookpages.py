@@ -40,8 +40,9 @@ def scoreboard(summary: dict) -> str:
     if differ:
         lines.append("The claims that differ:")
         lines.append("")
-        lines += [f"* Sec. {c['section']}, {c['claim']}: paper {c['paper']}, this study {c['ours']}."
-                  for c in differ]
+        for c in differ:
+            where = c["section"] if c["section"].startswith("Table") else f"Sec. {c['section']}"
+            lines.append(f"* {where}, {c['claim']}: paper {c['paper']}, this study {c['ours']}.")
     return "\n".join(lines)
 
 

@@ -201,7 +201,7 @@ def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode
                    P_motor_constant, P_siso_decoupler_constant, M_friction, M_motor_constant,
                    back_emf_varies, I_B, I_D, I_BH, k_BD, k_GBH, mimo_Q_diag, mimo_R_diag, siso_Q_diag,
                    siso_R_diag, elevation_Q_diag, elevation_R_diag, plant) -> None:
-    """``04_time_responses``: command, run lengths, interval, mode, P/M cases, plant, weights.
+    """``05_time_responses``: command, run lengths, interval, mode, P/M cases, plant, weights.
 
     Also runs the nominal MIMO and decoupler-only steps (a fraction of a
     second) and refuses run lengths within which they do not settle: the
@@ -255,7 +255,7 @@ def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode
 def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_variation,
                     motor_constant_variation, siso_motor_constant_variation, mimo_Q_diag, mimo_R_diag,
                     siso_Q_diag, siso_R_diag, elevation_Q_diag, elevation_R_diag, plant) -> None:
-    """``05_singular_values``: the frequency grid, loop model, variations, weights, plant.
+    """``04_singular_values``: the frequency grid, loop model, variations, weights, plant.
 
     ``n_omega`` must give at least :data:`balloonlqr.robustness.MIN_POINTS_PER_DECADE`
     points per decade, or the grid misses the minimum of σ(I + L).
@@ -288,12 +288,12 @@ def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_varia
 
 
 def errata(*, plant) -> None:
-    """``06_errata``: Table 1 overrides."""
+    """``08_errata``: Table 1 overrides."""
     _plant(plant)
 
 
 def reproducing(*, example_mimo_R_diag) -> None:
-    """``07_reproducing``: the worked example's MIMO control weights (on Table 2's Q)."""
+    """``09_reproducing``: the worked example's MIMO control weights (on Table 2's Q)."""
     params = BalloonParams()
     Q = [1, 0, 50, 1000, 0]
     model = _weights("mimo", "mimo_Q_diag", Q, "example_mimo_R_diag", example_mimo_R_diag, params)
@@ -311,10 +311,10 @@ _CHECKS: dict[str, Callable[..., None]] = {
     "01_dynamics": dynamics,
     "02_state_spaces": state_spaces,
     "03_lqr_synthesis": lqr_synthesis,
-    "04_time_responses": time_responses,
-    "05_singular_values": singular_values,
-    "06_errata": errata,
-    "07_reproducing": reproducing,
+    "05_time_responses": time_responses,
+    "04_singular_values": singular_values,
+    "08_errata": errata,
+    "09_reproducing": reproducing,
 }
 
 

@@ -113,16 +113,18 @@ def test_page_reads_offline(server, browser, page_path):
     n_output_tables = page.evaluate("() => document.querySelectorAll('.cell_output table').length")
     # code a reader sees without a click: only the parameters cell
     visible_code = page.evaluate("""() => Array.from(document.querySelectorAll('div.cell'))
-        .filter(c => { const i = c.querySelector('.cell_input'); return i && i.offsetParent !== null; })
+        .filter(c => { const i = c.querySelector('.cell_input');
+            return i && !i.closest('details:not([open])') && i.getClientRects().length > 0; })
         .map(c => c.className)""")
     n_code_cells = page.evaluate("() => document.querySelectorAll('div.cell').length")
+    # the page as a reader first sees it, folded
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / (page_path.replace("/", "__").removesuffix(".html") + ".png")), full_page=True)
     # unfold everything, then look for lines wider than their box
     page.evaluate("() => document.querySelectorAll('details').forEach(d => { d.open = true; })")
     too_wide = page.evaluate("""() => Array.from(document.querySelectorAll('article pre'))
         .filter(p => p.offsetParent !== null && p.scrollWidth > p.clientWidth + 1)
         .map(p => p.innerText.split('\\n').reduce((a, b) => a.length > b.length ? a : b).slice(0, 80))""")
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SHOTS / (page_path.replace("/", "__").removesuffix(".html") + ".png")), full_page=True)
     context.close()
     assert external == [], f"requests left localhost: {external}"
     assert errors == [], f"console errors: {errors}"

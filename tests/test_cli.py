@@ -29,7 +29,7 @@ def test_resolve_notebook(name):
 
 
 def test_resolve_unknown_notebook():
-    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, time_responses, singular_values, errata, reproducing"):
+    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, singular_values, time_responses, errata, reproducing"):
         cli.resolve_notebook("nope")
 
 
@@ -140,19 +140,19 @@ def test_verify_usage_errors_exit_2(args, message):
 
 
 def test_verify_lists_each_difference(tmp_path):
-    res = json.loads((REPO / "book" / "04_time_responses.json").read_text())
+    res = json.loads((REPO / "book" / "05_time_responses.json").read_text())
     res["mimo"]["nominal"]["overshoot_deg"] += 1e-3
     res["mode"] = "continuous"
     del res["siso"]["P"]
-    (tmp_path / "04_time_responses.json").write_text(json.dumps(res))
+    (tmp_path / "05_time_responses.json").write_text(json.dumps(res))
     (tmp_path / "99_nothing.json").write_text("{}")
     r = run_cli("verify", str(tmp_path))
     assert r.returncode == 1
     out = r.stdout
     assert "NOT reproduced: 4 values of" in out
-    assert "04_time_responses.mimo.nominal.overshoot_deg: book " in out
-    assert "04_time_responses.mode: book continuous" not in out and "04_time_responses.mode: book sampled, this run continuous (exact)" in out
-    assert "04_time_responses.siso.P: book {" in out and "this run (missing) (exact)" in out
+    assert "05_time_responses.mimo.nominal.overshoot_deg: book " in out
+    assert "05_time_responses.mode: book continuous" not in out and "05_time_responses.mode: book sampled, this run continuous (exact)" in out
+    assert "05_time_responses.siso.P: book {" in out and "this run (missing) (exact)" in out
     assert "99_nothing: book (no such chapter in the book), this run 99_nothing.json (exact)" in out
 
 
@@ -161,8 +161,8 @@ def test_singular_values_for_another_variation(tmp_path, default_runs):
     r = run_cli("run", "singular_values", "-p", "friction_variation", "0.5", "-p", "motor_constant_variation",
                 "-0.3", "--out", str(out), "--no-progress")
     assert r.returncode == 0, r.stderr
-    new = json.loads((out / "05_singular_values.json").read_text())
-    old = json.loads((default_runs / "05_singular_values.json").read_text())
+    new = json.loads((out / "04_singular_values.json").read_text())
+    old = json.loads((default_runs / "04_singular_values.json").read_text())
     assert new["variation"] == {"friction": 0.5, "motor_constant": -0.3}
     assert new["robustness_test_passed"] is True
     assert new["min_gap_db"] != old["min_gap_db"]
@@ -228,8 +228,8 @@ def test_time_responses_for_a_20_degree_step(tmp_path, default_runs):
     out = tmp_path / "y"
     r = run_cli("run", "time_responses", "-p", "command_deg", "20", "--out", str(out), "--no-progress")
     assert r.returncode == 0, r.stderr
-    new = json.loads((out / "04_time_responses.json").read_text())
-    old = json.loads((default_runs / "04_time_responses.json").read_text())
+    new = json.loads((out / "05_time_responses.json").read_text())
+    old = json.loads((default_runs / "05_time_responses.json").read_text())
     assert new["parameters"]["notebook"]["command_deg"] == 20
     assert abs(new["mimo"]["nominal"]["final_error_deg"]) < 1e-2
     # a linear loop would double every angle; the sine springs make it nearly so
@@ -399,7 +399,7 @@ def test_sigkill_leaves_nothing_in_out(tmp_path):
     os.killpg(p.pid, signal.SIGKILL)
     p.communicate(timeout=60)
     assert sorted(os.listdir(out)) == ["keep.txt"]
-    assert any(d.name.startswith("balloonlqr-04_time_responses-") for d in (tmp_path / "tmp").iterdir())
+    assert any(d.name.startswith("balloonlqr-05_time_responses-") for d in (tmp_path / "tmp").iterdir())
 
 
 def test_sigkill_leaves_no_out_dir(tmp_path):

@@ -88,7 +88,7 @@ def test_a_gain_changed_by_0p1_percent_is_named(tmp_path):
     k = res["mimo"]["K_continuous"][0][3]
     res["mimo"]["K_continuous"][0][3] = k * 1.001
     (tmp_path / "03_lqr_synthesis.json").write_text(json.dumps(res), encoding="utf-8")
-    shutil.copy(BOOK / "04_time_responses.json", tmp_path)
+    shutil.copy(BOOK / "05_time_responses.json", tmp_path)
     r = subprocess.run([sys.executable, "-m", "balloonlqr", "verify", str(tmp_path)], capture_output=True,
                        text=True, cwd=REPO, timeout=120)
     assert r.returncode == 1
