@@ -35,11 +35,13 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .paper import printed_decimals
+
 __all__ = [
     "MAX_SIGNIFICANT", "EPS", "round_sig", "sig", "below", "accuracy_floor", "condition_number",
     "condition_value", "glue",
     "num", "settling", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
-    "gain_comparison_table", "eigenvalue_comparison_table", "show",
+    "gain_comparison_table", "eigenvalue_comparison_table", "claims_table", "show",
 ]
 
 
@@ -242,7 +244,7 @@ def latex_matrix(M, digits: int = 5) -> str:
 
 def gain_comparison_table(rows, row_labels: Sequence[str], col_labels: Sequence[str],
                           digits: int = 4) -> str:
-    """Markdown table of :func:`balloonlqr.paper.compare_gains` rows."""
+    """Markdown table of :func:`balloonlqr.claims.compare_gains` rows."""
     return markdown_table(
         ["control", "state", "paper (printed G)", "computed, −K", "relative error", "tolerance", "within"],
         (
@@ -255,9 +257,7 @@ def gain_comparison_table(rows, row_labels: Sequence[str], col_labels: Sequence[
 
 
 def eigenvalue_comparison_table(rows, digits: int = 5) -> str:
-    """Markdown table of :func:`balloonlqr.paper.compare_eigenvalues` rows."""
-    from .paper import printed_decimals
-
+    """Markdown table of :func:`balloonlqr.claims.compare_eigenvalues` rows."""
     return markdown_table(
         ["paper", "computed", "distance", "tolerance", "within"],
         (
@@ -268,6 +268,14 @@ def eigenvalue_comparison_table(rows, digits: int = 5) -> str:
             for r in rows
         ),
     )
+
+
+def claims_table(rows) -> str:
+    """Markdown table of :func:`balloonlqr.claims.summary` rows; verdicts other than "matched" in bold."""
+    return markdown_table(
+        ["Sec.", "claim", "paper", "this study", "verdict"],
+        ([r["section"], r["claim"], r["paper"], r["ours"],
+          r["verdict"] if r["verdict"].startswith("matched") else f"**{r['verdict']}**"] for r in rows))
 
 
 def show(markdown: str, source: str | None = None) -> None:

@@ -23,6 +23,7 @@ import scipy.linalg as sla
 from .models import pbh_test
 
 __all__ = [
+    "padded_lqr",
     "METHOD",
     "as_weight",
     "R_COND_MAX",
@@ -259,6 +260,36 @@ def lqr(sys, Q, R, N=None, *, B=None):
     check_detectable(A - B @ np.linalg.solve(R, N.T), Q - N @ np.linalg.solve(R, N.T))
     K, S, E = ct.lqr(A, B, Q, R, N, method=METHOD)
     return np.asarray(K), np.asarray(S), np.asarray(E)
+
+
+def padded_lqr(sys, Q_diag, R):
+    """LQR on a model with more states than weights: the extra states get zero weight.
+
+    The 7-state design of Sec. III.B keeps the motor-current states of
+    Eq. (40) in the model but, like the 5-state design of Table 2, weights only
+    the first five (Q of Table 2 padded with zeros); likewise for Eqs. (38)-(39).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The model with the motor states last.
+    Q_diag : sequence of float
+        Weights on the leading states (fewer than ``sys.nstates``, or all).
+    R : array_like
+        Control weight.
+
+    Returns
+    -------
+    K, S, E : ndarray
+        As :func:`lqr`.
+    """
+    n = sys.nstates
+    q = as_weight("Q", Q_diag)
+    if q.shape[0] > n:
+        raise ValueError(f"Q must have at most {n} diagonal entries for this model, got {q.shape[0]}")
+    Q = np.zeros((n, n))
+    Q[: q.shape[0], : q.shape[0]] = q
+    return lqr(sys, Q, R)
 
 
 def dlqr(Ad, Bd, Q, R, N=None):

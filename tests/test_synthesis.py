@@ -4,7 +4,7 @@ import pytest
 import scipy.integrate as si
 import scipy.linalg as sla
 
-from balloonlqr import models, paper, synthesis
+from balloonlqr import claims, models, paper, synthesis
 from balloonlqr.params import BalloonParams
 
 
@@ -26,7 +26,7 @@ def test_table2_discrete_gains_within_rounding(table2_designs, loop):
 
 @pytest.mark.parametrize("loop", ["mimo", "siso"])
 def test_table2_closed_loop_eigenvalues(table2_designs, loop):
-    rows = paper.compare_eigenvalues(loop, "closed", table2_designs[loop].closed_loop_eigenvalues)
+    rows = claims.compare_eigenvalues(loop, "closed", table2_designs[loop].closed_loop_eigenvalues)
     assert max(r["abs_error"] for r in rows) <= 2e-4
 
 
