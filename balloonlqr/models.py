@@ -83,6 +83,24 @@ def _build(A, B, states, inputs, n_motor, motor, name):
     )
 
 
+def _one_motor_axis(g, mu, K, I, Kb, L, R, *, sign: int):
+    """A and B of a one-motor axis, Eqs. (38)-(39): states ``[E, Ė, q̈, d/dt(i)]``, control ``u̇``.
+
+    The tracking error obeys ``Ë = -q̈`` (Eqs. (33)-(34)); the body ``I q̈ = g(-μ q̇ + sign·K i)``
+    (Eqs. (21), (28), (30)) and the winding ``L di/dt = -sign·Kb q̇ - R i + u`` (Eq. (31)),
+    differentiated once.  ``sign`` is +1 when the motor drives the body (elevation) and -1 when
+    the body takes the motor's reaction against a still balloon (the decoupler, ``ω_D = -ψ̇``).
+    """
+    A = [
+        [0, 1, 0, 0],
+        [0, 0, -1, 0],
+        [0, 0, -g * mu / I, sign * g * K / I],
+        [0, 0, -sign * Kb / L, -R / L],
+    ]
+    B = [[0], [0], [0], [1 / L]]
+    return A, B
+
+
 def elevation_design(params: BalloonParams | None = None, *, motor: bool = True) -> ct.StateSpace:
     """Elevation-axis design model, Eq. (38).
 
@@ -103,14 +121,7 @@ def elevation_design(params: BalloonParams | None = None, *, motor: bool = True)
     control.StateSpace
     """
     p = _params(params)
-    g = p.g
-    A = [
-        [0, 1, 0, 0],
-        [0, 0, -1, 0],
-        [0, 0, -g * p.mu_E / p.I_E, g * p.K_E / p.I_E],
-        [0, 0, -p.Kb_E / p.L_E, -p.R_E / p.L_E],
-    ]
-    B = [[0], [0], [0], [1 / p.L_E]]
+    A, B = _one_motor_axis(p.g, p.mu_E, p.K_E, p.I_E, p.Kb_E, p.L_E, p.R_E, sign=+1)
     states = ["E_phi", "E_phidot", "phiddot", "di_E"]
     return _build(A, B, states, ["du_E"], 1, motor, "elevation")
 
@@ -136,14 +147,7 @@ def siso_azimuth_design(params: BalloonParams | None = None, *, motor: bool = Tr
     control.StateSpace
     """
     p = _params(params)
-    g = p.g
-    A = [
-        [0, 1, 0, 0],
-        [0, 0, -1, 0],
-        [0, 0, -g * p.mu_D / p.I_G, -g * p.K_D / p.I_G],
-        [0, 0, p.Kb_D / p.L_D, -p.R_D / p.L_D],
-    ]
-    B = [[0], [0], [0], [1 / p.L_D]]
+    A, B = _one_motor_axis(p.g, p.mu_D, p.K_D, p.I_G, p.Kb_D, p.L_D, p.R_D, sign=-1)
     states = ["E_psi", "E_psidot", "psiddot", "di_D"]
     return _build(A, B, states, ["du_D"], 1, motor, "siso_azimuth")
 
