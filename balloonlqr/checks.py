@@ -260,7 +260,7 @@ def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_varia
     ``n_omega`` must give at least :data:`balloonlqr.robustness.MIN_POINTS_PER_DECADE`
     points per decade, or the grid misses the minimum of σ(I + L).
     """
-    from . import robustness as rb
+    from . import loops, robustness as rb
 
     params = _plant(plant)
     rb.frequency_grid(omega_min, omega_max, 2)  # names omega_min / omega_max
@@ -275,7 +275,7 @@ def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_varia
               f"or the narrow dip of σ(I + L) is missed (at 5 per decade its minimum comes out up to "
               f"0.25 dB too high)")
     try:
-        rb.check_loop_model(loop_model)
+        loops.check_loop_model(loop_model)
     except ValueError as exc:
         _fail("loop_model", loop_model, str(exc))
     _variation("friction_variation", friction_variation, closed=True, what="friction coefficients")

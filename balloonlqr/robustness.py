@@ -14,6 +14,9 @@ loop transfer matrix is ``L(s) = K (sI - A)⁻¹ B`` (m×m).  From it:
 
 Frequency responses are computed for the whole grid at once: one batched
 linear solve and one batched SVD, no Python loop over frequencies.
+
+This module is the linear algebra only, on plain matrices ``A, B, K``; which
+loops are analysed, with which model and gain, is :mod:`balloonlqr.loops`.
 """
 
 from __future__ import annotations
@@ -41,13 +44,6 @@ __all__ = [
     "RobustnessTest",
     "robustness_test",
     "db",
-    "LOOP_MODELS",
-    "Loop",
-    "check_loop_model",
-    "build_loop",
-    "analyse",
-    "disk_margins",
-    "summary",
 ]
 
 
@@ -414,160 +410,3 @@ def robustness_test(sv_T, sv_Lp, omega) -> RobustnessTest:
     gap = db(np.asarray(sv_T)[:, -1]) - db(np.asarray(sv_Lp)[:, 0])
     k = int(np.argmin(gap))
     return RobustnessTest(bool(np.all(gap > 0)), float(gap[k]), float(w[k]))
-
-
-#: Loop models compared in the singular-value chapter.
-#:
-#: ``"design"``: the motor-free design model with its own LQR gains (Table 2);
-#: ``"motor"``: the model with motor dynamics (Eqs. (38)-(40) as printed) with
-#: its own LQR gains (zero weight on the motor states); ``"design_gains_on_motor"``:
-#: the Table 2 gains, with zero gain on the motor states, applied to the model
-#: with motor dynamics.
-LOOP_MODELS = ("design", "motor", "design_gains_on_motor")
-
-
-@dataclass(frozen=True)
-class Loop:
-    """A state-feedback loop for analysis: plant ``(A, B)``, gain K, and how it was built."""
-
-    loop: str
-    loop_model: str
-    A: np.ndarray
-    B: np.ndarray
-    K: np.ndarray
-    states: tuple
-    inputs: tuple
-
-
-def check_loop_model(loop_model: str) -> str:
-    """Return ``loop_model`` if it is one of :data:`LOOP_MODELS`, else raise ValueError naming it."""
-    if loop_model not in LOOP_MODELS:
-        raise ValueError(f"loop_model must be one of {LOOP_MODELS}, got {loop_model!r}")
-    return loop_model
-
-
-def build_loop(loop: str, loop_model: str, params, Q_diag, R_diag) -> Loop:
-    """Plant and gain of one of :data:`LOOP_MODELS` for a loop of Eqs. (38)-(40).
-
-    Parameters
-    ----------
-    loop : {"mimo", "siso", "elevation"}
-    loop_model : one of :data:`LOOP_MODELS`
-    params : BalloonParams
-        Plant parameters, for the plant and for the LQR design.
-    Q_diag, R_diag : sequence of float
-        LQR weights on the motor-free states (the motor states get zero weight).
-    """
-    from . import models, synthesis
-
-    check_loop_model(loop_model)
-    free = models.design_model(loop, params, motor=False)
-    full = models.design_model(loop, params, motor=True)
-    n, nf = free.nstates, full.nstates
-    if loop_model == "design":
-        K, _, _ = synthesis.lqr(free, Q_diag, R_diag)
-        sys_ = free
-    else:
-        sys_ = full
-        if loop_model == "motor":
-            Q = np.zeros((nf, nf))
-            Q[:n, :n] = synthesis.as_weight("Q", Q_diag, n)
-            K, _, _ = synthesis.lqr(full, Q, R_diag)
-        else:
-            K5, _, _ = synthesis.lqr(free, Q_diag, R_diag)
-            K = np.hstack([K5, np.zeros((K5.shape[0], nf - n))])
-    return Loop(loop, loop_model, np.asarray(sys_.A), np.asarray(sys_.B), np.asarray(K),
-                tuple(sys_.state_labels), tuple(sys_.input_labels))
-
-
-def analyse(lp: Loop, omega, perturbed_params=None) -> dict:
-    """Singular values, margins and (optionally) the Eq. (46) test for one loop.
-
-    Parameters
-    ----------
-    lp : Loop
-    omega : array_like
-        Frequency grid, rad/s.
-    perturbed_params : BalloonParams, optional
-        Off-nominal plant for the error model of Eq. (51); the gain stays
-        the nominal one.
-
-    Returns
-    -------
-    dict
-        ``omega``, ``sv_return_difference``, ``sv_inverse_return_difference``,
-        ``min_sv``, ``omega_at_min``, ``margins`` (:class:`Margins`) and, with
-        ``perturbed_params``, ``sv_error`` and ``test`` (:class:`RobustnessTest`).
-    """
-    from . import models
-
-    w = check_omega(omega)
-    L = loop_response(lp.A, lp.B, lp.K, w)
-    sv_rd = return_difference_sv(L)
-    sv_T = inverse_return_difference_sv(L)
-    smin, wmin = min_singular_value(sv_rd, w)
-    out = {
-        "omega": w,
-        "sv_return_difference": sv_rd,
-        "sv_inverse_return_difference": sv_T,
-        "min_sv": smin,
-        "omega_at_min": wmin,
-        "margins": lehtomaki_margins(smin),
-    }
-    if perturbed_params is not None:
-        motor = lp.loop_model != "design"
-        star = models.design_model(lp.loop, perturbed_params, motor=motor)
-        Lp = multiplicative_error(lp.A, lp.B, lp.K, lp.A - star.A, lp.B - star.B, w)
-        sv_Lp = singular_values(Lp)
-        out["sv_error"] = sv_Lp
-        out["test"] = robustness_test(sv_T, sv_Lp, w)
-    return out
-
-
-def disk_margins(lp: Loop, omega, skew: float = 0.0) -> dict:
-    """Disk margins of the loop broken at the plant input, via :func:`control.disk_margins`.
-
-    A less conservative, modern companion to :func:`lehtomaki_margins`: the
-    disk of simultaneous gain and phase changes, in every loop at once, that
-    the loop tolerates.  ``skew = 0`` is the balanced disk; ``skew = +1``
-    uses the sensitivity and, for one loop, equals the σ-based margins.
-    MIMO loops need slycot (a structured singular value).
-
-    Returns
-    -------
-    dict
-        ``alpha`` (disk size), ``gain_margin_db`` as ``[low, high]`` and
-        ``phase_margin_deg``, ``skew``.
-    """
-    import control as ct
-
-    w = check_omega(omega)
-    alpha, dgm, dpm = ct.disk_margins(ct.ss(lp.A, lp.B, lp.K, 0), w, skew=skew)
-    alpha, dgm, dpm = float(alpha), float(dgm), float(dpm)
-    # gain interval of the disk: [(1 - a(1-σ)/2) / (1 + a(1+σ)/2), (1 + a(1-σ)/2) / (1 - a(1+σ)/2)]
-    lo = (1 - alpha * (1 - skew) / 2) / (1 + alpha * (1 + skew) / 2)
-    den = 1 - alpha * (1 + skew) / 2
-    hi = (1 + alpha * (1 - skew) / 2) / den if den > 0 else np.inf
-    return {"alpha": alpha, "skew": float(skew),
-            "gain_margin_db": [float(db(lo)), float(db(hi)) if np.isfinite(hi) else np.inf],
-            "phase_margin_deg": dpm, "control_gain_margin_db": dgm}
-
-
-def summary(result: dict, loop_model: str) -> dict:
-    """The scalar results of :func:`analyse`, under the results-JSON key names."""
-    m = result["margins"]
-    out = {
-        "loop_model": loop_model,
-        "min_sv_return_difference": result["min_sv"],
-        "min_sv_return_difference_db": float(db(result["min_sv"])),
-        "omega_at_min_rad_s": result["omega_at_min"],
-        "gain_margin_db": list(m.gain_margin_db),
-        "phase_margin_deg": m.phase_margin_deg,
-    }
-    if "test" in result:
-        out.update({
-            "robustness_test_passed": result["test"].passed,
-            "min_gap_db": result["test"].min_gap_db,
-            "omega_at_min_gap_rad_s": result["test"].omega_at_min_gap,
-        })
-    return out

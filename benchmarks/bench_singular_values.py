@@ -12,7 +12,7 @@ import time
 import control as ct
 import numpy as np
 
-from balloonlqr import robustness as rb
+from balloonlqr import loops, robustness as rb
 from balloonlqr.params import BalloonParams
 
 
@@ -27,7 +27,7 @@ def best_of(f, repeat=7):
 
 
 def main(n=10_000):
-    lp = rb.build_loop("mimo", "motor", BalloonParams(), [1, 0, 50, 1000, 0], [1, 10])
+    lp = loops.build_loop("mimo", "motor", BalloonParams(), [1, 0, 50, 1000, 0], [1, 10])
     w = np.logspace(-3, 3, n)
     ours = lambda: rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
     sys_rd = ct.ss(lp.A, lp.B, lp.K, np.eye(2))  # frequency response I + K(sI - A)^-1 B

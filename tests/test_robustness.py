@@ -2,7 +2,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from balloonlqr import models, robustness as rb, synthesis
+from balloonlqr import loops, models, robustness as rb
 from balloonlqr.params import BalloonParams
 
 MIMO = ([1, 0, 50, 1000, 0], [1, 10])
@@ -10,9 +10,9 @@ SISO = ([2, 20, 0], [1])
 W = np.logspace(-3, 3, 1500)
 
 
-@pytest.fixture(scope="module", params=rb.LOOP_MODELS)
+@pytest.fixture(scope="module", params=loops.LOOP_MODELS)
 def mimo_loop(request):
-    return rb.build_loop("mimo", request.param, BalloonParams(), *MIMO)
+    return loops.build_loop("mimo", request.param, BalloonParams(), *MIMO)
 
 
 def test_singular_values_match_python_control(mimo_loop):
@@ -40,42 +40,16 @@ def test_closed_form_2x2_singular_values():
 
 
 def test_inverse_return_difference():
-    lp = rb.build_loop("mimo", "design", BalloonParams(), *MIMO)
+    lp = loops.build_loop("mimo", "design", BalloonParams(), *MIMO)
     L = rb.loop_response(lp.A, lp.B, lp.K, W)
     ref = np.linalg.svd(np.eye(2) + np.linalg.inv(L), compute_uv=False)
     np.testing.assert_allclose(rb.inverse_return_difference_sv(L), ref, rtol=1e-12)
 
 
-@pytest.mark.parametrize("loop_model", rb.LOOP_MODELS)
-def test_siso_margins_equal_disk_margins_with_skew_plus_one(loop_model):
-    """For one loop, the σ-based margins are the disk margins of S = (1 + L)⁻¹ (skew +1)."""
-    lp = rb.build_loop("siso", loop_model, BalloonParams(), *SISO)
-    w = np.logspace(-3, 3, 4000)
-    sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
-    s, _ = rb.min_singular_value(sv, w)
-    dm, dgm, dpm = ct.disk_margins(ct.ss(lp.A, lp.B, lp.K, 0), w, skew=1.0)
-    assert dm == pytest.approx(s, rel=1e-8)
-    m = rb.lehtomaki_margins(s)
-    assert m.phase_margin_deg == pytest.approx(dpm, rel=1e-7)
-    assert -m.gain_margin_db[0] == pytest.approx(dgm, rel=1e-7)
-    d = rb.disk_margins(lp, w, skew=1.0)
-    assert d["alpha"] == dm and d["gain_margin_db"][0] == pytest.approx(m.gain_margin_db[0], rel=1e-7)
-
-
-def test_mimo_disk_margins_need_slycot_and_are_less_conservative():
-    lp = rb.build_loop("mimo", "motor", BalloonParams(), *MIMO)
-    w = np.logspace(-3, 3, 3000)
-    d = rb.disk_margins(lp, w)  # balanced (skew 0), via slycot's structured singular value
-    sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
-    m = rb.lehtomaki_margins(rb.min_singular_value(sv, w)[0])
-    assert d["phase_margin_deg"] > m.phase_margin_deg
-    assert d["gain_margin_db"][0] == pytest.approx(-d["gain_margin_db"][1])
-
-
 def test_equal_control_weights_give_0_db():
     """LQR with R = r I: σ(I + L) >= 1 at every frequency (Refs. 5-6)."""
     for loop, Q, R in (("mimo", MIMO[0], [3.0, 3.0]), ("siso", SISO[0], [1.0]), ("elevation", [1, 10, 0], [10.0])):
-        lp = rb.build_loop(loop, "design", BalloonParams(), Q, R)
+        lp = loops.build_loop(loop, "design", BalloonParams(), Q, R)
         sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, np.logspace(-4, 3, 3000)))
         assert sv[:, -1].min() >= 1 - 1e-12
         m = rb.lehtomaki_margins(sv[:, -1].min())
@@ -98,29 +72,13 @@ def test_lehtomaki_formulas():
 def test_error_model_eq51_matches_direct_computation():
     p = BalloonParams()
     for loop, (Q, R) in (("mimo", MIMO), ("siso", SISO)):
-        for loop_model in rb.LOOP_MODELS:
-            lp = rb.build_loop(loop, loop_model, p, Q, R)
+        for loop_model in loops.LOOP_MODELS:
+            lp = loops.build_loop(loop, loop_model, p, Q, R)
             star = models.design_model(loop, p.varied(friction=1.0, motor_constant=-0.5), motor=loop_model != "design")
             Lp = rb.multiplicative_error(lp.A, lp.B, lp.K, lp.A - star.A, lp.B - star.B, W)
             direct = rb.multiplicative_error_direct(lp.A, lp.B, lp.K, star.A, star.B, W)
             scale = np.max(np.abs(direct), axis=(1, 2))[:, None, None]
             assert np.max(np.abs(Lp - direct) / scale) < 1e-8
-
-
-def test_paper_fig10_case_passes():
-    p = BalloonParams()
-    lp = rb.build_loop("mimo", "motor", p, *MIMO)
-    r = rb.analyse(lp, np.logspace(-4, 3, 3000), p.varied(friction=1.0, motor_constant=-0.5))
-    assert r["test"].passed and r["test"].min_gap_db > 1.0
-
-
-def test_paper_quoted_margins_from_the_motor_loop():
-    """The 7-state loop with its own LQR gains gives the quoted -0.9 dB, +20 dB and ±53°."""
-    lp = rb.build_loop("mimo", "motor", BalloonParams(), *MIMO)
-    r = rb.analyse(lp, np.logspace(-4, 3, 20000))
-    assert round(rb.db(r["min_sv"]), 1) == -0.9
-    assert round(r["margins"].gain_margin_db[1]) == 20
-    assert round(r["margins"].phase_margin_deg) == 53
 
 
 @pytest.mark.parametrize("args, message", [
@@ -136,7 +94,7 @@ def test_bad_frequency_grid(args, message):
 
 
 def test_bad_inputs():
-    lp = rb.build_loop("siso", "design", BalloonParams(), *SISO)
+    lp = loops.build_loop("siso", "design", BalloonParams(), *SISO)
     with pytest.raises(ValueError, match="omega must be a non-empty 1-D array"):
         rb.loop_response(lp.A, lp.B, lp.K, [])
     with pytest.raises(ValueError, match=r"omega must be > 0, got 0.0: at ω = 0 the loop's integrators"):
@@ -149,7 +107,5 @@ def test_bad_inputs():
         rb.loop_response(lp.A, lp.B, [[1, 2]], [1.0])
     with pytest.raises(ValueError, match=r"ΔA must have the shape of A"):
         rb.multiplicative_error(lp.A, lp.B, lp.K, np.zeros((2, 2)), lp.B, [1.0])
-    with pytest.raises(ValueError, match=r"loop_model must be one of"):
-        rb.build_loop("siso", "rigid", BalloonParams(), *SISO)
     with pytest.raises(ValueError, match="singular at a frequency of the grid"):
         rb.loop_response(np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]), [[1.0, 0.0]], [1.0])

@@ -1,0 +1,201 @@
+"""The loops of the singular-value chapter: which model, which gain, and their analysis.
+
+Each loop of Eqs. (38)-(40) (MIMO, decoupler-only, elevation) is built in one
+of three ways, :data:`LOOP_MODELS`, as a :class:`LoopTransfer`: the plant
+``(A, B)`` and the LQR gain K whose loop transfer matrix, broken at the plant
+input, is ``L(s) = K (sI - A)⁻¹ B``.  :func:`analyse` applies the
+Sec. IV analysis of :mod:`balloonlqr.robustness` to it (Eqs. (44)-(46),
+(51), the margins of Lehtomaki et al.), :func:`disk_margins` the modern disk
+margins, and :func:`summary` gives the results-JSON scalars.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from . import models, robustness as rb, synthesis
+
+__all__ = [
+    "LOOP_MODELS",
+    "LoopTransfer",
+    "check_loop_model",
+    "build_loop",
+    "analyse",
+    "disk_margins",
+    "summary",
+]
+
+
+#: Loop models compared in the singular-value chapter.
+#:
+#: ``"design"``: the motor-free design model with its own LQR gains (Table 2);
+#: ``"motor"``: the model with motor dynamics (Eqs. (38)-(40) as printed) with
+#: its own LQR gains (zero weight on the motor states); ``"design_gains_on_motor"``:
+#: the Table 2 gains, with zero gain on the motor states, applied to the model
+#: with motor dynamics.
+LOOP_MODELS = ("design", "motor", "design_gains_on_motor")
+
+
+@dataclass(frozen=True)
+class LoopTransfer:
+    """The loop ``L(s) = K (sI - A)⁻¹ B`` of a state-feedback design, broken at the plant input.
+
+    Attributes
+    ----------
+    loop : {"mimo", "siso", "elevation"}
+        Which loop of Eqs. (38)-(40).
+    loop_model : str
+        How it was built, one of :data:`LOOP_MODELS`.
+    A, B : ndarray (n, n), (n, m)
+        The plant of the loop model.
+    K : ndarray (m, n)
+        The LQR gain, ``v = -K x``.
+    states, inputs : tuple of str
+        Labels of the plant's states and inputs.
+    """
+
+    loop: str
+    loop_model: str
+    A: np.ndarray
+    B: np.ndarray
+    K: np.ndarray
+    states: tuple
+    inputs: tuple
+
+
+def check_loop_model(loop_model: str) -> str:
+    """Return ``loop_model`` if it is one of :data:`LOOP_MODELS`, else raise ValueError naming it."""
+    if loop_model not in LOOP_MODELS:
+        raise ValueError(f"loop_model must be one of {LOOP_MODELS}, got {loop_model!r}")
+    return loop_model
+
+
+def build_loop(loop: str, loop_model: str, params, Q_diag, R_diag) -> LoopTransfer:
+    """Plant and gain of one of :data:`LOOP_MODELS` for a loop of Eqs. (38)-(40).
+
+    Parameters
+    ----------
+    loop : {"mimo", "siso", "elevation"}
+    loop_model : one of :data:`LOOP_MODELS`
+    params : BalloonParams
+        Plant parameters, for the plant and for the LQR design.
+    Q_diag, R_diag : sequence of float
+        LQR weights on the motor-free states (the motor states get zero weight).
+
+    Returns
+    -------
+    LoopTransfer
+    """
+    check_loop_model(loop_model)
+    free = models.design_model(loop, params, motor=False)
+    full = models.design_model(loop, params, motor=True)
+    n, nf = free.nstates, full.nstates
+    if loop_model == "design":
+        K, _, _ = synthesis.lqr(free, Q_diag, R_diag)
+        sys_ = free
+    else:
+        sys_ = full
+        if loop_model == "motor":
+            Q = np.zeros((nf, nf))
+            Q[:n, :n] = synthesis.as_weight("Q", Q_diag, n)
+            K, _, _ = synthesis.lqr(full, Q, R_diag)
+        else:
+            K5, _, _ = synthesis.lqr(free, Q_diag, R_diag)
+            K = np.hstack([K5, np.zeros((K5.shape[0], nf - n))])
+    return LoopTransfer(loop, loop_model, np.asarray(sys_.A), np.asarray(sys_.B), np.asarray(K),
+                        tuple(sys_.state_labels), tuple(sys_.input_labels))
+
+
+def analyse(lp: LoopTransfer, omega, perturbed_params=None) -> dict:
+    """Singular values, margins and (optionally) the Eq. (46) test for one loop.
+
+    Parameters
+    ----------
+    lp : LoopTransfer
+        From :func:`build_loop`.
+    omega : array_like
+        Frequency grid, rad/s.
+    perturbed_params : BalloonParams, optional
+        Off-nominal plant for the error model of Eq. (51); the gain stays
+        the nominal one.
+
+    Returns
+    -------
+    dict
+        ``omega``, ``sv_return_difference``, ``sv_inverse_return_difference``,
+        ``min_sv``, ``omega_at_min``, ``margins``
+        (:class:`~balloonlqr.robustness.Margins`) and, with ``perturbed_params``,
+        ``sv_error`` and ``test`` (:class:`~balloonlqr.robustness.RobustnessTest`).
+    """
+    w = rb.check_omega(omega)
+    L = rb.loop_response(lp.A, lp.B, lp.K, w)
+    sv_rd = rb.return_difference_sv(L)
+    sv_T = rb.inverse_return_difference_sv(L)
+    smin, wmin = rb.min_singular_value(sv_rd, w)
+    out = {
+        "omega": w,
+        "sv_return_difference": sv_rd,
+        "sv_inverse_return_difference": sv_T,
+        "min_sv": smin,
+        "omega_at_min": wmin,
+        "margins": rb.lehtomaki_margins(smin),
+    }
+    if perturbed_params is not None:
+        motor = lp.loop_model != "design"
+        star = models.design_model(lp.loop, perturbed_params, motor=motor)
+        Lp = rb.multiplicative_error(lp.A, lp.B, lp.K, lp.A - star.A, lp.B - star.B, w)
+        sv_Lp = rb.singular_values(Lp)
+        out["sv_error"] = sv_Lp
+        out["test"] = rb.robustness_test(sv_T, sv_Lp, w)
+    return out
+
+
+def disk_margins(lp: LoopTransfer, omega, skew: float = 0.0) -> dict:
+    """Disk margins of the loop broken at the plant input, via :func:`control.disk_margins`.
+
+    A less conservative, modern companion to
+    :func:`~balloonlqr.robustness.lehtomaki_margins`: the disk of
+    simultaneous gain and phase changes, in every loop at once, that the loop
+    tolerates.  ``skew = 0`` is the balanced disk; ``skew = +1``
+    uses the sensitivity and, for one loop, equals the σ-based margins.
+    MIMO loops need slycot (a structured singular value).
+
+    Returns
+    -------
+    dict
+        ``alpha`` (disk size), ``gain_margin_db`` as ``[low, high]`` and
+        ``phase_margin_deg``, ``skew``.
+    """
+    w = rb.check_omega(omega)
+    alpha, dgm, dpm = ct.disk_margins(ct.ss(lp.A, lp.B, lp.K, 0), w, skew=skew)
+    alpha, dgm, dpm = float(alpha), float(dgm), float(dpm)
+    # gain interval of the disk: [(1 - a(1-σ)/2) / (1 + a(1+σ)/2), (1 + a(1-σ)/2) / (1 - a(1+σ)/2)]
+    lo = (1 - alpha * (1 - skew) / 2) / (1 + alpha * (1 + skew) / 2)
+    den = 1 - alpha * (1 + skew) / 2
+    hi = (1 + alpha * (1 - skew) / 2) / den if den > 0 else np.inf
+    return {"alpha": alpha, "skew": float(skew),
+            "gain_margin_db": [float(rb.db(lo)), float(rb.db(hi)) if np.isfinite(hi) else np.inf],
+            "phase_margin_deg": dpm, "control_gain_margin_db": dgm}
+
+
+def summary(result: dict, loop_model: str) -> dict:
+    """The scalar results of :func:`analyse`, under the results-JSON key names."""
+    m = result["margins"]
+    out = {
+        "loop_model": loop_model,
+        "min_sv_return_difference": result["min_sv"],
+        "min_sv_return_difference_db": float(rb.db(result["min_sv"])),
+        "omega_at_min_rad_s": result["omega_at_min"],
+        "gain_margin_db": list(m.gain_margin_db),
+        "phase_margin_deg": m.phase_margin_deg,
+    }
+    if "test" in result:
+        out.update({
+            "robustness_test_passed": result["test"].passed,
+            "min_gap_db": result["test"].min_gap_db,
+            "omega_at_min_gap_rad_s": result["test"].omega_at_min_gap,
+        })
+    return out

@@ -1,0 +1,76 @@
+"""The loops of the singular-value chapter: loop models, the Sec. V margins, Eq. (46), disk margins."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from balloonlqr import loops, robustness as rb
+from balloonlqr.params import BalloonParams
+
+MIMO = ([1, 0, 50, 1000, 0], [1, 10])
+SISO = ([2, 20, 0], [1])
+
+
+@pytest.mark.parametrize("loop_model", loops.LOOP_MODELS)
+def test_siso_margins_equal_disk_margins_with_skew_plus_one(loop_model):
+    """For one loop, the σ-based margins are the disk margins of S = (1 + L)⁻¹ (skew +1)."""
+    lp = loops.build_loop("siso", loop_model, BalloonParams(), *SISO)
+    w = np.logspace(-3, 3, 4000)
+    sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
+    s, _ = rb.min_singular_value(sv, w)
+    dm, dgm, dpm = ct.disk_margins(ct.ss(lp.A, lp.B, lp.K, 0), w, skew=1.0)
+    assert dm == pytest.approx(s, rel=1e-8)
+    m = rb.lehtomaki_margins(s)
+    assert m.phase_margin_deg == pytest.approx(dpm, rel=1e-7)
+    assert -m.gain_margin_db[0] == pytest.approx(dgm, rel=1e-7)
+    d = loops.disk_margins(lp, w, skew=1.0)
+    assert d["alpha"] == dm and d["gain_margin_db"][0] == pytest.approx(m.gain_margin_db[0], rel=1e-7)
+
+
+def test_mimo_disk_margins_need_slycot_and_are_less_conservative():
+    lp = loops.build_loop("mimo", "motor", BalloonParams(), *MIMO)
+    w = np.logspace(-3, 3, 3000)
+    d = loops.disk_margins(lp, w)  # balanced (skew 0), via slycot's structured singular value
+    sv = rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
+    m = rb.lehtomaki_margins(rb.min_singular_value(sv, w)[0])
+    assert d["phase_margin_deg"] > m.phase_margin_deg
+    assert d["gain_margin_db"][0] == pytest.approx(-d["gain_margin_db"][1])
+
+
+def test_paper_fig10_case_passes():
+    p = BalloonParams()
+    lp = loops.build_loop("mimo", "motor", p, *MIMO)
+    r = loops.analyse(lp, np.logspace(-4, 3, 3000), p.varied(friction=1.0, motor_constant=-0.5))
+    assert r["test"].passed and r["test"].min_gap_db > 1.0
+
+
+def test_paper_quoted_margins_from_the_motor_loop():
+    """The 7-state loop with its own LQR gains gives the quoted -0.9 dB, +20 dB and ±53°."""
+    lp = loops.build_loop("mimo", "motor", BalloonParams(), *MIMO)
+    r = loops.analyse(lp, np.logspace(-4, 3, 20000))
+    assert round(rb.db(r["min_sv"]), 1) == -0.9
+    assert round(r["margins"].gain_margin_db[1]) == 20
+    assert round(r["margins"].phase_margin_deg) == 53
+
+
+def test_unknown_loop_model_is_named():
+    with pytest.raises(ValueError, match=r"loop_model must be one of \('design', 'motor', 'design_gains_on_motor'\), got 'rigid'"):
+        loops.build_loop("siso", "rigid", BalloonParams(), *SISO)
+    assert loops.check_loop_model("motor") == "motor"
+
+
+def test_summary_is_the_scalars_of_analyse():
+    p = BalloonParams()
+    lp = loops.build_loop("siso", "design", p, *SISO)
+    assert (lp.loop, lp.loop_model, lp.K.shape, lp.states) == ("siso", "design", (1, 3), ("E_psi", "E_psidot", "psiddot"))
+    w = rb.frequency_grid(1e-3, 1e3, 301)
+    r = loops.analyse(lp, w, p.varied(friction=1.0))
+    s = loops.summary(r, "design")
+    assert list(s) == ["loop_model", "min_sv_return_difference", "min_sv_return_difference_db",
+                       "omega_at_min_rad_s", "gain_margin_db", "phase_margin_deg",
+                       "robustness_test_passed", "min_gap_db", "omega_at_min_gap_rad_s"]
+    assert s["min_sv_return_difference"] == r["min_sv"] == r["sv_return_difference"][:, -1].min()
+    assert s["min_sv_return_difference_db"] == pytest.approx(20 * np.log10(r["min_sv"]), rel=1e-15)
+    assert s["gain_margin_db"] == list(r["margins"].gain_margin_db)
+    assert s["robustness_test_passed"] is r["test"].passed and s["min_gap_db"] == r["test"].min_gap_db
+    assert "robustness_test_passed" not in loops.summary(loops.analyse(lp, w), "design")
