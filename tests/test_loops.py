@@ -54,7 +54,8 @@ def test_paper_quoted_margins_from_the_motor_loop():
 
 
 def test_unknown_loop_model_is_named():
-    with pytest.raises(ValueError, match=r"loop_model must be one of \('design', 'motor', 'design_gains_on_motor'\), got 'rigid'"):
+    message = r"loop_model must be one of \('design', 'motor', 'design_gains_on_motor'\), got 'rigid'"
+    with pytest.raises(ValueError, match=message):
         loops.build_loop("siso", "rigid", BalloonParams(), *SISO)
     assert loops.check_loop_model("motor") == "motor"
 
@@ -62,7 +63,8 @@ def test_unknown_loop_model_is_named():
 def test_summary_is_the_scalars_of_analyse():
     p = BalloonParams()
     lp = loops.build_loop("siso", "design", p, *SISO)
-    assert (lp.loop, lp.loop_model, lp.K.shape, lp.states) == ("siso", "design", (1, 3), ("E_psi", "E_psidot", "psiddot"))
+    assert (lp.loop, lp.loop_model, lp.K.shape) == ("siso", "design", (1, 3))
+    assert lp.states == ("E_psi", "E_psidot", "psiddot")
     w = rb.frequency_grid(1e-3, 1e3, 301)
     r = loops.analyse(lp, w, p.varied(friction=1.0))
     s = loops.summary(r, "design")
