@@ -60,8 +60,10 @@ EL_STATES = ("phi", "phid", "i_E")
 PAPER_STATES = ("sigma", "sigmad", "delta", "deltad", "beta", "betad", "psi", "psid", "theta", "thetad",
                 "i_W", "i_D")
 
-# indices into the absolute state
-QB, QD, QG, QW, QBH, VB, VD, VG, VW, VBH, IW, ID = range(12)
+# indices into the absolute azimuth state (AZ_STATES), its inputs (AZ_INPUTS) and the elevation state (EL_STATES)
+QB, QD, QG, QW, QBH, VB, VD, VG, VW, VBH, IW, ID = range(len(AZ_STATES))
+UW, UD = range(len(AZ_INPUTS))
+PHI, PHID, IE = range(len(EL_STATES))
 
 
 def suspension_torques(p: BalloonParams, q):

@@ -29,27 +29,35 @@ per plant, and the residual with the fourth-order Lawson (integrating-factor)
 Runge-Kutta scheme.  The stiff motor circuits (L/R ≈ 2-3 ms) therefore cost
 nothing, and a 0.1 s controller interval needs only a few steps.  Many plants
 (arrays of parameters) run in one call: every operation is batched over them.
+
+The engine folds the controller into matrices (:func:`_controller_matrix`);
+:func:`simulate_reference` checks it against ``scipy.integrate.solve_ivp``
+on the nonlinear right-hand side with the control law written out again from
+the design gain (:func:`reference_controller`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Sequence
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.integrate import solve_ivp
 
-from . import dynamics
+from . import dynamics, models
+from .dynamics import IW, PHI, PHID, QG, UD, VG, VW
 from .params import BalloonParams
 
 __all__ = [
     "SimulationError",
-    "Loop",
+    "ClosedLoop",
     "azimuth_loop",
     "elevation_loop",
     "SimResult",
     "simulate",
+    "reference_controller",
     "simulate_reference",
     "step_metrics",
     "design_model_step",
@@ -61,14 +69,18 @@ class SimulationError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class Loop:
-    """A plant with a mechanized PID-structured LQR controller, batched over plants.
+class ClosedLoop:
+    """A batch of plants, each with the mechanized PID-structured LQR controller of Figs. 3-5, to simulate.
 
     All arrays carry a leading batch axis of length N (the number of plants).
+    The controller is stored twice: as the design gain ``K`` with its
+    commands (what :func:`reference_controller` reads), and as the affine
+    maps from plant state to integrated and proportional signals that the
+    engine of :func:`simulate` folds into its matrices.
 
     Attributes
     ----------
-    name : str
+    name : {"mimo", "siso", "elevation"}
     A, B : ndarray (N, n, n), (N, n, m)
         Linear part of the plant.
     F : ndarray (N, n, 2) or None
@@ -81,6 +93,12 @@ class Loop:
         Voltages that hold the initial state.
     controlled : tuple of int
         Plant inputs the controller drives; the others stay at ``u0``.
+    K : ndarray (N, len(controlled), nd)
+        Design gain, ``u̇ = -K x_d`` on the differentiated design state.
+    command : float
+        The step command ψ_C (azimuth) or φ_C (elevation), rad.
+    flywheel_command : float
+        Commanded flywheel speed θ̇_C, rad/s (used by the MIMO loop only).
     Ce, ce : ndarray
         Integrated errors: ``ξ̇ = Ce x + ce`` (ce holds the commands).
     Cp, cp, p0 : ndarray
@@ -98,6 +116,9 @@ class Loop:
     x0: np.ndarray
     u0: np.ndarray
     controlled: tuple
+    K: np.ndarray
+    command: float
+    flywheel_command: float
     Ce: np.ndarray
     ce: np.ndarray
     Cp: np.ndarray
@@ -110,6 +131,7 @@ class Loop:
 
     @property
     def n_plants(self) -> int:
+        """The number of plants N of the batch."""
         return self.A.shape[0]
 
 
@@ -124,15 +146,19 @@ def _as_param_list(params) -> list[BalloonParams]:
     return plist
 
 
-def _gain(K, m, nd, loop):
+def _gain(K, m, nd, loop, N):
+    """The design gain as a batch (N, m, nd), checked."""
     K = np.asarray(K, dtype=float)
     if K.ndim == 2:
         K = K[None]
     if K.ndim != 3 or K.shape[1:] != (m, nd):
         raise ValueError(f"the {loop} gain K must be {m}x{nd} (or N x {m} x {nd}), got shape {K.shape}")
+    if K.shape[0] not in (1, N):
+        raise ValueError(f"the {loop} gain K must be one {m}x{nd} gain or one per plant ({N} x {m} x {nd}), "
+                         f"got shape {K.shape}")
     if not np.all(np.isfinite(K)):
         raise ValueError(f"the {loop} gain K must be finite")
-    return K
+    return np.broadcast_to(K, (N, m, nd))
 
 
 def _finite(name, value):
@@ -142,7 +168,7 @@ def _finite(name, value):
 
 
 def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rpm: float = 60.0,
-                 relative_emf: bool = True) -> Loop:
+                 relative_emf: bool = True) -> ClosedLoop:
     """The azimuth plant with the MIMO (Fig. 4) or decoupler-only (Fig. 5) controller.
 
     Parameters
@@ -161,76 +187,87 @@ def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rp
         in the chapter) and its amplifier output is held at zero volts.
     relative_emf : bool
         See :func:`balloonlqr.dynamics.azimuth_rhs`.
+
+    Returns
+    -------
+    ClosedLoop
     """
     if loop not in ("mimo", "siso"):
         raise ValueError(f"azimuth loop must be 'mimo' or 'siso', got {loop!r}")
     cmd = math.radians(_finite("command_deg", command_deg))
     rpm = _finite("flywheel_rpm", flywheel_rpm)
     plist = _as_param_list(params)
-    N = len(plist)
-    A = np.empty((N, 12, 12))
-    B = np.empty((N, 12, 2))
-    F = np.empty((N, 12, 2))
+    N, n, m = len(plist), len(dynamics.AZ_STATES), len(dynamics.AZ_INPUTS)
+    A = np.empty((N, n, n))
+    B = np.empty((N, n, m))
+    F = np.empty((N, n, 2))
     k = np.empty((N, 2))
-    x0 = np.empty((N, 12))
-    u0 = np.empty((N, 2))
+    x0 = np.empty((N, n))
+    u0 = np.empty((N, m))
     for j, p in enumerate(plist):
         A[j], B[j] = dynamics.azimuth_linear(p, relative_emf=relative_emf)
         F[j] = dynamics.spring_residual_map(p)
         k[j] = (p.k_BD, p.k_GBH)
         x0[j], u0[j] = dynamics.azimuth_equilibrium(p, rpm, relative_emf=relative_emf)
     Om = rpm * 2 * np.pi / 60
-    VW, QG, VG = 8, 2, 7
     if loop == "mimo":
-        Kb = _gain(K, 2, 5, "MIMO")
-        Ce = np.zeros((2, 12))
+        K_batch = _gain(K, 2, 5, "MIMO", N)
+        Ce = np.zeros((2, n))
         Ce[0, VW], Ce[1, QG] = -1, -1                 # E_θ̇ = θ̇_C - θ̇,  E_ψ = ψ_C - ψ
         ce = np.array([Om, cmd])
-        Cp = np.zeros((3, 12))
+        Cp = np.zeros((3, n))
         Cp[0, VW], Cp[1, QG], Cp[2, VG] = 1, -1, 1     # θ̇, E_ψ, ψ̇
         cp = np.array([0.0, cmd, 0.0])
         p0 = np.array([Om, 0.0, 0.0])                  # before the step: E_ψ = 0
-        Ki, Kp = Kb[:, :, [0, 2]], Kb[:, :, [1, 3, 4]]
-        controlled = (0, 1)
+        Ki, Kp = K_batch[:, :, [0, 2]], K_batch[:, :, [1, 3, 4]]   # on [∫E_θ̇, ∫E_ψ], [θ̇, E_ψ, ψ̇]
+        controlled = tuple(range(m))
     else:
-        Kb = _gain(K, 1, 3, "decoupler-only")
-        u0[:, 0] = 0.0                                  # failed flywheel: amplifier at 0 V
-        x0[:, 10] = -(np.array([p.Kb_W for p in plist]) * x0[:, VW]) / np.array([p.R_W for p in plist])
-        Ce = np.zeros((1, 12))
+        K_batch = _gain(K, 1, 3, "decoupler-only", N)
+        u0[:, dynamics.UW] = 0.0                       # failed flywheel: amplifier at 0 V
+        x0[:, IW] = -(np.array([p.Kb_W for p in plist]) * x0[:, VW]) / np.array([p.R_W for p in plist])
+        Ce = np.zeros((1, n))
         Ce[0, QG] = -1
         ce = np.array([cmd])
-        Cp = np.zeros((2, 12))
+        Cp = np.zeros((2, n))
         Cp[0, QG], Cp[1, VG] = -1, 1                   # E_ψ, ψ̇
         cp = np.array([cmd, 0.0])
         p0 = np.array([0.0, 0.0])
-        Ki, Kp = Kb[:, :, [0]], Kb[:, :, [1, 2]]
-        controlled = (1,)
-    Ki = np.broadcast_to(Ki, (N, *Ki.shape[1:])).copy()
-    Kp = np.broadcast_to(Kp, (N, *Kp.shape[1:])).copy()
-    return Loop(loop, A, B, F, k, x0, u0, controlled, Ce, ce, Cp, cp, p0, Ki, Kp,
-                dynamics.AZ_STATES, dynamics.AZ_INPUTS)
+        Ki, Kp = K_batch[:, :, [0]], K_batch[:, :, [1, 2]]           # on [∫E_ψ], [E_ψ, ψ̇]
+        controlled = (UD,)
+    return ClosedLoop(loop, A, B, F, k, x0, u0, controlled, K_batch.copy(), cmd, Om, Ce, ce, Cp, cp, p0,
+                      Ki.copy(), Kp.copy(), dynamics.AZ_STATES, dynamics.AZ_INPUTS)
 
 
-def elevation_loop(params, K, *, command_deg: float = 10.0) -> Loop:
+def elevation_loop(params, K, *, command_deg: float = 10.0) -> ClosedLoop:
     """The elevation axis, Eqs. (20)-(21), (30)-(31), with the controller of Fig. 3.
 
-    ``K`` is 1×3 on ``[E_φ, Ė_φ, φ̈]``; the plant starts at rest at φ = 0.
+    Parameters
+    ----------
+    params : BalloonParams or sequence of BalloonParams
+    K : array_like
+        Design gain, 1×3 on ``[E_φ, Ė_φ, φ̈]`` (or one per plant).
+    command_deg : float
+        Elevation step command φ_C, degrees; the plant starts at rest at φ = 0.
+
+    Returns
+    -------
+    ClosedLoop
     """
     cmd = math.radians(_finite("command_deg", command_deg))
     plist = _as_param_list(params)
-    N = len(plist)
-    A = np.empty((N, 3, 3))
-    B = np.empty((N, 3, 1))
+    N, n = len(plist), len(dynamics.EL_STATES)
+    A = np.empty((N, n, n))
+    B = np.empty((N, n, 1))
     for j, p in enumerate(plist):
         A[j], B[j] = dynamics.elevation_linear(p)
-    Kb = _gain(K, 1, 3, "elevation")
-    Ce = np.array([[-1.0, 0, 0]])
-    Cp = np.array([[-1.0, 0, 0], [0, 1.0, 0]])
-    Ki = np.broadcast_to(Kb[:, :, [0]], (N, 1, 1)).copy()
-    Kp = np.broadcast_to(Kb[:, :, [1, 2]], (N, 1, 2)).copy()
-    return Loop("elevation", A, B, None, None, np.zeros((N, 3)), np.zeros((N, 1)), (0,),
-                Ce, np.array([cmd]), Cp, np.array([cmd, 0.0]), np.zeros(2), Ki, Kp,
-                dynamics.EL_STATES, ("u_E",))
+    K_batch = _gain(K, 1, 3, "elevation", N)
+    Ce = np.zeros((1, n))
+    Ce[0, PHI] = -1.0                                   # E_φ = φ_C - φ
+    Cp = np.zeros((2, n))
+    Cp[0, PHI], Cp[1, PHID] = -1.0, 1.0                 # E_φ, φ̇
+    return ClosedLoop("elevation", A, B, None, None, np.zeros((N, n)), np.zeros((N, 1)), (0,),
+                      K_batch.copy(), cmd, 0.0, Ce, np.array([cmd]), Cp, np.array([cmd, 0.0]), np.zeros(2),
+                      K_batch[:, :, [0]].copy(), K_batch[:, :, [1, 2]].copy(), dynamics.EL_STATES, ("u_E",))
 
 
 @dataclass
@@ -245,7 +282,7 @@ class SimResult:
         Plant state at the sample times.
     u : ndarray (N, nt, m)
         Voltages applied from each sample time on (held, in sampled mode).
-    loop : Loop
+    loop : ClosedLoop
     mode : str
     dt : float
     """
@@ -253,10 +290,9 @@ class SimResult:
     t: np.ndarray
     x: np.ndarray
     u: np.ndarray
-    loop: Loop
+    loop: ClosedLoop
     mode: str
     dt: float
-    info: dict = field(default_factory=dict)
 
     def state(self, name: str) -> np.ndarray:
         """One state by name, (N, nt)."""
@@ -265,12 +301,12 @@ class SimResult:
     @property
     def angle_deg(self) -> np.ndarray:
         """Azimuth ψ (or elevation φ), degrees, (N, nt)."""
-        return np.degrees(self.x[:, :, 2 if self.loop.name != "elevation" else 0])
+        return np.degrees(self.x[:, :, QG if self.loop.name != "elevation" else PHI])
 
     @property
     def flywheel_rpm(self) -> np.ndarray:
         """Flywheel speed θ̇, rpm, (N, nt) (azimuth loops)."""
-        return self.x[:, :, 8] * 60 / (2 * np.pi)
+        return self.x[:, :, VW] * 60 / (2 * np.pi)
 
 
 def _check_times(t_final, dt, substeps):
@@ -292,39 +328,217 @@ def _mv(M, v):
     return (M @ v[..., None])[..., 0]
 
 
-def _controller_matrix(lp: Loop, n, ni, layout):
-    """G with ``u = G s`` for the augmented state ``s`` (x, [u,] ξ, 1): the control law as a matrix."""
-    N, _, m = lp.B.shape
-    ns = layout["ns"]
+@dataclass(frozen=True)
+class _Augmented:
+    """The augmented state ``s = (z, [ξ,] 1)`` of a run and the generator of its propagated part z.
+
+    In sampled mode ``z = (x, u)`` (plant state and held voltages) and ``s =
+    (x, u, ξ, 1)``: the integrators jump at the samples only.  In continuous
+    mode the whole ``s = z = (x, ξ, 1)`` is propagated.
+
+    Attributes
+    ----------
+    n, nz, ns : int
+        Sizes of the plant state, of z and of s.
+    u : slice or None
+        Where the held voltages sit in s (sampled mode).
+    xi : slice
+        Where the integrators sit in s.
+    L : ndarray (N, nz, nz)
+        ``ż = L z + F r(z)``.
+    G : ndarray (N, m, ns)
+        The control law, ``u = G s``.
+    """
+
+    n: int
+    nz: int
+    ns: int
+    u: slice | None
+    xi: slice
+    L: np.ndarray
+    G: np.ndarray
+
+
+def _controller_matrix(lp: ClosedLoop, ns: int, xi: slice) -> np.ndarray:
+    """G with ``u = G s`` for the augmented state ``s`` of size ns, integrators at ``xi``.
+
+    The control law ``u = u0 - Ki ξ - Kp (Cp x + cp - p0)`` as a matrix; the
+    plant state is ``s[:n]`` and the constant 1 is ``s[-1]``.
+    """
+    N, n, m = lp.B.shape
     G = np.zeros((N, m, ns))
     G[:, :, -1] = lp.u0
     ctrl = list(lp.controlled)
     G[:, ctrl, :n] -= lp.Kp @ lp.Cp
-    G[:, ctrl, layout["xi"]] -= lp.Ki
+    G[:, ctrl, xi] -= lp.Ki
     G[:, ctrl, -1] -= _mv(lp.Kp, np.broadcast_to(lp.cp - lp.p0, (N, len(lp.cp))))
     return G
 
 
-def _control_law(lp: Loop):
-    """The controller as a function ``(x, ξ) -> u`` for one plant, from :func:`_controller_matrix`."""
-    n, ni = lp.A.shape[1], lp.Ce.shape[0]
-    G = _controller_matrix(lp, n, ni, {"ns": n + ni + 1, "xi": slice(n, n + ni)})[0]
-    return lambda x, xi: G @ np.concatenate([x, xi, [1.0]])
+def _augmented(lp: ClosedLoop, mode: str) -> _Augmented:
+    """Set up the augmented state of a run in ``mode``: its layout, generator and control matrix."""
+    N, n, m = lp.B.shape
+    ni = lp.Ce.shape[0]
+    if mode == "sampled":
+        ns, nz, u, xi = n + m + ni + 1, n + m, slice(n, n + m), slice(n + m, n + m + ni)
+        L = np.zeros((N, nz, nz))
+        L[:, :n, :n] = lp.A
+        L[:, :n, n:] = lp.B
+    else:
+        ns, u, xi = n + ni + 1, None, slice(n, n + ni)
+        nz = ns
+        Bc = lp.B[:, :, list(lp.controlled)]
+        L = np.zeros((N, nz, nz))
+        L[:, :n, :n] = lp.A - Bc @ lp.Kp @ lp.Cp
+        L[:, :n, xi] = -Bc @ lp.Ki
+        L[:, :n, -1] = _mv(lp.B, lp.u0) - _mv(Bc, _mv(lp.Kp, np.broadcast_to(lp.cp - lp.p0, (N, len(lp.cp)))))
+        L[:, xi, :n] = lp.Ce
+        L[:, xi, -1] = lp.ce
+    return _Augmented(n, nz, ns, u, xi, L, _controller_matrix(lp, ns, xi))
 
 
-def _first_bad_sample(X, limit):
-    bad = ~np.isfinite(X) | (np.abs(X) > limit)
+def _step_map(lp: ClosedLoop, aug: _Augmented, E, pre, sample: bool, dt: float) -> tuple:
+    """The linear part of one step, ``s_next = M s`` (residual aside), and ``Zs`` with ``z = Zs s``.
+
+    ``pre`` is applied to s at the start of the step (at a sample: set the
+    held voltages from x and ξ); at a sample the integrators then advance by
+    the rectangle rule, ``ξ += Δt (Ce x + ce)``, with x at the sample.
+    """
+    N, ns, nz = lp.n_plants, aug.ns, aug.nz
+    Jz = np.zeros((nz, ns))
+    Jz[:nz, :nz] = np.eye(nz)
+    Zs = Jz @ pre                                     # z from s
+    M = np.zeros((N, ns, ns))
+    M[:, :nz, :] = E @ Zs
+    if aug.u is not None:
+        M[:, aug.xi, :] = pre[:, aug.xi, :]
+        if sample:
+            M[:, aug.xi, :aug.n] += dt * lp.Ce
+            M[:, aug.xi, -1] += dt * lp.ce
+        M[:, -1, :] = 0.0
+        M[:, -1, -1] = 1.0
+    return M, Zs
+
+
+def _step_matrices(lp: ClosedLoop, aug: _Augmented, dt: float, h: float) -> dict:
+    """The matrices of one Lawson RK4 step of length h, for a step that starts at a sample and one that does not.
+
+    ``E = e^{Lh}`` and ``E₂ = e^{Lh/2}`` are computed once.  For a linear
+    plant a step is ``s_next = M s``, and the value is ``(M,)``.  With the
+    springs' residual ``r(w) = k ⊙ (sin w - w)`` of the twists ``w = S z`` it
+    is ``(Big, T, M2, M3, M4)``: the stages' twists are ``T s`` plus the
+    ``M2``, ``M3``, ``M4`` maps of the previous stage's residual, and
+    ``s_next = Big [s, r1, r2 + r3, r4]``.
+    """
+    N, n, ns, nz = lp.n_plants, aug.n, aug.ns, aug.nz
+    E = sla.expm(aug.L * h)
+    E2 = sla.expm(aug.L * (h / 2))
+    identity = np.broadcast_to(np.eye(ns), (N, ns, ns))
+    pre_hold = identity.copy()
+    if aug.u is not None:
+        pre_sample = identity.copy()
+        pre_sample[:, aug.u, :] = aug.G               # set the held voltages from x and ξ
+    else:
+        pre_sample = pre_hold
+    steps = {}
+    for kind, pre in (("sample", pre_sample), ("hold", pre_hold)):
+        M, Zs = _step_map(lp, aug, E, pre, kind == "sample", dt)
+        if lp.F is None:
+            steps[kind] = (M,)
+            continue
+        Fz = np.zeros((N, nz, 2))
+        Fz[:, :n] = lp.F
+        FE, FE2 = E @ Fz, E2 @ Fz
+        S = np.zeros((2, nz))
+        S[:, :n] = dynamics.twist_matrix()            # twists q_D - q_B, q_BH - q_G
+        T = np.concatenate([S @ E2 @ Zs, S @ E @ Zs, S @ Zs], axis=1)      # (N, 6, ns)
+        R = np.zeros((N, ns, 6))
+        R[:, :nz, 0:2] = (h / 6) * FE
+        R[:, :nz, 2:4] = (h / 3) * FE2
+        R[:, :nz, 4:6] = (h / 6) * Fz
+        Big = np.concatenate([M, R], axis=2)
+        M2 = (h / 2) * (S @ FE2)
+        M3 = (h / 2) * (S @ Fz)
+        steps[kind] = (Big, T, M2, M3, 2 * M2)
+    return steps
+
+
+def _initial_state(lp: ClosedLoop, aug: _Augmented) -> np.ndarray:
+    """s at t = 0: the initial plant state, the voltages u0, integrators at 0, and the constant 1."""
+    s = np.zeros((lp.n_plants, aug.ns))
+    s[:, :aug.n] = lp.x0
+    if aug.u is not None:
+        s[:, aug.u] = lp.u0
+    s[:, -1] = 1.0
+    return s
+
+
+def _step_through(steps: dict, s: np.ndarray, k, nsamples: int, substeps: int) -> np.ndarray:
+    """Step s from t = 0 over ``nsamples`` intervals of ``substeps`` steps each; s at every sample.
+
+    ``steps`` is from :func:`_step_matrices`, ``s`` (N, ns) from
+    :func:`_initial_state`, and ``k`` (N, 2) the spring constants of the
+    residual, or None for a linear plant.  The first step of every interval
+    uses the ``"sample"`` matrices, the others the ``"hold"`` ones.
+
+    Returns
+    -------
+    ndarray (N, nsamples + 1, ns)
+    """
+    nonlinear = k is not None
+    single = s.shape[0] == 1
+    if single:                                       # 1-D arrays: least overhead per step
+        s = s[0]
+        steps = {key: tuple(a[0] for a in val) for key, val in steps.items()}
+        k = None if k is None else k[0]
+        mv = lambda M, v: M @ v                      # noqa: E731
+    else:
+        mv = _mv
+    S_rec = np.empty((nsamples + 1, *s.shape))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for i in range(nsamples * substeps):
+            if i % substeps == 0:
+                S_rec[i // substeps] = s
+            mats = steps["sample" if i % substeps == 0 else "hold"]
+            if nonlinear:
+                Big, T, M2, M3, M4 = mats
+                q = mv(T, s)
+                a, b, c = q[..., 0:2], q[..., 2:4], q[..., 4:6]
+                r1 = k * (np.sin(c) - c)
+                w = a + mv(M2, r1)
+                r2 = k * (np.sin(w) - w)
+                w = a + mv(M3, r2)
+                r3 = k * (np.sin(w) - w)
+                w = b + mv(M4, r3)
+                r4 = k * (np.sin(w) - w)
+                s = mv(Big, np.concatenate([s, r1, r2 + r3, r4], axis=-1))
+            else:
+                s = mv(mats[0], s)
+        S_rec[nsamples] = s
+    if single:
+        S_rec = S_rec[:, None, :]
+    return np.moveaxis(S_rec, 0, 1)
+
+
+def _check_bounded(X: np.ndarray, limit: float, dt: float) -> None:
+    """Raise :class:`SimulationError` at the first sample where a plant state is non-finite or beyond ``limit``."""
+    bad = ~np.isfinite(X) | (np.abs(X) > limit)              # (N, nt, n)
     rows = np.nonzero(bad.any(axis=(0, 2)))[0]
-    return None if rows.size == 0 else int(rows[0])
+    if rows.size == 0:
+        return
+    i = int(rows[0])
+    j = int(np.nonzero(bad[:, i].any(axis=1))[0][0])
+    what = "became non-finite" if not np.all(np.isfinite(X[j, i])) else f"diverged (|x| > {limit:.3g})"
+    raise SimulationError(f"the state of plant {j} {what} at t = {i * dt:.6g} s")
 
 
-def simulate(lp: Loop, t_final: float, dt: float, *, mode: str = "sampled", substeps: int = 1,
+def simulate(lp: ClosedLoop, t_final: float, dt: float, *, mode: str = "sampled", substeps: int = 1,
              divergence_limit: float = 1e8) -> SimResult:
     """Run a closed loop from its initial state, with the step command applied at t = 0.
 
     Parameters
     ----------
-    lp : Loop
+    lp : ClosedLoop
         From :func:`azimuth_loop` or :func:`elevation_loop`.
     t_final : float
         Duration, s (> 0).
@@ -358,146 +572,103 @@ def simulate(lp: Loop, t_final: float, dt: float, *, mode: str = "sampled", subs
     computed once, and the controller's arithmetic at a sample is folded into
     the same matrices.  The residual depends only on the two suspension
     twists, so the four stages work on 2-vectors, and the step ends with one
-    matrix-vector product.
+    matrix-vector product.  Setup: :func:`_augmented`; step matrices:
+    :func:`_step_matrices`; stepping: :func:`_step_through`.
     """
     if mode not in ("sampled", "continuous"):
         raise ValueError(f"mode must be 'sampled' or 'continuous', got {mode!r}")
     t_final, dt, nsamples = _check_times(t_final, dt, substeps)
     if not (isinstance(divergence_limit, (int, float)) and divergence_limit > 0):
         raise ValueError(f"divergence_limit must be > 0, got {divergence_limit!r}")
-    N, n, m = lp.B.shape
-    ni = lp.Ce.shape[0]
-    h = dt / substeps
-    ctrl = list(lp.controlled)
-    eye = np.eye
-    if mode == "sampled":
-        layout = {"ns": n + m + ni + 1, "u": slice(n, n + m), "xi": slice(n + m, n + m + ni)}
-        nz = n + m
-        L = np.zeros((N, nz, nz))
-        L[:, :n, :n] = lp.A
-        L[:, :n, n:] = lp.B
-    else:
-        layout = {"ns": n + ni + 1, "u": None, "xi": slice(n, n + ni)}
-        nz = layout["ns"]
-        Bc = lp.B[:, :, ctrl]
-        L = np.zeros((N, nz, nz))
-        L[:, :n, :n] = lp.A - Bc @ lp.Kp @ lp.Cp
-        L[:, :n, n:n + ni] = -Bc @ lp.Ki
-        L[:, :n, -1] = _mv(lp.B, lp.u0) - _mv(Bc, _mv(lp.Kp, np.broadcast_to(lp.cp - lp.p0, (N, len(lp.cp)))))
-        L[:, n:n + ni, :n] = lp.Ce
-        L[:, n:n + ni, -1] = lp.ce
-    ns = layout["ns"]
-    G = _controller_matrix(lp, n, ni, layout)
-    E = sla.expm(L * h)
-    E2 = sla.expm(L * (h / 2))
-
-    # s -> z (the propagated part) and the pre-maps applied at the start of a step
-    Jz = np.zeros((nz, ns))
-    Jz[:nz, :nz] = eye(nz)
-    if mode == "sampled":
-        pre_sample = np.broadcast_to(eye(ns), (N, ns, ns)).copy()
-        pre_sample[:, layout["u"], :] = G            # set the held voltages from x and ξ
-        pre_hold = np.broadcast_to(eye(ns), (N, ns, ns)).copy()
-    else:
-        pre_sample = pre_hold = np.broadcast_to(eye(ns), (N, ns, ns)).copy()
-
-    def big_matrix(pre, sample):
-        """s_next = Big @ [s, r1, r2 + r3, r4] (the r-columns only when nonlinear)."""
-        Zs = Jz @ pre                                 # z from s
-        M = np.zeros((N, ns, ns))
-        M[:, :nz, :] = E @ Zs
-        if mode == "sampled":
-            M[:, layout["xi"], :] = pre[:, layout["xi"], :]
-            if sample:                               # ξ += Δt (Ce x + ce), with x at the sample
-                M[:, layout["xi"], :n] += dt * lp.Ce
-                M[:, layout["xi"], -1] += dt * lp.ce
-            M[:, -1, :] = 0.0
-            M[:, -1, -1] = 1.0
-        return M, Zs
-
-    nonlinear = lp.F is not None
-    steps = {}
-    for kind, pre in (("sample", pre_sample), ("hold", pre_hold)):
-        M, Zs = big_matrix(pre, kind == "sample")
-        if nonlinear:
-            Fz = np.zeros((N, nz, 2))
-            Fz[:, :n] = lp.F
-            FE, FE2 = E @ Fz, E2 @ Fz
-            S = np.zeros((2, nz))
-            S[:, :12] = dynamics.twist_matrix()               # twists q_D - q_B, q_BH - q_G
-            T = np.concatenate([S @ E2 @ Zs, S @ E @ Zs, S @ Zs], axis=1)      # (N, 6, ns)
-            R = np.zeros((N, ns, 6))
-            R[:, :nz, 0:2] = (h / 6) * FE
-            R[:, :nz, 2:4] = (h / 3) * FE2
-            R[:, :nz, 4:6] = (h / 6) * Fz
-            Big = np.concatenate([M, R], axis=2)
-            M2 = (h / 2) * (S @ FE2)
-            M3 = (h / 2) * (S @ Fz)
-            steps[kind] = (Big, T, M2, M3, 2 * M2)
-        else:
-            steps[kind] = (M,)
-
-    s = np.zeros((N, ns))
-    s[:, :n] = lp.x0
-    if mode == "sampled":
-        s[:, layout["u"]] = lp.u0
-    s[:, -1] = 1.0
-    k = lp.k
-    single = N == 1
-    if single:                                       # 1-D arrays: least overhead per step
-        s = s[0]
-        steps = {key: tuple(a[0] for a in val) for key, val in steps.items()}
-        k = None if k is None else k[0]
-        mv = lambda M, v: M @ v                      # noqa: E731
-    else:
-        mv = _mv
-    S_rec = np.empty((nsamples + 1, *s.shape))
-    with np.errstate(over="ignore", invalid="ignore"):
-        for i in range(nsamples * substeps):
-            if i % substeps == 0:
-                S_rec[i // substeps] = s
-            mats = steps["sample" if i % substeps == 0 else "hold"]
-            if nonlinear:
-                Big, T, M2, M3, M4 = mats
-                q = mv(T, s)
-                a, b, c = q[..., 0:2], q[..., 2:4], q[..., 4:6]
-                r1 = k * (np.sin(c) - c)
-                w = a + mv(M2, r1)
-                r2 = k * (np.sin(w) - w)
-                w = a + mv(M3, r2)
-                r3 = k * (np.sin(w) - w)
-                w = b + mv(M4, r3)
-                r4 = k * (np.sin(w) - w)
-                s = mv(Big, np.concatenate([s, r1, r2 + r3, r4], axis=-1))
-            else:
-                s = mv(mats[0], s)
-        S_rec[nsamples] = s
-    if single:
-        S_rec = S_rec[:, None, :]
-    S_rec = np.moveaxis(S_rec, 0, 1)                  # (N, nt, ns)
-    X = S_rec[:, :, :n]
-    bad = _first_bad_sample(X, divergence_limit)
-    if bad is not None:
-        j = int(np.nonzero((~np.isfinite(X[:, bad]) | (np.abs(X[:, bad]) > divergence_limit)).any(axis=1))[0][0])
-        what = "became non-finite" if not np.all(np.isfinite(X[j, bad])) else f"diverged (|x| > {divergence_limit:.3g})"
-        raise SimulationError(f"the state of plant {j} {what} at t = {bad * dt:.6g} s")
-    U = np.einsum("nms,nts->ntm", G, S_rec)
+    aug = _augmented(lp, mode)
+    steps = _step_matrices(lp, aug, dt, dt / substeps)
+    S_rec = _step_through(steps, _initial_state(lp, aug), lp.k, nsamples, substeps)   # (N, nt, ns)
+    X = S_rec[:, :, :aug.n]
+    _check_bounded(X, divergence_limit, dt)
+    U = np.einsum("nms,nts->ntm", aug.G, S_rec)
     t = np.arange(nsamples + 1) * dt
     return SimResult(t, np.ascontiguousarray(X), U, lp, mode, dt)
 
 
-def simulate_reference(lp: Loop, params: BalloonParams, t_final: float, dt: float, *,
+def reference_controller(lp: ClosedLoop) -> tuple[Callable, Callable]:
+    """The mechanized controller of one plant, written out from its design gain.
+
+    ``u - u0 = -K ∫x_d dt`` (Sec. III.A, Figs. 3-5), with ``∫x_d`` formed
+    from the named plant states and the integrator states ξ:
+
+    * MIMO (Fig. 4): ``ξ̇ = [θ̇_C - θ̇, ψ_C - ψ]`` and
+      ``∫x_d = [ξ₁, θ̇ - θ̇(0), ξ₂, E_ψ - E_ψ(0⁻), ψ̇ - ψ̇(0)]``;
+    * decoupler-only (Fig. 5): ``ξ̇ = ψ_C - ψ``,
+      ``∫x_d = [ξ, E_ψ - E_ψ(0⁻), ψ̇ - ψ̇(0)]``, the flywheel held at ``u0``;
+    * elevation (Fig. 3): the same with φ.
+
+    ``E(0⁻)`` is the error before the step, with the command still at 0.
+    This is independent of the matrices that :func:`simulate` folds the
+    controller into, so that :func:`simulate_reference` checks them.
+
+    Returns
+    -------
+    law : callable
+        ``law(x, xi) -> u``, the voltages.
+    rates : callable
+        ``rates(x) -> ξ̇``, the integrated errors.
+
+    Raises
+    ------
+    ValueError
+        If the loop holds more than one plant.
+    """
+    if lp.n_plants != 1:
+        raise ValueError(f"reference_controller takes a loop of one plant, got {lp.n_plants}")
+    K, u0, x0, c = lp.K[0], lp.u0[0], lp.x0[0], lp.command
+    if lp.name == "elevation":
+        def rates(x):
+            return np.array([c - x[PHI]])
+
+        def design_integral(x, xi):
+            return np.array([xi[0], (c - x[PHI]) - (0.0 - x0[PHI]), x[PHID] - x0[PHID]])
+    elif lp.name == "siso":
+        def rates(x):
+            return np.array([c - x[QG]])
+
+        def design_integral(x, xi):
+            return np.array([xi[0], (c - x[QG]) - (0.0 - x0[QG]), x[VG] - x0[VG]])
+    else:
+        wc = lp.flywheel_command
+
+        def rates(x):
+            return np.array([wc - x[VW], c - x[QG]])
+
+        def design_integral(x, xi):
+            return np.array([xi[0], x[VW] - x0[VW], xi[1], (c - x[QG]) - (0.0 - x0[QG]), x[VG] - x0[VG]])
+    driven = [UD] if lp.name == "siso" else slice(None)
+
+    def law(x, xi):
+        u = u0.copy()
+        u[driven] = u0[driven] - K @ design_integral(x, xi)
+        return u
+
+    return law, rates
+
+
+def simulate_reference(lp: ClosedLoop, params: BalloonParams, t_final: float, dt: float, *,
                        rtol: float = 1e-10, atol: float = 1e-12, relative_emf: bool = True,
                        method: str = "Radau") -> SimResult:
     """The sampled loop (one plant) integrated by ``scipy.integrate.solve_ivp``, interval by interval.
 
     A slow, independent reference for checking :func:`simulate`: it calls the
     nonlinear right-hand side :func:`balloonlqr.dynamics.azimuth_rhs` (or
-    :func:`~balloonlqr.dynamics.elevation_rhs`) directly, with the same
-    controller arithmetic at the samples.
-    """
-    from scipy.integrate import solve_ivp
+    :func:`~balloonlqr.dynamics.elevation_rhs`) directly, with the controller
+    of :func:`reference_controller` applied at the samples: the voltages are
+    set from x and ξ, then ξ advances by ``Δt ξ̇`` (rectangle rule).
 
+    Raises
+    ------
+    ValueError
+        If the loop holds more than one plant, or for invalid times.
+    SimulationError
+        If the solver fails, naming the time.
+    """
     if lp.n_plants != 1:
         raise ValueError("simulate_reference runs one plant")
     t_final, dt, nsteps = _check_times(t_final, dt, 1)
@@ -518,15 +689,15 @@ def simulate_reference(lp: Loop, params: BalloonParams, t_final: float, dt: floa
         def jac(t, x, u):  # exact: the linear part plus the springs' cos terms
             tw = S @ x
             return A_az + F @ ((kk * (np.cos(tw) - 1.0))[:, None] * S)
-    law = _control_law(lp)
+    law, rates = reference_controller(lp)
     x = lp.x0[0].copy()
-    xi = np.zeros(lp.Ce.shape[0])
+    xi = np.zeros_like(rates(x))
     X = np.empty((1, nsteps + 1, n))
     U = np.empty((1, nsteps + 1, m))
     for step in range(nsteps + 1):
         X[0, step] = x
         u = law(x, xi)
-        xi = xi + dt * (lp.Ce @ x + lp.ce)
+        xi = xi + dt * rates(x)
         U[0, step] = u
         if step == nsteps:
             break
@@ -604,8 +775,6 @@ def design_model_step(loop: str, params: BalloonParams, K, command_deg: float, t
     ndarray
         ψ(t), rad, at the times ``t``.
     """
-    from . import models
-
     c = math.radians(_finite("command_deg", command_deg))
     t = np.asarray(t, dtype=float)
     K = np.atleast_2d(np.asarray(K, dtype=float))

@@ -27,14 +27,14 @@ def control_library_run(lp, p):
     plant = ct.nlsys(lambda t, x, u, params: dynamics.azimuth_rhs(p, x, u), None,
                      inputs=2, outputs=12, states=12, name="azimuth")
     n = int(round(T_FINAL / DT))
-    law = sm._control_law(lp)
+    law, rates = sm.reference_controller(lp)
     x = lp.x0[0].copy()
-    xi = np.zeros(lp.Ce.shape[0])
+    xi = np.zeros_like(rates(x))
     psi = np.empty(n + 1)
     for k in range(n + 1):
-        psi[k] = x[2]
+        psi[k] = x[dynamics.QG]
         u = law(x, xi)
-        xi = xi + DT * (lp.Ce @ x + lp.ce)
+        xi = xi + DT * rates(x)
         if k == n:
             break
         resp = ct.input_output_response(plant, [k * DT, (k + 1) * DT], np.column_stack([u, u]), x,

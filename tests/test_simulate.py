@@ -41,6 +41,23 @@ def test_siso_run_against_reference(gains):
     assert np.max(np.abs(ref.state("q_G") - res.state("q_G"))) < 1e-9
 
 
+@pytest.mark.parametrize("loop", ["mimo", "siso", "elevation"])
+def test_reference_controller_equals_the_engines_matrix(gains, loop):
+    """The control law written out from the gain (Figs. 3-5) is the engine's u = G s, at any state."""
+    K = gains[loop][1]
+    lp = sm.elevation_loop(P, K) if loop == "elevation" else sm.azimuth_loop(loop, P, K, command_deg=7.0)
+    law, rates = sm.reference_controller(lp)
+    n, ni = lp.A.shape[1], lp.Ce.shape[0]
+    G = sm._controller_matrix(lp, n + ni + 1, slice(n, n + ni))[0]
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        x, xi = lp.x0[0] + rng.normal(size=n), rng.normal(size=ni)
+        np.testing.assert_allclose(law(x, xi), G @ np.concatenate([x, xi, [1.0]]), rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(rates(x), lp.Ce @ x + lp.ce, rtol=1e-15, atol=1e-15)
+    with pytest.raises(ValueError, match="reference_controller takes a loop of one plant, got 2"):
+        sm.reference_controller(sm.azimuth_loop("mimo", [P, P], gains["mimo"][1]))
+
+
 def test_continuous_elevation_equals_linear_closed_loop(gains):
     """The elevation loop is linear: compare with python-control on the closed loop built by hand."""
     K = gains["elevation"][0]
@@ -107,6 +124,9 @@ def test_bad_arguments(gains):
         sm.simulate(lp, 1.0, 0.1, mode="euler")
     with pytest.raises(ValueError, match=r"the MIMO gain K must be 2x5"):
         sm.azimuth_loop("mimo", P, np.zeros((1, 3)))
+    with pytest.raises(ValueError, match=r"the MIMO gain K must be one 2x5 gain or one per plant \(2 x 2 x 5\), "
+                                         r"got shape \(3, 2, 5\)"):
+        sm.azimuth_loop("mimo", [P, P], np.zeros((3, 2, 5)))
     with pytest.raises(ValueError, match="command_deg must be a finite number"):
         sm.azimuth_loop("mimo", P, gains["mimo"][1], command_deg=np.nan)
     with pytest.raises(TypeError, match="params must be a BalloonParams"):
