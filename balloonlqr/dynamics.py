@@ -28,6 +28,7 @@ that reading the rigid limit of this model is exactly the design model.
 from __future__ import annotations
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from .params import BalloonParams
 
@@ -67,7 +68,18 @@ PHI, PHID, IE = range(len(EL_STATES))
 
 
 def suspension_torques(p: BalloonParams, q):
-    """Cable-suspension torques, Eqs. (1)-(2): ``T_BD = k_BD sin(q_D - q_B)``, ``T_GBH = k_GBH sin(q_BH - q_G)``."""
+    """Cable-suspension torques, Eqs. (1)-(2): ``T_BD = k_BD sin(q_D - q_B)``, ``T_GBH = k_GBH sin(q_BH - q_G)``.
+
+    Parameters
+    ----------
+    q : array_like, (..., 5) or (..., 12)
+        Angles ``[q_B, q_D, q_G, q_W, q_BH]``, rad, or a whole state (:data:`AZ_STATES`).
+
+    Returns
+    -------
+    T_BD, T_GBH : ndarray (...)
+        lbf·ft.
+    """
     q = np.asarray(q, dtype=float)
     return p.k_BD * np.sin(q[..., QD] - q[..., QB]), p.k_GBH * np.sin(q[..., QBH] - q[..., QG])
 
@@ -78,7 +90,8 @@ def absolute_accelerations(p: BalloonParams, q, qd, T_D, T_W):
     Parameters
     ----------
     q, qd : array_like, (..., 5)
-        Angles and rates ``[q_B, q_D, q_G, q_W, q_BH]``, rad and rad/s.
+        Angles and rates ``[q_B, q_D, q_G, q_W, q_BH]``, rad and rad/s (both
+        indexed like the first five entries of :data:`AZ_STATES`).
     T_D, T_W : array_like
         Decoupler and flywheel motor torques, lbf·ft.
 
@@ -86,12 +99,10 @@ def absolute_accelerations(p: BalloonParams, q, qd, T_D, T_W):
     -------
     ndarray (..., 5), rad/s²
     """
-    q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
-    T_BD = p.k_BD * np.sin(q[..., 1] - q[..., 0])                 # Eq. (1)
-    T_GBH = p.k_GBH * np.sin(q[..., 4] - q[..., 2])               # Eq. (2)
-    T_DG = p.mu_D * (qd[..., 2] - qd[..., 1])                     # Eq. (3)
-    T_GW = p.mu_W * (qd[..., 3] - qd[..., 2])                     # Eq. (4)
+    T_BD, T_GBH = suspension_torques(p, q)                        # Eqs. (1)-(2)
+    T_DG = p.mu_D * (qd[..., QG] - qd[..., QD])                   # Eq. (3)
+    T_GW = p.mu_W * (qd[..., QW] - qd[..., QG])                   # Eq. (4)
     g = p.g
     return np.stack([
         g * T_BD / p.I_B,                                         # Eq. (6)
@@ -373,8 +384,6 @@ def free_motion(p: BalloonParams, y0, t_final: float, n_out: int = 1001, *, rtol
     x : ndarray (n_out, 12)
         States with zero motor currents appended.
     """
-    from scipy.integrate import solve_ivp
-
     if not (np.isfinite(t_final) and t_final > 0):
         raise ValueError(f"t_final must be finite and > 0, got {t_final!r}")
 

@@ -32,7 +32,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "save", "load"]
+__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "save"]
 
 SIGNIFICANT_DIGITS = 12
 
@@ -96,8 +96,3 @@ def save(stem: str, results: Mapping[str, Any], directory: str | os.PathLike = "
         raise
     return path
 
-
-def load(path: str | os.PathLike) -> dict:
-    """Read a results JSON file."""
-    with open(path, encoding="utf-8") as fh:
-        return json.load(fh)

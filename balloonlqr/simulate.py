@@ -47,7 +47,7 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from . import dynamics, models
-from .dynamics import IW, PHI, PHID, QG, UD, VG, VW
+from .dynamics import IW, PHI, PHID, QG, UD, UW, VG, VW
 from .params import BalloonParams
 
 __all__ = [
@@ -220,10 +220,11 @@ def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rp
         cp = np.array([0.0, cmd, 0.0])
         p0 = np.array([Om, 0.0, 0.0])                  # before the step: E_ψ = 0
         Ki, Kp = K_batch[:, :, [0, 2]], K_batch[:, :, [1, 3, 4]]   # on [∫E_θ̇, ∫E_ψ], [θ̇, E_ψ, ψ̇]
-        controlled = tuple(range(m))
+        controlled = (UW, UD)
     else:
         K_batch = _gain(K, 1, 3, "decoupler-only", N)
-        u0[:, dynamics.UW] = 0.0                       # failed flywheel: amplifier at 0 V
+        u0[:, UW] = 0.0                                # failed flywheel: amplifier at 0 V
+        # with 0 V the spinning wheel's back-emf drives the current, Eq. (31) at rest
         x0[:, IW] = -(np.array([p.Kb_W for p in plist]) * x0[:, VW]) / np.array([p.R_W for p in plist])
         Ce = np.zeros((1, n))
         Ce[0, QG] = -1
@@ -235,7 +236,7 @@ def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rp
         Ki, Kp = K_batch[:, :, [0]], K_batch[:, :, [1, 2]]           # on [∫E_ψ], [E_ψ, ψ̇]
         controlled = (UD,)
     return ClosedLoop(loop, A, B, F, k, x0, u0, controlled, K_batch.copy(), cmd, Om, Ce, ce, Cp, cp, p0,
-                      Ki.copy(), Kp.copy(), dynamics.AZ_STATES, dynamics.AZ_INPUTS)
+                      Ki.copy(), Kp.copy(), dynamics.AZ_STATES, dynamics.AZ_INPUTS)   # C order
 
 
 def elevation_loop(params, K, *, command_deg: float = 10.0) -> ClosedLoop:
