@@ -66,7 +66,10 @@ def test_errata_eq28_is_psi_double_dot():
     T_W, T_D = P.K_W * x[10], P.K_D * x[11]
     rel = dynamics.relative_accelerations(P, x[1] - x[0], x[7] - x[6], x[4] - x[2], x[7], x[8], T_D, T_W)
     assert rel[3] == pytest.approx(xd[7], rel=1e-12)   # ψ̈ = q̈_G
-    assert rel[3] != pytest.approx(x[7])                # not ψ̇
+    # and not ψ̇: the rate is the integral of ψ̈ (Eq. (27)) and cannot respond at once to a motor torque,
+    # but this right-hand side does, by -g/I_G per unit T_D, as the gondola's acceleration of Eq. (8)
+    c = _coefficient(lambda **a: dynamics.relative_accelerations(P, **a), "T_D")[3]
+    assert c == pytest.approx(-P.g / P.I_G_body, rel=1e-9)
 
 
 def test_eq26_deinterleaved_matches_derivation():

@@ -213,7 +213,7 @@ def test_dlqr_accepts_roundoff_asymmetry():
     A = np.array([[1.0, 0.1], [0.0, 1.0]])
     B = np.array([[0.005], [0.1]])
     Q = np.array([[1.0, 1e-14], [0.0, 1.0]])
-    with pytest.raises(Exception):
+    with pytest.raises(ct.ControlArgument, match="Q must be a symmetric matrix"):
         ct.dlqr(A, B, Q, np.eye(1), method="scipy")
     K, _, _ = synthesis.dlqr(A, B, Q, np.eye(1))
     assert np.all(np.isfinite(K))
