@@ -5,7 +5,8 @@ Encoding rules, the same for every chapter:
 * NumPy arrays become nested lists, states and rows in the paper's order;
 * complex numbers become ``[re, im]`` pairs;
 * infinities (an infinite gain margin) are written as the strings
-  ``"inf"`` and ``"-inf"``, which JSON can hold; NaN is refused;
+  ``"inf"`` and ``"-inf"``, which JSON can hold; NaN is refused, with a
+  message that names where it sits;
 * ``null`` (Python ``None``) marks a quantity that does not exist, and only
   that: a ``settling_time_s`` of a step response that never entered its ±2 %
   band within the run ("did not settle", see
@@ -37,35 +38,52 @@ __all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "save"]
 SIGNIFICANT_DIGITS = 12
 
 
-def _float(x: float):
+def _where(path: str) -> str:
+    return f"at {path}" if path else "at the top level"
+
+
+def _float(x: float, path: str = ""):
     x = float(x)
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     if math.isnan(x):
-        raise ValueError("results must not contain NaN")
+        raise ValueError(f"results must not contain NaN ({_where(path)})")
     x = float(f"{x:.{SIGNIFICANT_DIGITS}g}")
     return 0.0 if x == 0.0 else x
 
 
-def to_jsonable(obj: Any) -> Any:
-    """Convert results (arrays, complex numbers, dataclasses' dicts) to JSON types."""
+def _encode(obj: Any, path: str) -> Any:
+    """:func:`to_jsonable` of ``obj``, which sits at ``path`` (keys and indices) in the results."""
     if isinstance(obj, Mapping):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
+        return {str(k): _encode(v, f"{path}.{k}" if path else str(k)) for k, v in obj.items()}
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)
     if isinstance(obj, (int, np.integer)):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
-        return _float(obj)
+        return _float(obj, path)
     if isinstance(obj, (complex, np.complexfloating)):
-        return [_float(obj.real), _float(obj.imag)]
+        return [_float(obj.real, path), _float(obj.imag, path)]
     if isinstance(obj, np.ndarray):
-        return [to_jsonable(v) for v in obj.tolist()] if obj.ndim else to_jsonable(obj.item())
+        return _encode(obj.tolist(), path) if obj.ndim else _encode(obj.item(), path)
     if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
+        return [_encode(v, f"{path}[{i}]") for i, v in enumerate(obj)]
     if obj is None or isinstance(obj, str):
         return obj
-    raise TypeError(f"cannot write {type(obj).__name__} to the results JSON: {obj!r}")
+    raise TypeError(f"cannot write {type(obj).__name__} to the results JSON ({_where(path)}): {obj!r}")
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert results (arrays, complex numbers, dataclasses' dicts) to JSON types.
+
+    Raises
+    ------
+    ValueError
+        For a NaN, naming where it sits (``metrics.max_abs_voltage.u_W``, ``poles[3]``).
+    TypeError
+        For a value of a type the encoding does not cover, naming where it sits.
+    """
+    return _encode(obj, "")
 
 
 def dumps(results: Mapping[str, Any]) -> str:
