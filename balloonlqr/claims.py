@@ -20,7 +20,7 @@ import math
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from . import models, report, robustness as rb, simulate as sm, study, synthesis
+from . import loops, models, report, robustness as rb, simulate as sm, study, synthesis
 from .paper import RECONSTRUCTED_PLANT, SEC5, TABLE2, PRINTED_SIGN, printed_decimals, table2_eigenvalues, table2_gain
 from .params import BalloonParams
 
@@ -368,22 +368,22 @@ def _robustness_claims(params: BalloonParams) -> list[dict]:
     w = rb.frequency_grid(*SUMMARY_GRID)
     Q, R = study.weights("mimo")
     P = study.case_params(params, "mimo", "P")
-    lp = rb.build_loop("mimo", "motor", params, Q, R)
-    mot = rb.analyse(lp, w, P)
+    lp = loops.build_loop("mimo", "motor", params, Q, R)
+    mot = loops.analyse(lp, w, P)
     m = mot["margins"]
     for x in compare_margins(rb.db(mot["min_sv"]), m.gain_margin_db, m.phase_margin_deg):
         rows.append(_row("V", x["quantity"] + " (7-state loop)", report.num(x["printed"], 1), report.num(x["computed"], 2),
                          "matched" if x["matched"] else f"differs by {report.num(x['computed'] - x['printed'], 2)}"))
     equal_R = [float(np.mean(R))] * len(R)
-    eq = rb.analyse(rb.build_loop("mimo", "design", params, Q, equal_R), w)
+    eq = loops.analyse(loops.build_loop("mimo", "design", params, Q, equal_R), w)
     rows.append(_row("IV", "equal control weights give min σ(I+L) ≥ 0 dB, (−6, ∞) dB, ±60°", "0 dB",
                      f"{report.num(rb.db(eq['min_sv']), 2)} dB, PM {report.num(eq['margins'].phase_margin_deg, 1)}°",
                      _verdict(eq["min_sv"] >= 1 - 1e-9)))
     rows.append(_row("V", "Fig. 10: σ̄(L_p) < σ(T) for the P case", "holds",
                      f"smallest gap {report.num(mot['test'].min_gap_db, 2)} dB", _verdict(mot["test"].passed)))
     v = study.CASES["mimo"]["P"]
-    g_f = rb.analyse(lp, w, params.varied(friction=v.friction))["test"].min_gap_db
-    g_k = rb.analyse(lp, w, params.varied(motor_constant=v.motor_constant))["test"].min_gap_db
+    g_f = loops.analyse(lp, w, params.varied(friction=v.friction))["test"].min_gap_db
+    g_k = loops.analyse(lp, w, params.varied(motor_constant=v.motor_constant))["test"].min_gap_db
     rows.append(_row("V", "more sensitive to motor constants than to friction (singular values)", "yes",
                      f"gap {report.num(g_k, 2)} dB (K {_change(v.motor_constant)}) vs {report.num(g_f, 2)} dB "
                      f"(μ {_change(v.friction)})", _verdict(g_k < g_f)))
