@@ -432,12 +432,14 @@ def _perturbation(perturb: float):
             os.environ[PERTURB_ENV] = old
 
 
-def _kernel_manager(log: Path):
+def _kernel_manager(log: Path, launched: list):
     """A kernel manager whose kernel writes its stderr to ``log``, not to the terminal.
 
     The kernel's own warnings (transport, and the tracebacks of its message
     loop when it is interrupted) are noise on the command line; a failing
-    cell is reported from the notebook's error output instead.
+    cell is reported from the notebook's error output instead.  Each manager
+    that launches a kernel is appended to ``launched``, so that
+    :func:`_stop_kernels` can make sure no kernel outlives the run.
     """
     from jupyter_client.manager import AsyncKernelManager
 
@@ -446,8 +448,26 @@ def _kernel_manager(log: Path):
             with open(log, "ab") as fh:  # the child gets its own copy of the descriptor
                 kw["stderr"] = fh
                 await super()._async_launch_kernel(kernel_cmd, **kw)
+            launched.append(self)
 
     return QuietKernelManager
+
+
+def _stop_kernels(launched: list) -> None:
+    """Kill and reap every kernel in ``launched`` that is still running.
+
+    After an interrupt, papermill may return before its kernel has exited;
+    the kernel must be gone before its working directory is removed, or it
+    could still write there.
+    """
+    for km in launched:
+        proc = getattr(getattr(km, "provisioner", None), "process", None)
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                pass
 
 
 def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: bool = True,
@@ -483,11 +503,13 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
 
     out_dir = Path(out_dir)
     stem = path.stem
+    launched: list = []
     with tempfile.TemporaryDirectory(prefix=f"balloonlqr-{stem}-") as tmp:
         tmp = Path(tmp)
         nb_tmp = tmp / f"{stem}.ipynb"
         try:
-            with _perturbation(perturb):
+            with _perturbation(perturb), contextlib.ExitStack() as cleanup:
+                cleanup.callback(_stop_kernels, launched)
                 pm.execute_notebook(
                     str(path),
                     str(nb_tmp),
@@ -496,7 +518,7 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
                     cwd=str(tmp),
                     progress_bar=progress,
                     log_output=False,
-                    kernel_manager_class=_kernel_manager(tmp / "kernel.log"),
+                    kernel_manager_class=_kernel_manager(tmp / "kernel.log", launched),
                 )
         except pm.PapermillExecutionError as exc:
             if exc.ename == "KeyboardInterrupt":

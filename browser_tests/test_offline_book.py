@@ -125,6 +125,9 @@ def test_page_reads_offline(server, browser, page_path):
     too_wide = page.evaluate("""() => Array.from(document.querySelectorAll('article pre'))
         .filter(p => p.offsetParent !== null && p.scrollWidth > p.clientWidth + 1)
         .map(p => p.innerText.split('\\n').reduce((a, b) => a.length > b.length ? a : b).slice(0, 80))""")
+    too_wide += page.evaluate("""() => Array.from(document.querySelectorAll('article table'))
+        .filter(t => t.offsetParent !== null && t.scrollWidth > t.parentElement.clientWidth + 1)
+        .map(t => 'table: ' + t.innerText.slice(0, 60))""")
     context.close()
     assert external == [], f"requests left localhost: {external}"
     assert errors == [], f"console errors: {errors}"

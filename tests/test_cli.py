@@ -387,7 +387,8 @@ def test_sigint_prints_one_line_and_exits_130(tmp_path, to_group):
     assert p.returncode == 130
     assert err == "balloonlqr: interrupted; nothing was written\n"
     assert not out.exists()
-    assert not any((tmp_path / "tmp").iterdir())  # the temporary execution folder is gone too
+    left = sorted(x.name for x in (tmp_path / "tmp").iterdir())
+    assert not [x for x in left if x.startswith("balloonlqr-")], left  # the execution folder is gone too
 
 
 def test_sigkill_leaves_nothing_in_out(tmp_path):
