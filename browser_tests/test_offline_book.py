@@ -125,8 +125,10 @@ def test_page_reads_offline(server, browser, page_path):
     too_wide = page.evaluate("""() => Array.from(document.querySelectorAll('article pre'))
         .filter(p => p.offsetParent !== null && p.scrollWidth > p.clientWidth + 1)
         .map(p => p.innerText.split('\\n').reduce((a, b) => a.length > b.length ? a : b).slice(0, 80))""")
+    # a table wider than the column must scroll inside its container, not be cut off
     too_wide += page.evaluate("""() => Array.from(document.querySelectorAll('article table'))
-        .filter(t => t.offsetParent !== null && t.scrollWidth > t.parentElement.clientWidth + 1)
+        .filter(t => t.offsetParent !== null && t.scrollWidth > t.parentElement.clientWidth + 1
+                     && !['auto', 'scroll'].includes(getComputedStyle(t.parentElement).overflowX))
         .map(t => 'table: ' + t.innerText.slice(0, 60))""")
     context.close()
     assert external == [], f"requests left localhost: {external}"
