@@ -52,6 +52,7 @@ __all__ = [
     "kinetic_and_spring_energy",
     "azimuth_equilibrium",
     "torsional_modes",
+    "back_emf_damping",
     "free_motion",
 ]
 
@@ -353,6 +354,23 @@ def azimuth_equilibrium(p: BalloonParams, flywheel_rpm: float, *, relative_emf: 
     x0[IW] = p.mu_W * omega / p.K_W
     u0 = np.array([p.R_W * x0[IW] + p.Kb_W * omega, 0.0])
     return x0, u0
+
+
+def back_emf_damping(p: BalloonParams) -> dict:
+    """The viscous damping that a voltage drive adds to each motor, ``K K_b / R``, lbf·ft·s.
+
+    With the winding's inductance neglected (L/R is a few ms), Eq. (31) gives
+    ``i = (u - K_b ω)/R``, so the torque of Eq. (30) is ``K u/R - (K K_b/R) ω``:
+    at a given voltage the motor brakes its own speed like a bearing friction
+    of ``K K_b/R`` (in the paper's units, V·s/rad × lbf·ft/A / Ω).  An ideal
+    current drive removes it.
+
+    Returns
+    -------
+    dict
+        ``{"W": ..., "D": ..., "E": ...}`` for the flywheel, decoupler and elevation motors.
+    """
+    return {m: getattr(p, f"K_{m}") * getattr(p, f"Kb_{m}") / getattr(p, f"R_{m}") for m in ("W", "D", "E")}
 
 
 def torsional_modes(p: BalloonParams):

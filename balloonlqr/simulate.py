@@ -11,6 +11,24 @@ azimuth, with rate feedback (Fig. 4).  The decoupler-only (Fig. 5) and
 elevation (Fig. 3) loops are PID in the same way.  ``u0`` holds the initial
 steady state, so a run starts without a transient; the integrators start at 0.
 
+Two choices that the surviving text leaves open are arguments of the loop
+builders (Figs. 3-5, which would show them, are lost):
+
+``command_entry``
+    ``"error"``: the proportional term acts on the error ``E_ψ = ψ_C - ψ``, as
+    integrating the law on the printed error states gives, so the step of
+    ψ_C kicks the voltages; ``"integral"``: the command enters only through
+    the integrator state ``ξ̇ = ψ_C - ψ`` and the proportional term acts on
+    ``-ψ`` (the I-PD form), so the step response is the design regulator's
+    response to an initial error.  The derivative term acts on ``ψ̇`` in both.
+``drive``
+    ``"voltage"``: the integrated law gives the motor voltages and the
+    windings of Eqs. (30)-(31) stand between them and the torques, as Table
+    2's row labels u̇ say; ``"current"``: ideal current amplifiers, the
+    integrated law gives the motor currents directly, as the motor-free
+    design models of Table 2 (whose controls are current rates) assume.  The
+    winding and its back-emf then play no part.
+
 Two forms are provided:
 
 ``mode="continuous"``
@@ -47,10 +65,14 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from . import dynamics, models
-from .dynamics import IW, PHI, PHID, QG, UD, UW, VG, VW
+from .dynamics import ID, IE, IW, PHI, PHID, QG, UD, UW, VG, VW
 from .params import BalloonParams
 
 __all__ = [
+    "COMMAND_ENTRIES",
+    "DRIVES",
+    "SETTLING_BANDS",
+    "SETTLING_BAND_SPREAD",
     "SimulationError",
     "ClosedLoop",
     "azimuth_loop",
@@ -59,9 +81,25 @@ __all__ = [
     "simulate",
     "reference_controller",
     "simulate_reference",
+    "settling_time",
     "step_metrics",
     "design_model_step",
+    "RIGID_SCALE",
+    "BUDGET_STEPS",
+    "rigid_plant",
+    "overshoot_budget",
 ]
+
+
+#: Where the step command enters the mechanized controller (see the module docstring).
+COMMAND_ENTRIES = ("error", "integral")
+#: What the amplifiers deliver: motor voltages, or (ideal current amplifiers) motor currents.
+DRIVES = ("voltage", "current")
+#: Settling bands of :func:`step_metrics`, fractions of the step: the usual 2 % and a coarser 5 %.
+SETTLING_BANDS = (0.02, 0.05)
+#: Relative change of the 2 % band over which :func:`step_metrics` measures the settling time's
+#: sensitivity to the band: 1.9 % to 2.1 %.
+SETTLING_BAND_SPREAD = 0.05
 
 
 class SimulationError(RuntimeError):
@@ -90,7 +128,7 @@ class ClosedLoop:
     x0 : ndarray (N, n)
         Initial state.
     u0 : ndarray (N, m)
-        Voltages that hold the initial state.
+        Amplifier outputs (voltages, or currents) that hold the initial state.
     controlled : tuple of int
         Plant inputs the controller drives; the others stay at ``u0``.
     K : ndarray (N, len(controlled), nd)
@@ -106,6 +144,14 @@ class ClosedLoop:
     Ki, Kp : ndarray
         Gains on ``ξ`` and on ``p - p0``: ``u = u0 - Ki ξ - Kp (p - p0)``.
     states, inputs : tuple of str
+    command_entry : {"error", "integral"}
+        Where the command enters (see :data:`COMMAND_ENTRIES`).
+    drive : {"voltage", "current"}
+        What the controller's output ``u`` is: motor voltages (V), or with
+        ideal current amplifiers motor currents (A).  With ``"current"``, A and
+        B already hold the current-driven plant (:func:`_current_drive`).
+    currents : tuple of int
+        The motor-current state of each plant input.
     """
 
     name: str
@@ -128,6 +174,9 @@ class ClosedLoop:
     Kp: np.ndarray
     states: tuple
     inputs: tuple
+    command_entry: str = "error"
+    drive: str = "voltage"
+    currents: tuple = ()
 
     @property
     def n_plants(self) -> int:
@@ -161,6 +210,35 @@ def _gain(K, m, nd, loop, N):
     return np.broadcast_to(K, (N, m, nd))
 
 
+def _choice(name, value, choices):
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return value
+
+
+def _current_drive(A, B, currents):
+    """The plant driven by ideal current amplifiers: its inputs are the motor currents.
+
+    The winding equations (31) drop out: each current's column of A becomes
+    the input column of its motor (the torque of Eq. (30) per ampere), and
+    its row and column of A are cleared, so the current state no longer
+    acts (:func:`simulate` records the commanded currents in it).
+
+    Parameters
+    ----------
+    A, B : ndarray (N, n, n), (N, n, m)
+    currents : sequence of int
+        The current state of each input.
+    """
+    A, Bi = A.copy(), np.zeros_like(B)
+    for j, i in enumerate(currents):
+        Bi[:, :, j] = A[:, :, i]
+        A[:, :, i] = 0.0
+        A[:, i, :] = 0.0
+        Bi[:, i, j] = 0.0
+    return A, Bi
+
+
 def _finite(name, value):
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
@@ -168,7 +246,8 @@ def _finite(name, value):
 
 
 def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rpm: float = 60.0,
-                 relative_emf: bool = True) -> ClosedLoop:
+                 relative_emf: bool = True, command_entry: str = "error",
+                 drive: str = "voltage") -> ClosedLoop:
     """The azimuth plant with the MIMO (Fig. 4) or decoupler-only (Fig. 5) controller.
 
     Parameters
@@ -184,9 +263,17 @@ def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rp
     flywheel_rpm : float
         Flywheel speed, commanded and initial (MIMO).  For the decoupler-only
         loop the flywheel has failed: it starts at this speed (0 by default
-        in the chapter) and its amplifier output is held at zero volts.
+        in the chapter) and its amplifier output is held at zero (volts, or
+        amperes with ``drive="current"``).
     relative_emf : bool
-        See :func:`balloonlqr.dynamics.azimuth_rhs`.
+        See :func:`balloonlqr.dynamics.azimuth_rhs` (no effect with ``drive="current"``).
+    command_entry : {"error", "integral"}
+        ``"error"``: the gain on ``Ė_ψ`` acts on ``E_ψ - E_ψ(0⁻)``, so the
+        step kicks the output; ``"integral"``: it acts on ``-(ψ - ψ(0))``
+        and the command enters through ``ξ̇ = ψ_C - ψ`` only (I-PD).
+    drive : {"voltage", "current"}
+        The controller's output is the motor voltages, or (ideal current
+        amplifiers) the motor currents, see :func:`_current_drive`.
 
     Returns
     -------
@@ -194,6 +281,8 @@ def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rp
     """
     if loop not in ("mimo", "siso"):
         raise ValueError(f"azimuth loop must be 'mimo' or 'siso', got {loop!r}")
+    _choice("command_entry", command_entry, COMMAND_ENTRIES)
+    _choice("drive", drive, DRIVES)
     cmd = math.radians(_finite("command_deg", command_deg))
     rpm = _finite("flywheel_rpm", flywheel_rpm)
     plist = _as_param_list(params)
@@ -209,37 +298,47 @@ def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rp
         F[j] = dynamics.spring_residual_map(p)
         k[j] = (p.k_BD, p.k_GBH)
         x0[j], u0[j] = dynamics.azimuth_equilibrium(p, rpm, relative_emf=relative_emf)
+    currents = (IW, ID)
+    if drive == "current":
+        A, B = _current_drive(A, B, currents)
+        u0 = x0[:, list(currents)].copy()              # the currents that hold the steady state
     Om = rpm * 2 * np.pi / 60
+    c_p = cmd if command_entry == "error" else 0.0     # the command in the proportional signal E_ψ
     if loop == "mimo":
         K_batch = _gain(K, 2, 5, "MIMO", N)
         Ce = np.zeros((2, n))
         Ce[0, VW], Ce[1, QG] = -1, -1                 # E_θ̇ = θ̇_C - θ̇,  E_ψ = ψ_C - ψ
         ce = np.array([Om, cmd])
         Cp = np.zeros((3, n))
-        Cp[0, VW], Cp[1, QG], Cp[2, VG] = 1, -1, 1     # θ̇, E_ψ, ψ̇
-        cp = np.array([0.0, cmd, 0.0])
+        Cp[0, VW], Cp[1, QG], Cp[2, VG] = 1, -1, 1     # θ̇, E_ψ (or -ψ), ψ̇
+        cp = np.array([0.0, c_p, 0.0])
         p0 = np.array([Om, 0.0, 0.0])                  # before the step: E_ψ = 0
         Ki, Kp = K_batch[:, :, [0, 2]], K_batch[:, :, [1, 3, 4]]   # on [∫E_θ̇, ∫E_ψ], [θ̇, E_ψ, ψ̇]
         controlled = (UW, UD)
     else:
         K_batch = _gain(K, 1, 3, "decoupler-only", N)
-        u0[:, UW] = 0.0                                # failed flywheel: amplifier at 0 V
-        # with 0 V the spinning wheel's back-emf drives the current, Eq. (31) at rest
-        x0[:, IW] = -(np.array([p.Kb_W for p in plist]) * x0[:, VW]) / np.array([p.R_W for p in plist])
+        u0[:, UW] = 0.0                                # failed flywheel: amplifier output at zero
+        if drive == "voltage":
+            # with 0 V the spinning wheel's back-emf drives the current, Eq. (31) at rest
+            x0[:, IW] = -(np.array([p.Kb_W for p in plist]) * x0[:, VW]) / np.array([p.R_W for p in plist])
+        else:
+            x0[:, IW] = 0.0
         Ce = np.zeros((1, n))
         Ce[0, QG] = -1
         ce = np.array([cmd])
         Cp = np.zeros((2, n))
-        Cp[0, QG], Cp[1, VG] = -1, 1                   # E_ψ, ψ̇
-        cp = np.array([cmd, 0.0])
+        Cp[0, QG], Cp[1, VG] = -1, 1                   # E_ψ (or -ψ), ψ̇
+        cp = np.array([c_p, 0.0])
         p0 = np.array([0.0, 0.0])
         Ki, Kp = K_batch[:, :, [0]], K_batch[:, :, [1, 2]]           # on [∫E_ψ], [E_ψ, ψ̇]
         controlled = (UD,)
     return ClosedLoop(loop, A, B, F, k, x0, u0, controlled, K_batch.copy(), cmd, Om, Ce, ce, Cp, cp, p0,
-                      Ki.copy(), Kp.copy(), dynamics.AZ_STATES, dynamics.AZ_INPUTS)   # C order
+                      Ki.copy(), Kp.copy(), dynamics.AZ_STATES, dynamics.AZ_INPUTS,   # C order
+                      command_entry, drive, currents)
 
 
-def elevation_loop(params, K, *, command_deg: float = 10.0) -> ClosedLoop:
+def elevation_loop(params, K, *, command_deg: float = 10.0, command_entry: str = "error",
+                   drive: str = "voltage") -> ClosedLoop:
     """The elevation axis, Eqs. (20)-(21), (30)-(31), with the controller of Fig. 3.
 
     Parameters
@@ -249,11 +348,15 @@ def elevation_loop(params, K, *, command_deg: float = 10.0) -> ClosedLoop:
         Design gain, 1×3 on ``[E_φ, Ė_φ, φ̈]`` (or one per plant).
     command_deg : float
         Elevation step command φ_C, degrees; the plant starts at rest at φ = 0.
+    command_entry, drive : str
+        As for :func:`azimuth_loop`.
 
     Returns
     -------
     ClosedLoop
     """
+    _choice("command_entry", command_entry, COMMAND_ENTRIES)
+    _choice("drive", drive, DRIVES)
     cmd = math.radians(_finite("command_deg", command_deg))
     plist = _as_param_list(params)
     N, n = len(plist), len(dynamics.EL_STATES)
@@ -261,14 +364,18 @@ def elevation_loop(params, K, *, command_deg: float = 10.0) -> ClosedLoop:
     B = np.empty((N, n, 1))
     for j, p in enumerate(plist):
         A[j], B[j] = dynamics.elevation_linear(p)
+    if drive == "current":
+        A, B = _current_drive(A, B, (IE,))
     K_batch = _gain(K, 1, 3, "elevation", N)
     Ce = np.zeros((1, n))
     Ce[0, PHI] = -1.0                                   # E_φ = φ_C - φ
     Cp = np.zeros((2, n))
-    Cp[0, PHI], Cp[1, PHID] = -1.0, 1.0                 # E_φ, φ̇
+    Cp[0, PHI], Cp[1, PHID] = -1.0, 1.0                 # E_φ (or -φ), φ̇
+    c_p = cmd if command_entry == "error" else 0.0
     return ClosedLoop("elevation", A, B, None, None, np.zeros((N, n)), np.zeros((N, 1)), (0,),
-                      K_batch.copy(), cmd, 0.0, Ce, np.array([cmd]), Cp, np.array([cmd, 0.0]), np.zeros(2),
-                      K_batch[:, :, [0]].copy(), K_batch[:, :, [1, 2]].copy(), dynamics.EL_STATES, ("u_E",))
+                      K_batch.copy(), cmd, 0.0, Ce, np.array([cmd]), Cp, np.array([c_p, 0.0]), np.zeros(2),
+                      K_batch[:, :, [0]].copy(), K_batch[:, :, [1, 2]].copy(), dynamics.EL_STATES, ("u_E",),
+                      command_entry, drive, (IE,))
 
 
 @dataclass
@@ -282,7 +389,8 @@ class SimResult:
     x : ndarray (N, nt, n)
         Plant state at the sample times.
     u : ndarray (N, nt, m)
-        Voltages applied from each sample time on (held, in sampled mode).
+        Amplifier outputs applied from each sample time on (held, in sampled
+        mode): voltages, or currents with ``loop.drive == "current"``.
     loop : ClosedLoop
     mode : str
     dt : float
@@ -587,6 +695,8 @@ def simulate(lp: ClosedLoop, t_final: float, dt: float, *, mode: str = "sampled"
     X = S_rec[:, :, :aug.n]
     _check_bounded(X, divergence_limit, dt)
     U = np.einsum("nms,nts->ntm", aug.G, S_rec)
+    if lp.drive == "current":                      # the currents are the commanded ones
+        X[:, :, list(lp.currents)] = U
     t = np.arange(nsamples + 1) * dt
     return SimResult(t, np.ascontiguousarray(X), U, lp, mode, dt)
 
@@ -604,6 +714,10 @@ def reference_controller(lp: ClosedLoop) -> tuple[Callable, Callable]:
     * elevation (Fig. 3): the same with φ.
 
     ``E(0⁻)`` is the error before the step, with the command still at 0.
+    With ``command_entry="integral"`` (I-PD) the entry ``E - E(0⁻)`` is
+    ``-(ψ - ψ(0))`` (or with φ) instead: the command enters through ξ only.
+    The output is a voltage or, with ``drive="current"``, a current.
+
     This is independent of the matrices that :func:`simulate` folds the
     controller into, so that :func:`simulate_reference` checks them.
 
@@ -622,18 +736,26 @@ def reference_controller(lp: ClosedLoop) -> tuple[Callable, Callable]:
     if lp.n_plants != 1:
         raise ValueError(f"reference_controller takes a loop of one plant, got {lp.n_plants}")
     K, u0, x0, c = lp.K[0], lp.u0[0], lp.x0[0], lp.command
+    angle = PHI if lp.name == "elevation" else QG
+
+    def proportional(x):
+        """The integral of Ė: ``E - E(0⁻)`` (error entry) or ``-(angle - angle(0))`` (I-PD)."""
+        if lp.command_entry == "error":
+            return (c - x[angle]) - (0.0 - x0[angle])
+        return -(x[angle] - x0[angle])
+
     if lp.name == "elevation":
         def rates(x):
             return np.array([c - x[PHI]])
 
         def design_integral(x, xi):
-            return np.array([xi[0], (c - x[PHI]) - (0.0 - x0[PHI]), x[PHID] - x0[PHID]])
+            return np.array([xi[0], proportional(x), x[PHID] - x0[PHID]])
     elif lp.name == "siso":
         def rates(x):
             return np.array([c - x[QG]])
 
         def design_integral(x, xi):
-            return np.array([xi[0], (c - x[QG]) - (0.0 - x0[QG]), x[VG] - x0[VG]])
+            return np.array([xi[0], proportional(x), x[VG] - x0[VG]])
     else:
         wc = lp.flywheel_command
 
@@ -641,7 +763,7 @@ def reference_controller(lp: ClosedLoop) -> tuple[Callable, Callable]:
             return np.array([wc - x[VW], c - x[QG]])
 
         def design_integral(x, xi):
-            return np.array([xi[0], x[VW] - x0[VW], xi[1], (c - x[QG]) - (0.0 - x0[QG]), x[VG] - x0[VG]])
+            return np.array([xi[0], x[VW] - x0[VW], xi[1], proportional(x), x[VG] - x0[VG]])
     driven = [UD] if lp.name == "siso" else slice(None)
 
     def law(x, xi):
@@ -661,7 +783,10 @@ def simulate_reference(lp: ClosedLoop, params: BalloonParams, t_final: float, dt
     nonlinear right-hand side :func:`balloonlqr.dynamics.azimuth_rhs` (or
     :func:`~balloonlqr.dynamics.elevation_rhs`) directly, with the controller
     of :func:`reference_controller` applied at the samples: the voltages are
-    set from x and ξ, then ξ advances by ``Δt ξ̇`` (rectangle rule).
+    set from x and ξ, then ξ advances by ``Δt ξ̇`` (rectangle rule).  With
+    ``lp.drive == "current"`` the amplifier outputs are the motor torques'
+    currents, Eq. (30), fed to the mechanics of Eqs. (6)-(10) (or (21)), and
+    the recorded currents are the commanded ones.
 
     Raises
     ------
@@ -674,18 +799,32 @@ def simulate_reference(lp: ClosedLoop, params: BalloonParams, t_final: float, dt
         raise ValueError("simulate_reference runs one plant")
     t_final, dt, nsteps = _check_times(t_final, dt, 1)
     n, m = lp.B.shape[1:]
+    current = lp.drive == "current"
     if lp.name == "elevation":
         A_el, _ = dynamics.elevation_linear(params)
-        rhs = lambda t, x, u: dynamics.elevation_rhs(params, x, u)  # noqa: E731
+        if current:
+            A_el[:, 2] = A_el[2, :] = 0.0
+
+            def rhs(t, x, u):     # Eq. (21) with the commanded current
+                p = params
+                return np.array([x[1], p.g * (-p.mu_E * x[1] + p.K_E * u[0]) / p.I_E, 0.0])
+        else:
+            rhs = lambda t, x, u: dynamics.elevation_rhs(params, x, u)  # noqa: E731
         jac = lambda t, x, u: A_el  # noqa: E731
     else:
         A_az, _ = dynamics.azimuth_linear(params, relative_emf=relative_emf)
+        if current:
+            A_az[:, [IW, ID]] = 0.0
+            A_az[[IW, ID], :] = 0.0
         F = dynamics.spring_residual_map(params)
         kk = np.array([params.k_BD, params.k_GBH])
         S = dynamics.twist_matrix()
 
         def rhs(t, x, u):
-            return dynamics.azimuth_rhs(params, x, u, relative_emf=relative_emf)
+            if not current:
+                return dynamics.azimuth_rhs(params, x, u, relative_emf=relative_emf)
+            qdd = dynamics.absolute_accelerations(params, x[:5], x[5:10], params.K_D * u[UD], params.K_W * u[UW])
+            return np.concatenate([x[5:10], qdd, [0.0, 0.0]])
 
         def jac(t, x, u):  # exact: the linear part plus the springs' cos terms
             tw = S @ x
@@ -695,9 +834,12 @@ def simulate_reference(lp: ClosedLoop, params: BalloonParams, t_final: float, dt
     xi = np.zeros_like(rates(x))
     X = np.empty((1, nsteps + 1, n))
     U = np.empty((1, nsteps + 1, m))
+    currents = list(lp.currents)
     for step in range(nsteps + 1):
-        X[0, step] = x
         u = law(x, xi)
+        if current:
+            x[currents] = u
+        X[0, step] = x
         xi = xi + dt * rates(x)
         U[0, step] = u
         if step == nsteps:
@@ -710,17 +852,59 @@ def simulate_reference(lp: ClosedLoop, params: BalloonParams, t_final: float, dt
     return SimResult(np.arange(nsteps + 1) * dt, X, U, lp, "sampled", dt)
 
 
+def settling_time(t, error, band: float):
+    """The last time outside a band: the first sample from which ``|error| <= band`` for good.
+
+    Parameters
+    ----------
+    t, error : array_like (nt,)
+        Sample times and the error at them (any unit; ``band`` in the same).
+    band : float
+        Half-width of the band (> 0).
+
+    Returns
+    -------
+    float or None
+        0 when the error never leaves the band, None when the last sample is
+        still outside it (the run never settled within its length).
+    """
+    outside = np.nonzero(np.abs(np.asarray(error, dtype=float)) > band)[0]
+    if outside.size == 0:
+        return 0.0
+    if outside[-1] == len(error) - 1:
+        return None
+    return float(np.asarray(t, dtype=float)[outside[-1] + 1])
+
+
+def _integral(t, y):
+    """Trapezoid-rule integral of samples y at times t."""
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
 def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
     """Step-response figures of merit, one dict per plant.
 
-    ``overshoot_deg`` (peak beyond the command, >= 0), ``settling_time_s``
-    (last time outside a ±2 % band of the step), ``final_error_deg``,
-    ``max_abs_voltage`` per motor, and for the azimuth loops
-    ``min_flywheel_rpm``, ``max_flywheel_rpm`` and ``final_flywheel_rpm``.
+    * ``overshoot_deg``: peak beyond the command (>= 0); ``undershoot_deg``:
+      the largest excursion back across the command after it is first
+      crossed (>= 0);
+    * ``settling_time_s``: last time outside a ±2 % band of the step;
+      ``settling_time_5pct_s``: the same for ±5 % (:data:`SETTLING_BANDS`);
+      ``settling_time_2pct_spread_s``: how far the 2 % settling time moves
+      when the band is changed by ±:data:`SETTLING_BAND_SPREAD` of itself
+      (1.9 % to 2.1 %), the largest minus the smallest of the three times.  A
+      large spread marks a settling time decided by an excursion that grazes
+      the band's edge, which a comparison must not rest on;
+    * ``iae_deg_s``, ``itae_deg_s2``: the integrals of the absolute angle
+      error, ``∫|e| dt`` and ``∫t|e| dt`` over the run (trapezoid rule on
+      the sample grid), measures that change continuously with the response;
+    * ``final_error_deg``, ``max_abs_voltage`` per motor (the amplifier
+      output: amperes with ``drive="current"``), and for the azimuth loops
+      ``min_flywheel_rpm``, ``max_flywheel_rpm`` and ``final_flywheel_rpm``.
 
-    A run whose last sample is still outside the band never settled within
-    its length: its ``settling_time_s`` is ``None`` (``null`` in the results
-    JSON, "did not settle" in the tables, see :func:`balloonlqr.report.settling`).
+    A run whose last sample is still outside a band never settled within
+    its length: its settling time is ``None`` (``null`` in the results
+    JSON, "did not settle" in the tables, see :func:`balloonlqr.report.settling`),
+    and so is the spread if any of its three times is.
 
     Raises
     ------
@@ -734,20 +918,25 @@ def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
                          "are relative to the step")
     ang = res.angle_deg
     out = []
-    band = 0.02 * abs(command_deg)
+    step = abs(command_deg)
+    b2, b5 = SETTLING_BANDS
+    sign = np.sign(command_deg) or 1.0
     for j in range(ang.shape[0]):
         err = ang[j] - command_deg
-        outside = np.nonzero(np.abs(err) > band)[0]
-        if outside.size == 0:
-            ts = 0.0
-        elif outside[-1] == len(err) - 1:
-            ts = None  # never settled within the run
-        else:
-            ts = float(res.t[outside[-1] + 1])
-        sign = np.sign(command_deg) or 1.0
+        ts = settling_time(res.t, err, b2 * step)
+        spread = [settling_time(res.t, err, b * step) for b in (b2 * (1 - SETTLING_BAND_SPREAD),
+                                                                 b2 * (1 + SETTLING_BAND_SPREAD))]
+        crossed = np.nonzero(sign * err >= 0)[0]
+        after = -sign * err[crossed[0]:] if crossed.size else np.zeros(1)
         d = {
             "overshoot_deg": float(max(0.0, np.max(sign * err))),
+            "undershoot_deg": float(max(0.0, np.max(after))),
             "settling_time_s": ts,
+            "settling_time_5pct_s": settling_time(res.t, err, b5 * step),
+            "settling_time_2pct_spread_s": (None if ts is None or None in spread
+                                            else round(max(ts, *spread) - min(ts, *spread), 9)),
+            "iae_deg_s": _integral(res.t, np.abs(err)),
+            "itae_deg_s2": _integral(res.t, res.t * np.abs(err)),
             "final_error_deg": float(err[-1]),
             "max_abs_voltage": {name: float(np.max(np.abs(res.u[j, :, i])))
                                 for i, name in enumerate(res.loop.inputs)},
@@ -760,37 +949,62 @@ def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
     return out
 
 
-def design_model_step(loop: str, params: BalloonParams, K, command_deg: float, t) -> np.ndarray:
-    """Azimuth step response of the *design model* (Eq. (40) or (39), motor states kept).
+#: Per design loop: the model builder's name, and the indices of E and Ė in its state.
+_DESIGN_ERROR_STATES = {"mimo": (2, 3), "siso": (0, 1), "elevation": (0, 1)}
 
-    The closed loop ``ẋ_d = (A - B[K, 0]) x_d`` in the differentiated state
-    space, continuous gains.  A step ``ψ_C`` at t = 0 makes ``E_ψ`` jump by
-    the command and, through the proportional gain on ``Ė_ψ``, the voltages
-    jump by ``-K_Ėψ ψ_C``, so the current rates jump by that over L.  This is
-    the limit that the nonlinear loop must approach as the suspensions
-    stiffen and the balloon's inertia grows (with the paper's back-emf
-    assumption).
+
+def design_model_step(loop: str, params: BalloonParams, K, command_deg: float, t, *,
+                      command_entry: str = "error", drive: str = "voltage") -> np.ndarray:
+    """Step response of the *design model* (Eq. (40), (39) or (38)), continuous gains.
+
+    The closed loop ``ẋ_d = (A - B K_f) x_d`` in the differentiated state
+    space: with ``drive="voltage"`` the model keeps the motor states and its
+    controls are the voltage rates (``K_f = [K, 0]``); with ``"current"`` it
+    is the motor-free model of Table 2, whose controls are the current rates.
+
+    A step ``ψ_C`` at t = 0 makes ``E_ψ`` jump by the command, so the response
+    is the initial-condition response from ``E_ψ(0⁺) = ψ_C``.  With
+    ``command_entry="error"`` the gain on ``Ė_ψ`` also sees the impulse
+    ``ψ_C δ(t)`` of ``Ė_ψ``: the controls carry the impulse ``-K_Ėψ ψ_C δ(t)``,
+    which adds ``-B K_Ėψ ψ_C`` to the initial state (the voltages, or the
+    currents, jump by ``-K_Ėψ ψ_C``).  With ``"integral"`` (I-PD) there is no
+    impulse and the response is the plain initial-condition response.
+
+    This is the limit that the nonlinear loop must approach as the
+    suspensions stiffen and the balloon's inertia grows (with the paper's
+    back-emf assumption).
+
+    Parameters
+    ----------
+    loop : {"mimo", "siso", "elevation"}
+    params : BalloonParams
+    K : array_like
+        Design gain on the motor-free states (2×5, 1×3 or 1×3).
+    command_deg : float
+    t : array_like
+        Evenly spaced times, s.
+    command_entry : {"error", "integral"}
+    drive : {"voltage", "current"}
 
     Returns
     -------
     ndarray
-        ψ(t), rad, at the times ``t``.
+        The angle ψ(t) (or φ(t)), rad, at the times ``t``.
     """
+    _choice("command_entry", command_entry, COMMAND_ENTRIES)
+    _choice("drive", drive, DRIVES)
+    if loop not in _DESIGN_ERROR_STATES:
+        raise ValueError(f"loop must be 'mimo', 'siso' or 'elevation', got {loop!r}")
     c = math.radians(_finite("command_deg", command_deg))
     t = np.asarray(t, dtype=float)
     K = np.atleast_2d(np.asarray(K, dtype=float))
-    if loop == "mimo":
-        m = models.mimo_azimuth_design(params, motor=True)
-        Kf = np.hstack([K, np.zeros((2, 2))])
-        x0 = np.array([0, 0, c, 0, 0, -K[0, 3] * c / params.L_W, -K[1, 3] * c / params.L_D])
-        i_E = 2
-    elif loop == "siso":
-        m = models.siso_azimuth_design(params, motor=True)
-        Kf = np.hstack([K, np.zeros((1, 1))])
-        x0 = np.array([c, 0, 0, -K[0, 1] * c / params.L_D])
-        i_E = 0
-    else:
-        raise ValueError(f"loop must be 'mimo' or 'siso', got {loop!r}")
+    m = models.design_model(loop, params, motor=drive == "voltage")
+    Kf = np.hstack([K, np.zeros((K.shape[0], m.A.shape[0] - K.shape[1]))])
+    i_E, i_Ed = _DESIGN_ERROR_STATES[loop]
+    x0 = np.zeros(m.A.shape[0])
+    x0[i_E] = c
+    if command_entry == "error":
+        x0 -= m.B @ Kf[:, i_Ed] * c
     Acl = m.A - m.B @ Kf
     dt = np.diff(t)
     if dt.size and not np.allclose(dt, dt[0]):
@@ -801,3 +1015,89 @@ def design_model_step(loop: str, params: BalloonParams, K, command_deg: float, t
     for k in range(1, t.size):
         X[k] = Phi @ X[k - 1]
     return c - X[:, i_E]
+
+
+#: Factor on k_BD, k_GBH and I_B that makes the nonlinear plant the rigid design model
+#: (to < 1e-7 rad over the 300 s step, ``tests/test_simulate.py``).
+RIGID_SCALE = 1e6
+
+#: The steps of :func:`overshoot_budget`, in order: the factor each one switches.
+BUDGET_STEPS = ("design model", "command entry", "motor drive", "sampling", "nonlinear plant")
+
+
+def rigid_plant(loop: str, params: BalloonParams) -> BalloonParams:
+    """The plant of the design model: suspensions and balloon inertia × :data:`RIGID_SCALE`.
+
+    Run with ``relative_emf=False`` (the design models' ``ω_W = θ̇``), the
+    nonlinear loop is then the design model.  For the decoupler-only loop the
+    failed flywheel's bearing friction is removed too: Eq. (39) has no
+    flywheel, and with μ_W = 0 the wheel is uncoupled.
+    """
+    q = params.replace(k_BD=params.k_BD * RIGID_SCALE, k_GBH=params.k_GBH * RIGID_SCALE,
+                       I_B=params.I_B * RIGID_SCALE)
+    return q.replace(mu_W=0.0) if loop == "siso" else q
+
+
+def overshoot_budget(loop: str, params: BalloonParams, K_continuous, K_discrete, *, command_deg: float,
+                     flywheel_rpm: float, t_final: float, dt: float, command_entry: str = "error",
+                     drive: str = "voltage", mode: str = "sampled") -> list[dict]:
+    """How the step's overshoot grows from the design model's to the simulated loop's, one factor at a time.
+
+    Starting from the design model's own step (the LQR regulator of Table 2:
+    I-PD command entry, current drive, continuous gains, rigid plant, i.e. the
+    initial-condition response of Eq. (40) or (39) without the motor
+    dynamics), each step switches one factor to its value in the loop under
+    study and keeps the others, in the order of :data:`BUDGET_STEPS`:
+
+    1. ``command entry``: ``"integral"`` to ``command_entry``;
+    2. ``motor drive``: ``"current"`` to ``drive`` (voltage drive: the motor
+       dynamics of Eqs. (30)-(31) with Table 2's gains as voltage rates);
+    3. ``sampling``: continuous gains to ``mode`` (``"sampled"``: the discrete
+       gains, zero-order hold every ``dt``);
+    4. ``nonlinear plant``: the rigid plant (:func:`rigid_plant`, with the
+       design models' back-emf) to the five-body plant ``params``.
+
+    A factor already at the design model's value contributes nothing.  Every
+    level is a run of :func:`simulate`.
+
+    Parameters
+    ----------
+    loop : {"mimo", "siso"}
+    params : BalloonParams
+    K_continuous, K_discrete : array_like
+        The loop's continuous and discrete (ZOH) design gains.
+    command_deg, flywheel_rpm, t_final, dt : float
+        As for :func:`azimuth_loop` and :func:`simulate` (the decoupler-only
+        loop is run with its flywheel at ``flywheel_rpm``, 0 in the chapter).
+    command_entry, drive, mode : str
+        The loop under study.
+
+    Returns
+    -------
+    list of dict
+        One row per level: ``step`` (from :data:`BUDGET_STEPS`), the
+        ``command_entry``, ``drive``, ``mode`` and ``plant`` (``"rigid"`` or
+        ``"nonlinear"``) it runs, ``overshoot_deg``, ``change_deg`` (from the
+        level before; 0 for the first), ``iae_deg_s`` and ``settling_time_s``.
+    """
+    _choice("command_entry", command_entry, COMMAND_ENTRIES)
+    _choice("drive", drive, DRIVES)
+    _choice("mode", mode, ("sampled", "continuous"))
+    levels = [("integral", "current", "continuous", "rigid")]
+    for i, value in enumerate((command_entry, drive, mode, "nonlinear")):
+        level = list(levels[-1])
+        level[i] = value
+        levels.append(tuple(level))
+    rigid = rigid_plant(loop, params)
+    rows = []
+    for step, (entry, drv, md, plant) in zip(BUDGET_STEPS, levels):
+        lp = azimuth_loop(loop, rigid if plant == "rigid" else params,
+                          K_discrete if md == "sampled" else K_continuous, command_deg=command_deg,
+                          flywheel_rpm=flywheel_rpm, relative_emf=plant == "nonlinear",
+                          command_entry=entry, drive=drv)
+        m = step_metrics(simulate(lp, t_final, dt, mode=md), command_deg)[0]
+        rows.append({"step": step, "command_entry": entry, "drive": drv, "mode": md, "plant": plant,
+                     "overshoot_deg": m["overshoot_deg"],
+                     "change_deg": m["overshoot_deg"] - rows[-1]["overshoot_deg"] if rows else 0.0,
+                     "iae_deg_s": m["iae_deg_s"], "settling_time_s": m["settling_time_s"]})
+    return rows

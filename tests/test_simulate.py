@@ -3,6 +3,7 @@
 import control as ct
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 from balloonlqr import dynamics, models, simulate as sm, synthesis
 from balloonlqr.params import BalloonParams
@@ -192,3 +193,244 @@ def test_a_run_that_never_settles_saves_null(tmp_path):
         results.dumps({"settling_time_s": float("nan")})
     with pytest.raises(ValueError, match="command_deg must be nonzero"):
         sm.step_metrics(res, 0.0)
+
+
+# ---------------------------------------------------------------------------
+# Where the command enters, the drive, the robust metrics and the overshoot budget
+
+
+@pytest.mark.parametrize("entry", sm.COMMAND_ENTRIES)
+@pytest.mark.parametrize("drive", sm.DRIVES)
+@pytest.mark.parametrize("loop", ["mimo", "siso", "elevation"])
+def test_reference_controller_follows_the_structure(gains, loop, entry, drive):
+    """Both command-entry structures and both drives: the written-out law is the engine's u = G s."""
+    K = gains[loop][1]
+    kw = dict(command_deg=7.0, command_entry=entry, drive=drive)
+    lp = sm.elevation_loop(P, K, **kw) if loop == "elevation" else sm.azimuth_loop(loop, P, K, **kw)
+    assert (lp.command_entry, lp.drive) == (entry, drive)
+    law, rates = sm.reference_controller(lp)
+    n, ni = lp.A.shape[1], lp.Ce.shape[0]
+    G = sm._controller_matrix(lp, n + ni + 1, slice(n, n + ni))[0]
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x, xi = lp.x0[0] + rng.normal(size=n), rng.normal(size=ni)
+        np.testing.assert_allclose(law(x, xi), G @ np.concatenate([x, xi, [1.0]]), rtol=1e-13, atol=1e-13)
+    # at t = 0 (integrators at 0, the plant at rest): the error form kicks, the I-PD form does not
+    kick = law(lp.x0[0], np.zeros(ni)) - lp.u0[0]
+    if entry == "integral":
+        np.testing.assert_array_equal(kick, 0.0)
+    else:
+        ctrl = list(lp.controlled)
+        idx = 3 if loop == "mimo" else 1
+        np.testing.assert_allclose(kick[ctrl], -lp.K[0][:, idx] * lp.command, rtol=1e-14)
+
+
+@pytest.mark.parametrize("drive", sm.DRIVES)
+def test_integral_entry_does_not_kick_the_outputs(gains, drive):
+    """With the I-PD form the amplifier outputs are continuous at t = 0 and move only as ψ and ξ do."""
+    for loop, rpm in (("mimo", 60.0), ("siso", 0.0)):
+        lp = sm.azimuth_loop(loop, P, gains[loop][1], flywheel_rpm=rpm, command_entry="integral", drive=drive)
+        res = sm.simulate(lp, 1.0, 0.1)
+        np.testing.assert_array_equal(res.u[0, 0], lp.u0[0])
+        step = np.abs(np.diff(res.u[0], axis=0)).max()
+        err = sm.simulate(sm.azimuth_loop(loop, P, gains[loop][1], flywheel_rpm=rpm, drive=drive), 1.0, 0.1)
+        assert np.abs(err.u[0, 0] - lp.u0[0]).max() > 100 * step    # the error form jumps at once
+
+
+@pytest.mark.parametrize("drive", sm.DRIVES)
+@pytest.mark.parametrize("loop", ["mimo", "siso", "elevation"])
+def test_ipd_design_model_step_is_the_initial_condition_response(gains, loop, drive):
+    """The I-PD design-model step is python-control's initial response from E(0) = command."""
+    K = gains[loop][0]
+    t = np.arange(0, 50.0 + 1e-9, 0.5)
+    m = models.design_model(loop, P, motor=drive == "voltage")
+    Kf = np.hstack([K, np.zeros((K.shape[0], m.A.shape[0] - K.shape[1]))])
+    iE = 2 if loop == "mimo" else 0
+    x0 = np.zeros(m.A.shape[0])
+    x0[iE] = np.radians(10.0)
+    ic = ct.initial_response(ct.ss(m.A - m.B @ Kf, m.B, np.eye(m.A.shape[0]), 0), T=t, X0=x0)
+    got = sm.design_model_step(loop, P, K, 10.0, t, command_entry="integral", drive=drive)
+    np.testing.assert_allclose(got, np.radians(10.0) - ic.states[iE], atol=1e-12)
+    # the error form differs by the kick of -K_Ė·ψ_C
+    assert np.abs(sm.design_model_step(loop, P, K, 10.0, t, drive=drive) - got).max() > 1e-3
+
+
+@pytest.mark.parametrize("entry, drive", [("integral", "voltage"), ("error", "current"), ("integral", "current")])
+@pytest.mark.parametrize("loop", ["mimo", "siso"])
+def test_stiff_limit_approaches_design_model_for_each_structure(gains, loop, entry, drive):
+    """The engine's rigid limit is the design model with the same command entry and drive."""
+    K = gains[loop][0]
+    t = np.arange(0, 300.0 + 1e-9, 0.1)
+    ref = sm.design_model_step(loop, P, K, 10.0, t, command_entry=entry, drive=drive)
+    res = sm.simulate(sm.azimuth_loop(loop, sm.rigid_plant(loop, P), K, flywheel_rpm=60.0 if loop == "mimo" else 0.0,
+                                      relative_emf=False, command_entry=entry, drive=drive),
+                      300.0, 0.1, mode="continuous")
+    assert np.max(np.abs(res.state("q_G")[0] - ref)) < 1e-7
+
+
+@pytest.mark.parametrize("loop", ["mimo", "siso", "elevation"])
+def test_current_drive_against_reference(gains, loop):
+    """Ideal current amplifiers: the engine against solve_ivp on the mechanics with the commanded torques."""
+    K = gains[loop][1]
+    if loop == "elevation":
+        lp = sm.elevation_loop(P, K, drive="current")
+    else:
+        lp = sm.azimuth_loop(loop, P, K, flywheel_rpm=60.0 if loop == "mimo" else 0.0, drive="current")
+    res = sm.simulate(lp, 60.0, 0.1)
+    ref = sm.simulate_reference(lp, P, 60.0, 0.1, method="LSODA")
+    angle = "phi" if loop == "elevation" else "q_G"
+    assert np.max(np.abs(ref.state(angle) - res.state(angle))) < 1e-9
+    np.testing.assert_allclose(ref.u, res.u, atol=1e-8)
+    np.testing.assert_array_equal(ref.x[0][:, list(lp.currents)], ref.u[0])
+    np.testing.assert_array_equal(res.x[0][:, list(lp.currents)], res.u[0])   # the currents are the commands
+    if loop != "elevation":
+        H = dynamics.angular_momentum(P, res.x[0])
+        assert np.max(np.abs(H - H[0])) <= 1e-9 * max(abs(H[0]), 1.0)
+
+
+def test_current_drive_holds_the_steady_state(gains):
+    lp = sm.azimuth_loop("mimo", P, gains["mimo"][1], command_deg=0.0, drive="current")
+    res = sm.simulate(lp, 100.0, 0.1)
+    np.testing.assert_allclose(res.x[0, :, 8], 2 * np.pi, atol=1e-12)
+    np.testing.assert_allclose(res.u[0] - [P.mu_W * 2 * np.pi / P.K_W, 0.0], 0.0, atol=1e-12)
+
+
+def test_back_emf_damping_dominates_the_wheel_friction():
+    d = dynamics.back_emf_damping(P)
+    assert d["W"] == pytest.approx(P.K_W * P.Kb_W / P.R_W) and d["W"] == pytest.approx(0.874, abs=5e-4)
+    assert d["W"] / P.mu_W == pytest.approx(17.5, abs=0.05)
+
+
+def test_structure_arguments_are_checked(gains):
+    with pytest.raises(ValueError, match="command_entry must be one of 'error', 'integral', got 'setpoint'"):
+        sm.azimuth_loop("mimo", P, gains["mimo"][1], command_entry="setpoint")
+    with pytest.raises(ValueError, match="drive must be one of 'voltage', 'current', got 'torque'"):
+        sm.elevation_loop(P, gains["elevation"][1], drive="torque")
+    with pytest.raises(ValueError, match="command_entry must be one of"):
+        sm.design_model_step("mimo", P, gains["mimo"][0], 10.0, [0, 1], command_entry=1)
+
+
+def _fake_run(t, angle_deg):
+    """A SimResult of the elevation loop whose angle is the given curve."""
+    lp = sm.elevation_loop(P, np.ones((1, 3)))
+    x = np.zeros((1, t.size, 3))
+    x[0, :, 0] = np.radians(angle_deg)
+    return sm.SimResult(t, x, np.zeros((1, t.size, 1)), lp, "sampled", t[1] - t[0])
+
+
+def test_robust_metrics_on_a_known_curve():
+    """IAE, ITAE, the bands and the undershoot of ψ = 10 (1 - e^{-t} cos t), against closed forms."""
+    t = np.arange(0, 40.0 + 1e-9, 0.001)
+    res = _fake_run(t, 10.0 * (1 - np.exp(-t) * np.cos(t)))
+    m = sm.step_metrics(res, 10.0)[0]
+    e = 10.0 * np.exp(-t) * np.abs(np.cos(t))
+    assert m["iae_deg_s"] == pytest.approx(np.trapezoid(e, t), rel=1e-12)
+    fine = np.linspace(0, 40.0, 2_000_001)
+    assert m["iae_deg_s"] == pytest.approx(np.trapezoid(10.0 * np.exp(-fine) * np.abs(np.cos(fine)), fine), rel=1e-6)
+    assert m["itae_deg_s2"] == pytest.approx(np.trapezoid(t * e, t), rel=1e-12)
+    # extremes of -e^{-t} cos t where cos t + sin t = 0: the peak at 3π/4, the swing back at 7π/4
+    assert m["overshoot_deg"] == pytest.approx(10 * np.exp(-3 * np.pi / 4) / np.sqrt(2), rel=1e-6)
+    assert m["undershoot_deg"] == pytest.approx(10 * np.exp(-7 * np.pi / 4) / np.sqrt(2), rel=1e-6)
+    # the 2 % band (0.2 deg): last exit where 10 e^{-t}|cos t| = 0.2
+    last = t[np.nonzero(e > 0.2)[0][-1] + 1]
+    assert m["settling_time_s"] == pytest.approx(last)
+    assert m["settling_time_5pct_s"] < m["settling_time_s"]
+    assert 0 <= m["settling_time_2pct_spread_s"] < 0.2
+
+
+def test_settling_spread_flags_a_grazing_excursion():
+    """An excursion 1 % beyond the 2 % band: the 2 % time is late, a 2.1 % band drops it."""
+    t = np.arange(0, 100.0 + 1e-9, 0.1)
+    ang = 10.0 * (1 - np.exp(-t / 3))
+    ang[t >= 60] = 10.0 - 0.202 * np.exp(-(t[t >= 60] - 60))          # dips to 0.202 deg below at 60 s
+    m = sm.step_metrics(_fake_run(t, ang), 10.0)[0]
+    assert m["settling_time_s"] == pytest.approx(60.1)
+    assert m["settling_time_2pct_spread_s"] > 40                     # 2.1 %: settled at about 12 s
+    assert sm.settling_time(t, ang - 10.0, 0.21) < 15
+    assert sm.settling_time(t, np.zeros_like(t), 0.1) == 0.0
+    assert sm.settling_time(t, np.ones_like(t), 0.1) is None
+
+
+def _rigid_sampled_overshoot(params, Kd, command_deg, t_final, dt, command_entry, drive):
+    """The sampled MIMO loop on the rigid plant, written out in physical coordinates.
+
+    States ``[θ̇, ψ, ψ̇, i_W, i_D]``: Eq. (29) and the gondola equation of the design model
+    (ω_W = θ̇, ω_D = -ψ̇), the windings of Eq. (31) or ideal current amplifiers; the
+    controller of Fig. 4 with a zero-order hold.  Independent of the engine.
+    """
+    p, g = params, params.g
+    c, Om = np.radians(command_deg), 2 * np.pi
+    if drive == "voltage":
+        A = np.array([[-g * p.mu_W / p.I_W, 0, g * p.mu_W / p.I_W, g * p.K_W / p.I_W, 0],
+                      [0, 0, 1, 0, 0],
+                      [g * p.mu_W / p.I_G, 0, -g * (p.mu_W + p.mu_D) / p.I_G, -g * p.K_W / p.I_G, -g * p.K_D / p.I_G],
+                      [-p.Kb_W / p.L_W, 0, 0, -p.R_W / p.L_W, 0],
+                      [0, 0, p.Kb_D / p.L_D, 0, -p.R_D / p.L_D]])
+        B = np.zeros((5, 2))
+        B[3, 0], B[4, 1] = 1 / p.L_W, 1 / p.L_D
+        x = np.array([Om, 0, 0, p.mu_W * Om / p.K_W, 0])
+        u0 = np.array([p.R_W * x[3] + p.Kb_W * Om, 0.0])
+    else:
+        A = np.array([[-g * p.mu_W / p.I_W, 0, g * p.mu_W / p.I_W],
+                      [0, 0, 1],
+                      [g * p.mu_W / p.I_G, 0, -g * (p.mu_W + p.mu_D) / p.I_G]])
+        B = np.array([[g * p.K_W / p.I_W, 0], [0, 0], [-g * p.K_W / p.I_G, -g * p.K_D / p.I_G]])
+        x = np.array([Om, 0, 0])
+        u0 = np.array([p.mu_W * Om / p.K_W, 0.0])
+    n = A.shape[0]
+    M = np.zeros((n + 2, n + 2))
+    M[:n, :n], M[:n, n:] = A, B
+    E = sla.expm(M * dt)
+    Phi, Gam = E[:n, :n], E[:n, n:]
+    xi = np.zeros(2)
+    psi = [0.0]
+    cp = c if command_entry == "error" else 0.0
+    for _ in range(int(round(t_final / dt))):
+        d = np.array([xi[0], x[0] - Om, xi[1], (cp - x[1]), x[2]])
+        u = u0 - Kd @ d
+        xi = xi + dt * np.array([Om - x[0], c - x[1]])
+        x = Phi @ x + Gam @ u
+        psi.append(x[1])
+    return float(np.degrees(np.max(psi)) - command_deg)
+
+
+@pytest.fixture(scope="module")
+def budget(gains):
+    return sm.overshoot_budget("mimo", P, gains["mimo"][0], gains["mimo"][1], command_deg=10.0, flywheel_rpm=60.0,
+                               t_final=300.0, dt=0.1)
+
+
+def test_overshoot_budget_against_independent_simulations(gains, budget):
+    """Each level of the MIMO budget computed again without the engine (or with solve_ivp)."""
+    assert [r["step"] for r in budget] == list(sm.BUDGET_STEPS)
+    t = np.arange(0, 300.0 + 1e-9, 0.1)
+    Kc, Kd = gains["mimo"]
+    for row, (entry, drive) in zip(budget[:3], (("integral", "current"), ("error", "current"), ("error", "voltage"))):
+        assert (row["command_entry"], row["drive"], row["mode"], row["plant"]) == (entry, drive, "continuous", "rigid")
+        ref = np.degrees(sm.design_model_step("mimo", P, Kc, 10.0, t, command_entry=entry, drive=drive)).max() - 10.0
+        assert row["overshoot_deg"] == pytest.approx(ref, abs=1e-5)
+    assert budget[3]["overshoot_deg"] == pytest.approx(
+        _rigid_sampled_overshoot(P, Kd, 10.0, 300.0, 0.1, "error", "voltage"), abs=1e-5)
+    lp = sm.azimuth_loop("mimo", P, Kd)
+    ref = sm.simulate_reference(lp, P, 60.0, 0.1, method="LSODA")       # the peak comes before 60 s
+    assert budget[4]["overshoot_deg"] == pytest.approx(sm.step_metrics(ref, 10.0)[0]["overshoot_deg"], abs=1e-6)
+    for a, b in zip(budget, budget[1:]):
+        assert b["change_deg"] == pytest.approx(b["overshoot_deg"] - a["overshoot_deg"], abs=1e-15)
+
+
+def test_overshoot_budget_numbers(budget):
+    """The steps a review measured (+1.42, +0.47, +0.04, about 0 deg) and the design model's 0.2 deg."""
+    o = [r["overshoot_deg"] for r in budget]
+    assert o[0] == pytest.approx(0.1996, abs=1e-4) and o[-1] == pytest.approx(2.1248, abs=1e-4)
+    steps = [r["change_deg"] for r in budget[1:]]
+    np.testing.assert_allclose(steps, [1.42, 0.47, 0.04, 0.0], atol=0.015)
+    assert steps[0] / (o[-1] - o[0]) == pytest.approx(0.74, abs=0.01)     # the command entry's share
+
+
+def test_overshoot_budget_skips_the_factors_already_at_the_design_value(gains):
+    rows = sm.overshoot_budget("mimo", P, gains["mimo"][0], gains["mimo"][1], command_deg=10.0, flywheel_rpm=60.0,
+                               t_final=100.0, dt=0.1, command_entry="integral", drive="current", mode="continuous")
+    assert [r["change_deg"] for r in rows[:4]] == [0.0, 0.0, 0.0, 0.0]
+    assert _rigid_sampled_overshoot(P, gains["mimo"][1], 10.0, 300.0, 0.1, "integral", "current") == pytest.approx(
+        sm.overshoot_budget("mimo", P, *gains["mimo"], command_deg=10.0, flywheel_rpm=60.0, t_final=300.0, dt=0.1,
+                            command_entry="integral", drive="current")[3]["overshoot_deg"], abs=1e-5)
