@@ -197,11 +197,11 @@ def lqr_synthesis(*, mimo_Q_diag, mimo_R_diag, siso_Q_diag, siso_R_diag, elevati
 ELEVATION_T_FINAL = 30.0
 
 
-def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode, P_friction,
+def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode, command_entry, drive, P_friction,
                    P_motor_constant, P_siso_decoupler_constant, M_friction, M_motor_constant,
                    back_emf_varies, I_B, I_D, I_BH, k_BD, k_GBH, mimo_Q_diag, mimo_R_diag, siso_Q_diag,
                    siso_R_diag, elevation_Q_diag, elevation_R_diag, plant) -> None:
-    """``05_time_responses``: command, run lengths, interval, mode, P/M cases, plant, weights.
+    """``05_time_responses``: command, run lengths, interval, mode, controller structure, P/M cases, plant, weights.
 
     Also runs the nominal MIMO and decoupler-only steps (a fraction of a
     second) and refuses run lengths within which they do not settle: the
@@ -218,6 +218,12 @@ def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode
     _number("flywheel_rpm", flywheel_rpm)
     if mode not in ("sampled", "continuous"):
         _fail("mode", mode, "must be 'sampled' or 'continuous'")
+    if not isinstance(command_entry, str) or command_entry not in sm.COMMAND_ENTRIES:
+        _fail("command_entry", command_entry, "must be 'error' (the step enters the proportional term "
+                                              "too) or 'integral' (through the integrators only, I-PD)")
+    if not isinstance(drive, str) or drive not in sm.DRIVES:
+        _fail("drive", drive, "must be 'voltage' (the gains drive motor voltages) or 'current' (ideal "
+                              "current amplifiers)")
     if not isinstance(back_emf_varies, bool):
         _fail("back_emf_varies", back_emf_varies, "must be true or false")
     lengths = {"t_final": _positive("t_final", t_final, "the length of the MIMO runs, s"),
@@ -241,7 +247,8 @@ def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode
         d = synthesis.design(models.design_model(loop, params, motor=False), Q, R, dt)
         K = d.K_discrete_zoh if mode == "sampled" else d.K_continuous
         try:
-            run = sm.simulate(sm.azimuth_loop(loop, params, K, command_deg=cmd, flywheel_rpm=rpm),
+            run = sm.simulate(sm.azimuth_loop(loop, params, K, command_deg=cmd, flywheel_rpm=rpm,
+                                              command_entry=command_entry, drive=drive),
                               lengths[name], dt, mode=mode)
         except sm.SimulationError as exc:
             _fail(name, lengths[name], f"the nominal {_LOOP_NAMES[loop]} step diverges: {exc}")

@@ -20,15 +20,15 @@ import math
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from . import loops, models, report, robustness as rb, simulate as sm, study, synthesis
+from . import dynamics, loops, models, report, robustness as rb, simulate as sm, study, synthesis
 from .paper import RECONSTRUCTED_PLANT, SEC5, TABLE2, PRINTED_SIGN, printed_decimals, table2_eigenvalues, table2_gain
 from .params import BalloonParams
 
 __all__ = [
-    "CONTINUOUS_GAIN_RTOL", "EIGENVALUE_ATOL", "MOTOR_GAIN_RATIO_MAX", "MOTOR_DYNAMICS_COST_FACTOR",
-    "INTEGRAL_WEIGHT_PROBE", "INTEGRAL_GAIN_MAX", "FINAL_ERROR_MAX_DEG", "SUMMARY_GRID",
+    "CONTINUOUS_GAIN_RTOL", "EIGENVALUE_ATOL", "MOTOR_GAIN_RATIO_MAX",
+    "INTEGRAL_WEIGHT_PROBE", "INTEGRAL_GAIN_MAX", "FINAL_ERROR_MAX_DEG", "SUMMARY_GRID", "SHARED_PERTURBATIONS",
     "rounding_tolerance", "compare_gains", "compare_eigenvalues", "agreement", "compare_margins",
-    "sec5_response_claims", "summary", "counts",
+    "sensitivity_runs", "sec5_response_claims", "motor_dynamics_cost", "fig7_overspeed", "summary", "counts",
 ]
 
 def rounding_tolerance(printed, decimals: int = 2, rel: float = 0.002) -> np.ndarray:
@@ -198,21 +198,80 @@ def compare_margins(min_sv_db: float, gain_margin_db, phase_margin_deg: float) -
     return rows
 
 
-def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_rpm: float,
-                         siso_decoupler_change: float, mimo_motor_change: float) -> list[dict]:
+#: The one-at-a-time perturbations that :func:`sensitivity_runs` applies to both loops alike.
+SHARED_PERTURBATIONS = ("friction", "motor_constant", "decoupler_constant", "mimo_P")
+
+
+def sensitivity_runs(params: BalloonParams, gains: dict, *, friction: float, motor_constant: float,
+                     decoupler_constant: float, command_deg: float, flywheel_rpm: float, t_final: float,
+                     siso_t_final: float, dt: float, mode: str = "sampled", command_entry: str = "error") -> dict:
+    """The same perturbations on both azimuth loops, with both drives, for the Sec. V sensitivity claims.
+
+    Parameters
+    ----------
+    params : BalloonParams
+    gains : dict
+        ``{"mimo": K, "siso": K}``, the gains of ``mode``.
+    friction, motor_constant : float
+        Relative changes of all friction coefficients and of all motor constants (the MIMO P case's).
+    decoupler_constant : float
+        Relative change of the decoupler motor constant alone (the decoupler-only P case's).
+    command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode, command_entry
+        The runs of the chapter (the decoupler-only loop with its flywheel at rest).
+
+    Returns
+    -------
+    dict
+        ``{drive: {name: (mimo_metrics, siso_metrics)}}`` for both drives and the names
+        ``"nominal"`` and :data:`SHARED_PERTURBATIONS` (``"mimo_P"``: friction and motor
+        constants changed together), each a :func:`balloonlqr.simulate.step_metrics` dict.
+    """
+    plants = {"nominal": params, "friction": params.varied(friction=friction),
+              "motor_constant": params.varied(motor_constant=motor_constant),
+              "decoupler_constant": params.varied(motor_constant=decoupler_constant, motors="D"),
+              "mimo_P": params.varied(friction=friction, motor_constant=motor_constant)}
+    out = {}
+    for drive in sm.DRIVES:
+        per_loop = []
+        for loop, T, rpm in (("mimo", t_final, flywheel_rpm), ("siso", siso_t_final, 0.0)):
+            lp = sm.azimuth_loop(loop, list(plants.values()), gains[loop], command_deg=command_deg,
+                                 flywheel_rpm=rpm, command_entry=command_entry, drive=drive)
+            per_loop.append(sm.step_metrics(sm.simulate(lp, T, dt, mode=mode), command_deg))
+        out[drive] = {name: (per_loop[0][j], per_loop[1][j]) for j, name in enumerate(plants)}
+    return out
+
+
+def _rel(a: float, b: float) -> float:
+    """Relative change of a from b."""
+    return a / b - 1.0
+
+
+def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_rpm: float, drive: str,
+                         damping: dict, changes: dict) -> list[dict]:
     """Check the Sec. V claims about Figs. 6-8 against computed step metrics.
+
+    Settling times are not used to decide: the 2 % settling time jumps where a
+    late excursion grazes the band (``settling_time_2pct_spread_s`` of
+    :func:`balloonlqr.simulate.step_metrics`), so every comparison of speed is
+    made on the integral of the absolute error (IAE), which changes
+    continuously, next to the overshoot.
 
     Parameters
     ----------
     mimo, siso : dict
         ``{"nominal": m, "P": m, "M": m}`` of :func:`balloonlqr.simulate.step_metrics` dicts.
     sensitivity : dict
-        ``{"friction": (mimo_m, siso_m), "motor_constant": (mimo_m, siso_m)}`` for
-        one-at-a-time changes of equal size.
+        From :func:`sensitivity_runs`.
     flywheel_rpm : float
         Commanded wheel speed.
-    siso_decoupler_change, mimo_motor_change : float
-        The relative motor-constant changes of the two loops' P cases.
+    drive : {"voltage", "current"}
+        The chapter's drive: its claims are judged on it; the other drive is shown as context.
+    damping : dict
+        ``{"W": r, "D": r}``: the back-emf damping ``K K_b/R`` of each motor over its
+        bearing friction (:func:`balloonlqr.dynamics.back_emf_damping`).
+    changes : dict
+        The relative changes behind ``sensitivity``: ``friction``, ``motor_constant``,
+        ``decoupler_constant``.
 
     Returns
     -------
@@ -221,57 +280,125 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
 
     Notes
     -----
-    "Not seriously degraded" is read as neither overshoot nor settling time
-    doubling; "more sensitive" is judged per unit of parameter change.
+    Criteria, stated in advance:
+
+    * "not seriously degraded": neither the overshoot nor the IAE doubles in P or M;
+    * "poorer": a larger overshoot and a larger IAE;
+    * "more sensitive": for each perturbation applied alike to both loops (the
+      decoupler-only P case, K_D alone, and the MIMO P case, friction and all motor
+      constants), the decoupler-only loop's IAE changes by a larger fraction;
+    * "less sensitive to friction": for both loops, the friction change moves the
+      overshoot and the IAE less than the motor-constant change.
     """
     n, s = mimo["nominal"], siso["nominal"]
+    sens = sensitivity[drive]
+    other = next(d for d in sm.DRIVES if d != drive)
 
-    def r(case, key, base=n):
-        """Ratio of a metric to its nominal value; a run that did not settle counts as infinitely slow."""
-        a, b = case[key], base[key]
-        a = math.inf if a is None else a
-        b = math.inf if b is None else b
-        if math.isinf(b):
-            return math.nan if math.isinf(a) else 0.0
-        if b == 0:
-            return math.nan if a == 0 else math.inf
-        return a / b
+    def ratio(case, key, base):
+        return case[key] / base[key] if base[key] else math.inf
 
-    def later(a, b):
-        """Whether settling time a is longer than b (None: did not settle)."""
-        return (math.inf if a is None else a) > (math.inf if b is None else b)
+    def rel_iae(pair):
+        return [abs(_rel(pair[i]["iae_deg_s"], base["iae_deg_s"])) for i, base in enumerate(sens["nominal"])]
 
-    per_unit_siso = (r(siso["P"], "settling_time_s", s) - 1) / abs(siso_decoupler_change)
-    per_unit_mimo = (r(mimo["P"], "settling_time_s") - 1) / abs(mimo_motor_change)
-    fr, mc = sensitivity["friction"], sensitivity["motor_constant"]
-    less_friction = all(
-        abs(fr[i]["overshoot_deg"] - base["overshoot_deg"]) < abs(mc[i]["overshoot_deg"] - base["overshoot_deg"])
-        for i, base in enumerate((n, s)))
+    def friction_smaller(table):
+        fr, mc, nom = table["friction"], table["motor_constant"], table["nominal"]
+        return all(abs(fr[i][k] - nom[i][k]) < abs(mc[i][k] - nom[i][k])
+                   for i in (0, 1) for k in ("overshoot_deg", "iae_deg_s"))
+
+    shared = {"decoupler_constant": f"K_D {_change(changes['decoupler_constant'])}",
+              "mimo_P": f"μ {_change(changes['friction'])} with K {_change(changes['motor_constant'])}"}
+    more = {k: rel_iae(sens[k]) for k in shared}
+    fr, mc = sens["friction"], sens["motor_constant"]
     return [
         {"claim": "the flywheel returns to its commanded speed",
          "evidence": f"final {n['final_flywheel_rpm']:.3f} rpm (P {mimo['P']['final_flywheel_rpm']:.3f}, "
                      f"M {mimo['M']['final_flywheel_rpm']:.3f})",
          "holds": all(abs(v["final_flywheel_rpm"] - flywheel_rpm) < 0.01 for v in mimo.values())},
         {"claim": "MIMO not seriously degraded by P or M",
-         "evidence": f"overshoot ×{r(mimo['P'], 'overshoot_deg'):.2f} (P), ×{r(mimo['M'], 'overshoot_deg'):.2f} (M); "
-                     f"settling ×{r(mimo['P'], 'settling_time_s'):.2f} (P), ×{r(mimo['M'], 'settling_time_s'):.2f} (M)",
-         "holds": all(r(mimo[c], k) < 2 for c in ("P", "M") for k in ("overshoot_deg", "settling_time_s"))},
+         "evidence": f"overshoot ×{ratio(mimo['P'], 'overshoot_deg', n):.2f} (P), "
+                     f"×{ratio(mimo['M'], 'overshoot_deg', n):.2f} (M); IAE ×{ratio(mimo['P'], 'iae_deg_s', n):.2f} (P), "
+                     f"×{ratio(mimo['M'], 'iae_deg_s', n):.2f} (M)",
+         "holds": all(ratio(mimo[c], k, n) < 2 for c in ("P", "M") for k in ("overshoot_deg", "iae_deg_s"))},
         {"claim": "decoupler-only is poorer than MIMO",
          "evidence": f"overshoot {s['overshoot_deg']:.2f} vs {n['overshoot_deg']:.2f} deg; "
-                     f"settling {report.settling(s['settling_time_s'])} vs {report.settling(n['settling_time_s'], unit=' s')}",
-         "holds": s["overshoot_deg"] > n["overshoot_deg"] and later(s["settling_time_s"], n["settling_time_s"])},
+                     f"IAE {s['iae_deg_s']:.1f} vs {n['iae_deg_s']:.1f} deg·s",
+         "holds": s["overshoot_deg"] > n["overshoot_deg"] and s["iae_deg_s"] > n["iae_deg_s"]},
         {"claim": "decoupler-only is more sensitive, above all to a lower K_D",
-         "evidence": f"settling ×{r(siso['P'], 'settling_time_s', s):.2f} for K_D {siso_decoupler_change:+.0%} vs MIMO "
-                     f"×{r(mimo['P'], 'settling_time_s'):.2f} for all K {mimo_motor_change:+.0%} "
-                     f"(per unit of change: {per_unit_siso:.2f} vs {per_unit_mimo:.2f})",
-         "holds": per_unit_siso > per_unit_mimo},
+         "evidence": "; ".join(f"{label} on both loops: IAE {_change_signed(sens[k][1], sens['nominal'][1])} "
+                               f"decoupler-only vs {_change_signed(sens[k][0], sens['nominal'][0])} MIMO"
+                               for k, label in shared.items()),
+         "holds": all(v[1] > v[0] for v in more.values())},
         {"claim": "both loops less sensitive to friction than to motor constants",
-         "evidence": f"friction change: overshoot MIMO {fr[0]['overshoot_deg']:.2f}, decoupler-only "
-                     f"{fr[1]['overshoot_deg']:.2f} deg; motor-constant change: MIMO {mc[0]['overshoot_deg']:.2f}, "
-                     f"decoupler-only {mc[1]['overshoot_deg']:.2f} deg (nominal {n['overshoot_deg']:.2f}, "
-                     f"{s['overshoot_deg']:.2f})",
-         "holds": less_friction},
+         "evidence": f"μ {_change(changes['friction'])}: IAE {_change_signed(fr[0], sens['nominal'][0])} MIMO, "
+                     f"{_change_signed(fr[1], sens['nominal'][1])} decoupler-only; K {_change(changes['motor_constant'])}: "
+                     f"{_change_signed(mc[0], sens['nominal'][0])}, {_change_signed(mc[1], sens['nominal'][1])} "
+                     f"({drive} drive). Context: the back-emf damping K·K_b/R is {damping['W']:.1f}× the flywheel's "
+                     f"and {damping['D']:.1f}× the decoupler's bearing friction with voltage drive; with {other} "
+                     f"drive the claim {'holds too' if friction_smaller(sensitivity[other]) else 'fails'} "
+                     f"(IAE {_change_signed(sensitivity[other]['friction'][0], sensitivity[other]['nominal'][0])} "
+                     f"vs {_change_signed(sensitivity[other]['motor_constant'][0], sensitivity[other]['nominal'][0])} MIMO)",
+         "holds": friction_smaller(sens)},
     ]
+
+
+def _change_pct(x: float) -> str:
+    """A relative change as a signed percentage, whole percent: ``+26 %``."""
+    return f"{'+' if x >= 0 else '−'}{abs(x) * 100:.0f} %"
+
+
+def motor_dynamics_cost(params: BalloonParams, K_table2, *, command_deg: float, flywheel_rpm: float,
+                        t_final: float, dt: float) -> dict:
+    """Table 2's gains (motor dynamics omitted) against the 7-state design's, on the nonlinear MIMO loop.
+
+    Sec. III.B says that removing the motor dynamics from the design costs "little or no"
+    performance.  Both gains run the continuous MIMO step with each command-entry structure.
+
+    Returns
+    -------
+    dict
+        ``{command_entry: {"omitted": m, "kept": m, "overshoot_change": r, "iae_change": r}}``
+        with :func:`balloonlqr.simulate.step_metrics` dicts and the relative changes of
+        omitted over kept.
+    """
+    Q, R = study.weights("mimo")
+    K7, _, _ = synthesis.padded_lqr(models.design_model("mimo", params, motor=True), Q, R)
+    out = {}
+    for entry in sm.COMMAND_ENTRIES:
+        a, b = (sm.step_metrics(sm.simulate(sm.azimuth_loop("mimo", params, K, command_deg=command_deg,
+                                                            flywheel_rpm=flywheel_rpm, command_entry=entry),
+                                            t_final, dt, mode="continuous"), command_deg)[0]
+                for K in (K_table2, K7[:, :5]))
+        out[entry] = {"omitted": a, "kept": b, "overshoot_change": _rel(a["overshoot_deg"], b["overshoot_deg"]),
+                      "iae_change": _rel(a["iae_deg_s"], b["iae_deg_s"])}
+    return out
+
+
+def fig7_overspeed(params: BalloonParams, K, *, command_deg: float, flywheel_rpm: float, t_final: float,
+                   dt: float, mode: str = "sampled", drive: str = "voltage") -> dict:
+    """The flywheel's speed range in the nominal and P MIMO steps, for both command-entry structures.
+
+    Fig. 7's surviving axis labels (65.0 and 70.1 rpm) are set against it: they can tell the
+    structures apart only if one of them never reaches that range.
+
+    Returns
+    -------
+    dict
+        ``{command_entry: {"nominal": (min_rpm, max_rpm), "P": (min_rpm, max_rpm)}}``.
+    """
+    plants = [params, study.case_params(params, "mimo", "P")]
+    out = {}
+    for entry in sm.COMMAND_ENTRIES:
+        lp = sm.azimuth_loop("mimo", plants, K, command_deg=command_deg, flywheel_rpm=flywheel_rpm,
+                             command_entry=entry, drive=drive)
+        ms = sm.step_metrics(sm.simulate(lp, t_final, dt, mode=mode), command_deg)
+        out[entry] = {c: (m["min_flywheel_rpm"], m["max_flywheel_rpm"]) for c, m in zip(("nominal", "P"), ms)}
+    return out
+
+
+def _change_signed(m: dict, base: dict) -> str:
+    """The IAE change of m from base as a signed percentage with one decimal."""
+    x = _rel(m["iae_deg_s"], base["iae_deg_s"]) * 100
+    return f"{'+' if x >= 0 else '−'}{abs(x):.1f} %"
 
 
 # ---------------------------------------------------------------------------
@@ -279,9 +406,6 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
 
 #: "Extremely small" gains on the motor-current states (Sec. III.B): below this fraction of the largest gain.
 MOTOR_GAIN_RATIO_MAX = 1e-3
-#: "Little or no performance degradation" from dropping the motor dynamics (Sec. III.B): neither
-#: overshoot nor settling time grows by this factor.  An ad hoc reading of the paper's words.
-MOTOR_DYNAMICS_COST_FACTOR = 1.5
 #: The integrator weight Q₁₁ at which the integral gain is probed (Sec. III.B: "→ 0 as Q₁₁ → 0").
 INTEGRAL_WEIGHT_PROBE = 1e-6
 #: Integral gain that counts as "→ 0" at :data:`INTEGRAL_WEIGHT_PROBE`: twice √(Q₁₁/R) = 1e-3.
@@ -345,16 +469,16 @@ def _sec3_claims(params: BalloonParams, designs: dict) -> list[dict]:
                      f"largest {report.sci(np.abs(K7[:, 5:]).max(), 1)}, {report.sci(ratio, 1)} of the largest gain",
                      _verdict(ratio < MOTOR_GAIN_RATIO_MAX)))
     run = study.RUN
-    a, b = (sm.step_metrics(sm.simulate(sm.azimuth_loop("mimo", params, K), run["t_final"], run["dt"],
-                                        mode="continuous"), run["command_deg"])[0]
-            for K in (designs["mimo"].K_continuous, K7[:, :5]))
-    f = MOTOR_DYNAMICS_COST_FACTOR
+    cost = motor_dynamics_cost(params, designs["mimo"].K_continuous, command_deg=run["command_deg"],
+                               flywheel_rpm=run["flywheel_rpm"], t_final=run["t_final"], dt=run["dt"])
+    text = "; ".join(
+        f"{e} entry: overshoot {report.num(c['omitted']['overshoot_deg'], 2)} vs "
+        f"{report.num(c['kept']['overshoot_deg'], 2)} deg ({_change_pct(c['overshoot_change'])}), IAE "
+        f"{_change_pct(c['iae_change'])}" for e, c in cost.items())
     rows.append(_row("III.B", "removing the motor dynamics costs little or no performance", "little or none",
-                     f"overshoot {report.num(a['overshoot_deg'], 2)} vs {report.num(b['overshoot_deg'], 2)} deg, "
-                     f"settling {report.settling(a['settling_time_s'])} vs {report.settling(b['settling_time_s'], unit=' s')} "
-                     "(motor omitted vs kept, continuous gains)",
-                     _verdict(a["overshoot_deg"] < f * b["overshoot_deg"]
-                              and (a["settling_time_s"] or math.inf) < f * (b["settling_time_s"] or math.inf))))
+                     f"{text} (gains with the motor omitted vs kept, continuous)",
+                     "differs (\"little\" is not quantified; the overshoot grows by "
+                     f"{_change_pct(cost[run['command_entry']]['overshoot_change'])})"))
     Qs, Rs = study.weights("siso")
     Ks = synthesis.lqr(models.design_model("siso", params, motor=False), [INTEGRAL_WEIGHT_PROBE, *Qs[1:]], Rs)[0]
     rows.append(_row("III.B", "integral gain → 0 as the integrator weight → 0", "→ 0",
@@ -393,29 +517,38 @@ def _robustness_claims(params: BalloonParams) -> list[dict]:
 def _response_claims(params: BalloonParams, designs: dict) -> list[dict]:
     run = study.RUN
     gm, gs = designs["mimo"].K_discrete_zoh, designs["siso"].K_discrete_zoh
+    entry, drive = run["command_entry"], run["drive"]
 
     def steps(loop, plants):
         K, t_final = (gm, run["t_final"]) if loop == "mimo" else (gs, run["siso_t_final"])
         rpm = run["flywheel_rpm"] if loop == "mimo" else 0.0
-        lp = sm.azimuth_loop(loop, plants, K, command_deg=run["command_deg"], flywheel_rpm=rpm)
+        lp = sm.azimuth_loop(loop, plants, K, command_deg=run["command_deg"], flywheel_rpm=rpm,
+                             command_entry=entry, drive=drive)
         return sm.step_metrics(sm.simulate(lp, t_final, run["dt"]), run["command_deg"])
 
     cm, cs = study.cases(params, "mimo"), study.cases(params, "siso")
     rm, rs = dict(zip(cm, steps("mimo", list(cm.values())))), dict(zip(cs, steps("siso", list(cs.values()))))
     v = study.CASES["mimo"]["P"]
-    sens = {key: (steps("mimo", [p])[0], steps("siso", [p])[0])
-            for key, p in (("friction", params.varied(friction=v.friction)),
-                           ("motor_constant", params.varied(motor_constant=v.motor_constant)))}
+    changes = {"friction": v.friction, "motor_constant": v.motor_constant,
+               "decoupler_constant": study.CASES["siso"]["P"].motor_constant}
+    sens = sensitivity_runs(params, {"mimo": gm, "siso": gs}, **changes, command_deg=run["command_deg"],
+                            flywheel_rpm=run["flywheel_rpm"], t_final=run["t_final"],
+                            siso_t_final=run["siso_t_final"], dt=run["dt"], command_entry=entry)
+    damp = dynamics.back_emf_damping(params)
     rows = [_row("V", c["claim"], "yes", c["evidence"], _verdict(c["holds"]))
-            for c in sec5_response_claims(rm, rs, sens, flywheel_rpm=run["flywheel_rpm"],
-                                          siso_decoupler_change=study.CASES["siso"]["P"].motor_constant,
-                                          mimo_motor_change=v.motor_constant)]
+            for c in sec5_response_claims(rm, rs, sens, flywheel_rpm=run["flywheel_rpm"], drive=drive,
+                                          damping={"W": damp["W"] / params.mu_W, "D": damp["D"] / params.mu_D},
+                                          changes=changes)]
     final = max(abs(x["final_error_deg"]) for x in (*rm.values(), *rs.values()))
     rows.append(_row("V", "zero steady-state error under parameter changes (integral action)", "yes",
                      f"largest final error {report.num(final, 4)} deg", _verdict(final < FINAL_ERROR_MAX_DEG)))
+    over = fig7_overspeed(params, gm, command_deg=run["command_deg"], flywheel_rpm=run["flywheel_rpm"],
+                          t_final=run["t_final"], dt=run["dt"], drive=drive)
     rows.append(_row("V", "Fig. 7 speed axis labels 65.0 and 70.1 rpm", "65.0, 70.1 (axis ticks)",
-                     f"over-speed to {report.num(rm['nominal']['max_flywheel_rpm'], 1)} (nominal), "
-                     f"{report.num(rm['P']['max_flywheel_rpm'], 1)} rpm (P)", "not checkable (figure lost); consistent"))
+                     "; ".join(f"{e} entry: {report.num(r['nominal'][0], 1)} to {report.num(r['nominal'][1], 1)} rpm "
+                               f"(P to {report.num(r['P'][1], 1)})" for e, r in over.items()),
+                     "not checkable (figure lost); not diagnostic: axis ticks bound the plot, not the "
+                     "curve, and both command-entry structures fit under them"))
     rows.append(_row("VI", "pointing accuracy of 0.1 deg or better", "potential",
                      "needs all the nonlinearities (friction stiction, pendulum modes)", "not checkable yet"))
     return rows

@@ -114,6 +114,21 @@ def response_plot(ax, t, curves, *, ylabel, title=None, styles=("-", "--", ":", 
     return ax
 
 
+def response_panels(t, panels: dict, *, ylabel: str, title: str, level=None, figsize=(10, 4)):
+    """Side-by-side responses: one axis per entry of ``panels`` (panel title -> curves), shared y.
+
+    ``level`` draws a grey line (the command) on every panel.  Returns the figure.
+    """
+    fig, axes = plt.subplots(1, len(panels), figsize=figsize, sharey=True)
+    for ax, (name, curves) in zip(np.atleast_1d(axes), panels.items()):
+        response_plot(ax, t, curves, ylabel=ylabel, title=name)
+        if level is not None:
+            ax.axhline(level, color="0.5", lw=0.8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
 def provenance(notebook: str, parameters: dict) -> str:
     """The line that names where a figure comes from: the notebook and its parameter values."""
     items = ", ".join(f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}" for k, v in parameters.items())

@@ -9,8 +9,10 @@ there); ``tests/test_study.py`` checks that every such default equals the value 
 * :data:`CASES`: the off-nominal parameter sets of Sec. V, as relative variations
   (:meth:`balloonlqr.params.BalloonParams.varied`): P and M for the MIMO loop; for the
   decoupler-only loop, P lowers the decoupler motor constant alone.
-* :data:`RUN`: the sample interval, the step command, the flywheel speed and the lengths of
-  the runs of Figs. 6–8.
+* :data:`RUN`: the sample interval, the step command, the flywheel speed, the lengths of
+  the runs of Figs. 6–8, and the two controller choices the text leaves open, where the
+  command enters (``command_entry``) and what the amplifiers deliver (``drive``; see
+  :mod:`balloonlqr.simulate` and the time-response chapter).
 """
 
 from __future__ import annotations
@@ -76,6 +78,8 @@ RUN = MappingProxyType({
     "flywheel_rpm": SEC5["flywheel_rpm"],       # the flywheel's commanded and initial speed, rpm
     "t_final": 300.0,                           # length of the MIMO runs, s (Figs. 6-7)
     "siso_t_final": 400.0,                      # length of the decoupler-only runs, s (Fig. 8)
+    "command_entry": "error",                   # the step enters the P term too (time-response chapter)
+    "drive": "voltage",                         # Table 2's gains drive voltage rates, as its rows say
 })
 
 

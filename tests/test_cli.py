@@ -241,6 +241,30 @@ def test_time_responses_for_a_20_degree_step(tmp_path, default_runs):
     assert {"min_flywheel_rpm", "max_flywheel_rpm", "final_flywheel_rpm"} <= set(new["mimo"]["P"])
 
 
+@pytest.mark.parametrize("entry", ["integral", "error"])
+def test_time_responses_for_each_command_entry(tmp_path, default_runs, entry):
+    """-p command_entry runs both structures; the results record it, the budget and the robust metrics."""
+    out = tmp_path / entry
+    r = run_cli("run", "time_responses", "-p", "command_entry", entry, "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    new = json.loads((out / "05_time_responses.json").read_text())
+    assert new["command_entry"] == new["parameters"]["notebook"]["command_entry"] == entry
+    assert new["drive"] == new["parameters"]["notebook"]["drive"] == "voltage"
+    other = "error" if entry == "integral" else "integral"
+    assert new["other_command_entry"]["command_entry"] == other
+    steps = [row["step"] for row in new["overshoot_budget"]["mimo"]]
+    assert steps == ["design model", "command entry", "motor drive", "sampling", "nonlinear plant"]
+    assert (new["overshoot_budget"]["mimo"][1]["change_deg"] == 0.0) == (entry == "integral")
+    for key in ("iae_deg_s", "settling_time_5pct_s", "settling_time_2pct_spread_s", "undershoot_deg"):
+        assert key in new["mimo"]["nominal"]
+    default = json.loads((default_runs / "05_time_responses.json").read_text())
+    same = new if entry == "error" else new["other_command_entry"]
+    assert same["mimo"]["nominal"]["overshoot_deg"] == pytest.approx(default["mimo"]["nominal"]["overshoot_deg"],
+                                                                     rel=1e-12)
+    if entry == "integral":                                  # no kick: near the design model's 0.2 deg
+        assert new["mimo"]["nominal"]["overshoot_deg"] < 1.0
+
+
 # ----------------------------------------------------------------------------
 # Bad input: one clear message, exit status 2 before the kernel starts, nothing written
 
@@ -277,6 +301,11 @@ def assert_refused(r, out, *messages):
       "exceeds 1e+12"]),
     ("time_responses", ["-p", "command_deg", "0"],
      ["command_deg = 0: must be a nonzero step, deg"]),
+    ("time_responses", ["-p", "command_entry", "setpoint"],
+     ["command_entry = 'setpoint': must be 'error' (the step enters the proportional term too) or "
+      "'integral' (through the integrators only, I-PD)"]),
+    ("time_responses", ["-p", "drive", "torque"],
+     ["drive = 'torque': must be 'voltage' (the gains drive motor voltages) or 'current'"]),
     ("time_responses", ["-p", "t_final", "0.1", "-p", "siso_t_final", "0.1"],
      ["t_final = 0.1: the nominal MIMO step has not settled", "use a longer run (the paper's: 300 s)"]),
     ("lqr_synthesis", ["-p", "plant", "{bogus: 1}"],

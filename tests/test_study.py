@@ -19,6 +19,7 @@ HOME = {
     "elevation_Q_diag": list(W["elevation"].Q_diag), "elevation_R_diag": list(W["elevation"].R_diag),
     "dt": RUN["dt"], "command_deg": RUN["command_deg"], "flywheel_rpm": RUN["flywheel_rpm"],
     "t_final": RUN["t_final"], "siso_t_final": RUN["siso_t_final"],
+    "command_entry": RUN["command_entry"], "drive": RUN["drive"],
     "P_friction": C["mimo"]["P"].friction, "P_motor_constant": C["mimo"]["P"].motor_constant,
     "M_friction": C["mimo"]["M"].friction, "M_motor_constant": C["mimo"]["M"].motor_constant,
     "P_siso_decoupler_constant": C["siso"]["P"].motor_constant,
