@@ -42,11 +42,16 @@ def test_siso_run_against_reference(gains):
     assert np.max(np.abs(ref.state("q_G") - res.state("q_G"))) < 1e-9
 
 
+@pytest.mark.parametrize("entry", sm.COMMAND_ENTRIES)
+@pytest.mark.parametrize("drive", sm.DRIVES)
 @pytest.mark.parametrize("loop", ["mimo", "siso", "elevation"])
-def test_reference_controller_equals_the_engines_matrix(gains, loop):
-    """The control law written out from the gain (Figs. 3-5) is the engine's u = G s, at any state."""
+def test_reference_controller_equals_the_engines_matrix(gains, loop, entry, drive):
+    """The control law written out from the gain (Figs. 3-5) is the engine's u = G s, at any state,
+    for both command-entry structures and both drives."""
     K = gains[loop][1]
-    lp = sm.elevation_loop(P, K) if loop == "elevation" else sm.azimuth_loop(loop, P, K, command_deg=7.0)
+    kw = dict(command_deg=7.0, command_entry=entry, drive=drive)
+    lp = sm.elevation_loop(P, K, **kw) if loop == "elevation" else sm.azimuth_loop(loop, P, K, **kw)
+    assert (lp.command_entry, lp.drive) == (entry, drive)
     law, rates = sm.reference_controller(lp)
     n, ni = lp.A.shape[1], lp.Ce.shape[0]
     G = sm._controller_matrix(lp, n + ni + 1, slice(n, n + ni))[0]
@@ -55,6 +60,13 @@ def test_reference_controller_equals_the_engines_matrix(gains, loop):
         x, xi = lp.x0[0] + rng.normal(size=n), rng.normal(size=ni)
         np.testing.assert_allclose(law(x, xi), G @ np.concatenate([x, xi, [1.0]]), rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(rates(x), lp.Ce @ x + lp.ce, rtol=1e-15, atol=1e-15)
+    # at t = 0 (integrators at 0, the plant at rest): the error form kicks, the I-PD form does not
+    kick = law(lp.x0[0], np.zeros(ni)) - lp.u0[0]
+    if entry == "integral":
+        np.testing.assert_array_equal(kick, 0.0)
+    else:
+        idx = 3 if loop == "mimo" else 1
+        np.testing.assert_allclose(kick[list(lp.controlled)], -lp.K[0][:, idx] * lp.command, rtol=1e-14)
     with pytest.raises(ValueError, match="reference_controller takes a loop of one plant, got 2"):
         sm.reference_controller(sm.azimuth_loop("mimo", [P, P], gains["mimo"][1]))
 
@@ -197,32 +209,6 @@ def test_a_run_that_never_settles_saves_null(tmp_path):
 
 # ---------------------------------------------------------------------------
 # Where the command enters, the drive, the robust metrics and the overshoot budget
-
-
-@pytest.mark.parametrize("entry", sm.COMMAND_ENTRIES)
-@pytest.mark.parametrize("drive", sm.DRIVES)
-@pytest.mark.parametrize("loop", ["mimo", "siso", "elevation"])
-def test_reference_controller_follows_the_structure(gains, loop, entry, drive):
-    """Both command-entry structures and both drives: the written-out law is the engine's u = G s."""
-    K = gains[loop][1]
-    kw = dict(command_deg=7.0, command_entry=entry, drive=drive)
-    lp = sm.elevation_loop(P, K, **kw) if loop == "elevation" else sm.azimuth_loop(loop, P, K, **kw)
-    assert (lp.command_entry, lp.drive) == (entry, drive)
-    law, rates = sm.reference_controller(lp)
-    n, ni = lp.A.shape[1], lp.Ce.shape[0]
-    G = sm._controller_matrix(lp, n + ni + 1, slice(n, n + ni))[0]
-    rng = np.random.default_rng(5)
-    for _ in range(10):
-        x, xi = lp.x0[0] + rng.normal(size=n), rng.normal(size=ni)
-        np.testing.assert_allclose(law(x, xi), G @ np.concatenate([x, xi, [1.0]]), rtol=1e-13, atol=1e-13)
-    # at t = 0 (integrators at 0, the plant at rest): the error form kicks, the I-PD form does not
-    kick = law(lp.x0[0], np.zeros(ni)) - lp.u0[0]
-    if entry == "integral":
-        np.testing.assert_array_equal(kick, 0.0)
-    else:
-        ctrl = list(lp.controlled)
-        idx = 3 if loop == "mimo" else 1
-        np.testing.assert_allclose(kick[ctrl], -lp.K[0][:, idx] * lp.command, rtol=1e-14)
 
 
 @pytest.mark.parametrize("drive", sm.DRIVES)
