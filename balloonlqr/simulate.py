@@ -1017,9 +1017,12 @@ def design_model_step(loop: str, params: BalloonParams, K, command_deg: float, t
     return c - X[:, i_E]
 
 
-#: Factor on k_BD, k_GBH and I_B that makes the nonlinear plant the rigid design model
-#: (to < 1e-7 rad over the 300 s step, ``tests/test_simulate.py``).
-RIGID_SCALE = 1e6
+#: Factor on k_BD, k_GBH and I_B that makes the nonlinear plant the rigid design model: to
+#: < 1e-7 rad over the 300 s step (``tests/test_simulate.py``).  Not larger: beyond it the
+#: suspension modes (ω ∝ √scale) grow so stiff that round-off in their propagators moves the
+#: overshoot by more than 1e-8 deg under a 1e-12 plant perturbation, which the budget's
+#: small steps would show (``tests/test_roundoff.py``).
+RIGID_SCALE = 1e4
 
 #: The steps of :func:`overshoot_budget`, in order: the factor each one switches.
 BUDGET_STEPS = ("design model", "command entry", "motor drive", "sampling", "nonlinear plant")
