@@ -28,6 +28,7 @@ import ast
 import contextlib
 import hashlib
 import json
+import logging
 import math
 import os
 import shutil
@@ -453,6 +454,27 @@ def _kernel_manager(log: Path, launched: list):
     return QuietKernelManager
 
 
+@contextlib.contextmanager
+def _library_log(path: Path):
+    """Send the messages that nbclient logs (through traitlets' logger) to ``path``, not to stderr.
+
+    The command reports a failing cell, a dead kernel and an interrupt itself, in one line;
+    nbclient's own lines (e.g. "Kernel died while waiting for execute reply" after Ctrl-C)
+    would only repeat them.
+    """
+    logger = logging.getLogger("traitlets")
+    handler = logging.FileHandler(path, encoding="utf-8")
+    old_propagate = logger.propagate
+    logger.addHandler(handler)
+    logger.propagate = False
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate = old_propagate
+        handler.close()
+
+
 def _stop_kernels(launched: list) -> None:
     """Kill and reap every kernel in ``launched`` that is still running.
 
@@ -500,6 +522,7 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
     """
     import nbformat
     import papermill as pm
+    from nbclient.exceptions import DeadKernelError
 
     out_dir = Path(out_dir)
     stem = path.stem
@@ -508,7 +531,7 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
         tmp = Path(tmp)
         nb_tmp = tmp / f"{stem}.ipynb"
         try:
-            with _perturbation(perturb), contextlib.ExitStack() as cleanup:
+            with _perturbation(perturb), _library_log(tmp / "kernel.log"), contextlib.ExitStack() as cleanup:
                 cleanup.callback(_stop_kernels, launched)
                 pm.execute_notebook(
                     str(path),
@@ -520,6 +543,9 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
                     log_output=False,
                     kernel_manager_class=_kernel_manager(tmp / "kernel.log", launched),
                 )
+        except DeadKernelError:
+            raise NotebookFailed(f"{path.name}: the kernel died during execution (see the cell that was "
+                                 f"running); nothing was written to {out_dir}") from None
         except pm.PapermillExecutionError as exc:
             if exc.ename == "KeyboardInterrupt":
                 raise KeyboardInterrupt from None
@@ -747,8 +773,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wrote {nb} and {js} ({seconds:.1f} s)")
         return 0
     except KeyboardInterrupt:
-        import logging
-
         # nbclient's cell tasks die with the kernel; asyncio would report each at exit
         logging.getLogger("asyncio").setLevel(logging.CRITICAL)
         print("balloonlqr: interrupted; nothing was written", file=sys.stderr)
