@@ -26,6 +26,9 @@ __all__ = [
     "analyse",
     "disk_margins",
     "summary",
+    "voltage_input",
+    "without_back_emf",
+    "input_units_chain",
 ]
 
 
@@ -196,4 +199,82 @@ def summary(result: dict, loop_model: str) -> dict:
             "min_gap_db": result["test"].min_gap_db,
             "omega_at_min_gap_rad_s": result["test"].omega_at_min_gap,
         })
+    return out
+
+
+def voltage_input(lp: LoopTransfer, params) -> LoopTransfer:
+    """A motor-free loop with its inputs in volts per second: ``D L D⁻¹``, ``D = diag(R)``.
+
+    The motor-free models take the current rates ``d/dt(i)`` (A/s) as inputs.
+    Without inductance and back-emf a motor's current rate is its voltage rate
+    over its resistance, so the same closed loop broken at the voltage rates
+    has ``L_V = D L D⁻¹`` with ``D`` the winding resistances: gain ``D K``,
+    input matrix ``B D⁻¹``.  The closed loop (and det(I + L)) is unchanged; the
+    singular values of ``I + L`` are not, since they depend on the input units.
+    """
+    if lp.loop_model != "design":
+        raise ValueError(f"voltage_input needs a motor-free ('design') loop, got {lp.loop_model!r}")
+    motors = {"mimo": ("W", "D"), "siso": ("D",), "elevation": ("E",)}[lp.loop]
+    D = np.diag([getattr(params, f"R_{m}") for m in motors])
+    return LoopTransfer(lp.loop, "design", lp.A, lp.B @ np.linalg.inv(D), D @ lp.K, lp.states,
+                        tuple(i.replace("di_", "du_") for i in lp.inputs))
+
+
+def without_back_emf(lp: LoopTransfer) -> LoopTransfer:
+    """The loop with the back-emf terms of Eq. (31) removed from a motor plant.
+
+    In the models with motor dynamics the only entries of the current-rate rows
+    that multiply mechanical states are ``∓K_b/L``; they are set to zero, which
+    leaves the ``L/R`` lag of each winding.
+    """
+    if lp.loop_model == "design":
+        raise ValueError("without_back_emf needs a loop with motor dynamics")
+    n = sum(not s.startswith("di_") for s in lp.states)
+    A = lp.A.copy()
+    A[n:, :n] = 0.0
+    return LoopTransfer(lp.loop, lp.loop_model, A, lp.B, lp.K, lp.states, lp.inputs)
+
+
+def input_units_chain(params, Q_diag, R_diag, omega, loop: str = "mimo") -> list[dict]:
+    """min σ(I + L) for a chain of loop variants, from the motor-free loop to the motor loops.
+
+    Each row changes one thing from an earlier one:
+
+    1. ``design``: motor-free plant, Table 2 gain, inputs in A/s;
+    2. the same closed loop, inputs in V/s (:func:`voltage_input`);
+    3. the motor plant without back-emf (:func:`without_back_emf`), gain ``[R K, 0]``: adds the L/R lag;
+    4. the full motor plant, gain ``[R K, 0]``: adds the back-emf;
+    5. the motor plant without back-emf, gain ``[K, 0]`` (Table 2's numbers applied to the voltage
+       rates: the current-rate gain divided by R);
+    6. ``design_gains_on_motor``: the full motor plant, gain ``[K, 0]``;
+    7. ``motor``: the full motor plant with its own LQR gain.
+
+    Returns
+    -------
+    list of dict
+        ``variant``, ``description``, ``min_sv_db``, ``omega_at_min`` and
+        ``max_real_closed_loop`` (the largest real part of the closed-loop
+        eigenvalues) per row.
+    """
+    design = build_loop(loop, "design", params, Q_diag, R_diag)
+    on_motor = build_loop(loop, "design_gains_on_motor", params, Q_diag, R_diag)
+    volts = voltage_input(design, params)
+    pad = np.zeros((design.K.shape[0], on_motor.K.shape[1] - design.K.shape[1]))
+    scaled = LoopTransfer(loop, "design_gains_on_motor", on_motor.A, on_motor.B,
+                          np.hstack([volts.K, pad]), on_motor.states, on_motor.inputs)
+    rows = [
+        ("design", "motor-free plant, Table 2 gain K, inputs in A/s", design),
+        ("design, V/s", "the same closed loop broken at the voltage rates: D L D⁻¹, D = diag(R)", volts),
+        ("+ L/R lag", "motor plant without back-emf, gain [D K, 0]", without_back_emf(scaled)),
+        ("+ back-emf", "full motor plant, gain [D K, 0]", scaled),
+        ("K on V/s, lag only", "motor plant without back-emf, gain [K, 0]", without_back_emf(on_motor)),
+        ("design_gains_on_motor", "full motor plant, gain [K, 0]", on_motor),
+        ("motor", "full motor plant, its own LQR gain", build_loop(loop, "motor", params, Q_diag, R_diag)),
+    ]
+    out = []
+    for name, text, lp in rows:
+        r = analyse(lp, omega)
+        out.append({"variant": name, "description": text, "min_sv_db": float(rb.db(r["min_sv"])),
+                    "omega_at_min": r["omega_at_min"],
+                    "max_real_closed_loop": float(np.linalg.eigvals(lp.A - lp.B @ lp.K).real.max())})
     return out
