@@ -254,8 +254,10 @@ def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode
 
 def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_variation,
                     motor_constant_variation, siso_motor_constant_variation, mimo_Q_diag, mimo_R_diag,
-                    siso_Q_diag, siso_R_diag, elevation_Q_diag, elevation_R_diag, plant) -> None:
-    """``04_singular_values``: the frequency grid, loop model, variations, weights, plant.
+                    siso_Q_diag, siso_R_diag, elevation_Q_diag, elevation_R_diag, map_friction,
+                    map_motor_constant, eq46_map_stride, mu_points_per_decade, mu_complex_fraction,
+                    plant) -> None:
+    """``04_singular_values``: grid, loop model, variations, weights, stability maps, μ, plant.
 
     ``n_omega`` must give at least :data:`balloonlqr.robustness.MIN_POINTS_PER_DECADE`
     points per decade, or the grid misses the minimum of σ(I + L).
@@ -282,6 +284,24 @@ def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_varia
     _variation("motor_constant_variation", motor_constant_variation, closed=False, what="motor constants")
     _variation("siso_motor_constant_variation", siso_motor_constant_variation, closed=False,
                what="decoupler motor constant")
+    from . import stability
+
+    for name, spec, closed in (("map_friction", map_friction, True),
+                               ("map_motor_constant", map_motor_constant, False)):
+        try:
+            stability.check_grid(name, spec, -1.0, closed)
+        except ValueError as exc:
+            raise ValueError(str(exc)) from None
+    for name, value in (("eq46_map_stride", eq46_map_stride), ("mu_points_per_decade", mu_points_per_decade)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            _fail(name, value, "must be an integer >= 1")
+    if mu_points_per_decade < 5:
+        _fail("mu_points_per_decade", mu_points_per_decade,
+              "at least 5 frequencies per decade are needed for the refinement of the μ peak to find it")
+    eps = _number("mu_complex_fraction", mu_complex_fraction)
+    if not 0 <= eps <= 1:
+        _fail("mu_complex_fraction", mu_complex_fraction,
+              "must be in [0, 1] (0: purely real blocks, whose peak a frequency grid misses)")
     _all_weights(params, None, mimo_Q_diag=mimo_Q_diag, mimo_R_diag=mimo_R_diag, siso_Q_diag=siso_Q_diag,
                  siso_R_diag=siso_R_diag, elevation_Q_diag=elevation_Q_diag,
                  elevation_R_diag=elevation_R_diag, dt_name=None)

@@ -28,7 +28,8 @@ HOME = {
 }
 #: parameters that belong to one chapter only (run lengths, grids, switches, examples)
 OWN = {"plant", "mode", "back_emf_varies", "conservation_t_final", "friction_t_final", "omega_min", "omega_max",
-       "n_omega", "loop_model", "example_mimo_R_diag"}
+       "n_omega", "loop_model", "example_mimo_R_diag", "map_friction", "map_motor_constant", "eq46_map_stride",
+       "mu_points_per_decade", "mu_complex_fraction"}
 
 PARAMS = [(p.stem, name, info["default"]) for p in cli.notebooks()
           for name, info in cli.notebook_parameters(p).items()]

@@ -1,0 +1,199 @@
+"""The perturbed closed loop, its LFT, μ against the exact stability box, the maps, the units chain."""
+
+import numpy as np
+import pytest
+
+from balloonlqr import checks, loops, models, robustness as rb, stability as st, study
+from balloonlqr.params import BalloonParams
+
+P = BalloonParams()
+W = rb.frequency_grid(1e-4, 1e3, 351)
+W_MU = rb.frequency_grid(1e-4, 1e3, 71)
+CASES = [("mimo", m) for m in loops.LOOP_MODELS] + [("siso", "motor"), ("siso", "design")]
+
+
+def _loop(loop, model):
+    return loops.build_loop(loop, model, P, *study.weights(loop))
+
+
+def _direct_closed_loop(lp, params):
+    """A* - B* K with numpy, from the design model of the perturbed plant and the nominal gain."""
+    sys_ = models.design_model(lp.loop, params, motor=lp.loop_model != "design")
+    return np.asarray(sys_.A) - np.asarray(sys_.B) @ lp.K
+
+
+@pytest.mark.parametrize("loop, model", CASES)
+def test_lft_closed_with_delta_is_the_perturbed_closed_loop(loop, model):
+    lp = _loop(loop, model)
+    pl = st.parametric_loop(lp, P)
+    assert all(b in {("friction", "D"), ("friction", "W"), ("motor_constant", "D"), ("motor_constant", "W")}
+               for b in pl.blocks)
+    assert len(pl.blocks) == (4 if loop == "mimo" else 2)
+    df, dk = 0.7, -0.3
+    ref = _direct_closed_loop(lp, P.varied(friction=df, motor_constant=dk))
+    delta = np.where(pl.block_parameter() == 0, df, dk)
+    A = pl.A0 + pl.U @ np.diag(delta) @ pl.V
+    np.testing.assert_allclose(A, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    np.testing.assert_allclose(st.closed_loop_matrix(pl, df, dk), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    # and each motor on its own: the blocks are the motors' parameters
+    if loop == "mimo":
+        ref_w = _direct_closed_loop(lp, P.varied(friction=0.4, motors="W"))
+        delta = np.array([0.4 if b == ("friction", "W") else 0.0 for b in pl.blocks])
+        np.testing.assert_allclose(pl.A0 + pl.U @ np.diag(delta) @ pl.V, ref_w, rtol=0,
+                                   atol=1e-12 * np.abs(ref_w).max())
+
+
+def test_lft_response_is_the_frequency_response_of_the_lft():
+    pl = st.parametric_loop(_loop("mimo", "motor"), P)
+    w = np.array([0.0, 0.01, 0.3, 10.0])
+    M = st.lft_response(pl, w)
+    for wi, Mi in zip(w, M):
+        ref = pl.V @ np.linalg.solve(1j * wi * np.eye(pl.A0.shape[0]) - pl.A0, pl.U)
+        np.testing.assert_allclose(Mi, ref, rtol=1e-10, atol=1e-14)
+    with pytest.raises(ValueError, match="frequencies >= 0"):
+        st.lft_response(pl, [-1.0])
+
+
+def test_stability_map_is_the_eigenvalues_point_by_point():
+    lp = _loop("mimo", "motor")
+    pl = st.parametric_loop(lp, P)
+    f, k = np.array([-1.0, 0.0, 1.0, 4.0]), np.array([-0.99, -0.9, -0.5, 2.0])
+    m = st.stability_map(pl, f, k)
+    assert m.shape == (4, 4)
+    for i, fi in enumerate(f):
+        for j, kj in enumerate(k):
+            ref = np.linalg.eigvals(_direct_closed_loop(lp, P.varied(friction=fi, motor_constant=kj))).real.max()
+            assert m[i, j] == pytest.approx(ref, rel=1e-9, abs=1e-12)
+
+
+def test_review_points():
+    """(+1, -0.8) fails Eq. (46) yet is stable; (0, -0.9) is unstable on the 7-state loops."""
+    for model in loops.LOOP_MODELS:
+        lp = _loop("mimo", model)
+        pl = st.parametric_loop(lp, P)
+        assert st.max_real_eigenvalue(pl, 1.0, -0.8) < 0
+        assert st.eq46_gaps(lp, P, [[1.0, -0.8]], W)[0] < 0
+        assert bool(st.max_real_eigenvalue(pl, 0.0, -0.9) > 0) is (model != "design")
+
+
+def test_eq46_gaps_equal_the_chapter_test():
+    lp = _loop("mimo", "design_gains_on_motor")
+    pts = [(1.0, -0.5), (-1.0, 0.5), (0.3, 0.2)]
+    g = st.eq46_gaps(lp, P, pts, W)
+    for (f, k), gi in zip(pts, g):
+        t = loops.analyse(lp, W, P.varied(friction=f, motor_constant=k))["test"]
+        assert gi == pytest.approx(t.min_gap_db, rel=1e-7, abs=1e-9)
+    m = st.eq46_map(lp, P, [1.0, -1.0], [-0.5, 0.5], W)
+    assert m[0, 0] == pytest.approx(g[0], rel=1e-12) and m[1, 1] == pytest.approx(g[1], rel=1e-12)
+
+
+def _box_stable(pl, k, n=81):
+    axis = np.linspace(-k, k, n)
+    F, K = np.meshgrid(axis, axis, indexing="ij")
+    return bool(np.all(st.max_real_eigenvalue(pl, F, K) < 0))
+
+
+@pytest.mark.parametrize("loop, model", [("mimo", "motor"), ("siso", "motor")])
+def test_mu_is_sound_against_the_exact_box(loop, model):
+    lp = _loop(loop, model)
+    pl = st.parametric_loop(lp, P)
+    peak, w_peak, _, _ = st.mu_peak(pl, W_MU)
+    k_mu = st.k_mu(peak)
+    k_ex = st.k_exact(pl)
+    assert 0 < k_mu <= k_ex < 1
+    # bisection on the eigenvalues, on a finer grid than k_exact's: the μ box is stable
+    assert _box_stable(pl, k_mu)
+    assert st.bisect_box(lambda k: _box_stable(pl, k), st.K_UPPER) >= k_mu
+    # just beyond k_exact the box holds an unstable point, and μ does not certify it
+    beyond = k_ex + 2 * st.BISECTION_TOL
+    assert not _box_stable(pl, beyond, 41)
+    assert peak * beyond > 1
+    # 1x1 blocks certify each motor on its own: that set's exact box is no larger
+    assert st.k_exact_independent(pl) <= k_ex
+
+
+def test_purely_real_mu_on_a_grid_misses_the_peak():
+    """Why the real blocks are complexified: with ε = 0 the grid peak certifies an unstable box."""
+    pl = st.parametric_loop(_loop("siso", "motor"), P)
+    peak = st.mu_peak(pl, W_MU, complex_fraction=0.0)[0]
+    assert st.k_mu(peak) > st.k_exact(pl)
+    assert not _box_stable(pl, st.k_mu(peak), 41)
+
+
+def test_k_eq46_box_passes_and_is_inside_the_exact_box():
+    lp = _loop("mimo", "motor")
+    k46 = st.k_eq46(lp, P, W)
+    assert 0 < k46 < st.k_exact(st.parametric_loop(lp, P))
+    pts = [(k46 * a, k46 * b) for a in (-1, 0, 1) for b in (-1, 0, 1)]
+    assert np.all(st.eq46_gaps(lp, P, pts, W) > 0)
+
+
+def test_bisect_box_rounds_down_to_its_tolerance():
+    assert st.bisect_box(lambda k: k <= 0.123456) == 0.1234
+    assert st.bisect_box(lambda k: True, 0.5) == 0.5
+    assert st.k_mu(1.2320502) == 0.8116 and st.k_mu(0.0) == np.inf
+    with pytest.raises(ValueError, match="mu_peak must be finite"):
+        st.k_mu(float("nan"))
+
+
+def test_parametric_loop_refuses_another_plant():
+    lp = _loop("mimo", "motor")
+    with pytest.raises(ValueError, match="not the plant the loop was built with"):
+        st.parametric_loop(lp, P.varied(friction=0.5))
+    with pytest.raises(TypeError, match="LoopTransfer"):
+        st.parametric_loop("mimo", P)
+
+
+def test_variation_grid():
+    f, k = st.variation_grid([-1.0, 4.0, 51], [-0.99, 2.01, 61])
+    assert f[0] == -1 and f[-1] == 4 and f.size == 51 and k[0] == -0.99 and k.size == 61
+    with pytest.raises(ValueError, match=r"motor-constant grid = \[-1.0, 2.0, 5\]: start must be > -1"):
+        st.variation_grid([-1.0, 4.0, 5], [-1.0, 2.0, 5])
+    with pytest.raises(ValueError, match="stop must exceed start"):
+        st.variation_grid([4.0, 1.0, 5], [0.0, 1.0, 5])
+
+
+def test_input_units_chain():
+    """−0.693 dB in A/s is −0.988 dB in V/s for the same closed loop; the L/R lag adds < 0.01 dB."""
+    rows = {r["variant"]: r for r in loops.input_units_chain(P, *study.weights("mimo"), rb.frequency_grid(1e-4, 1e3, 4000))}
+    assert round(rows["design"]["min_sv_db"], 3) == -0.693
+    assert round(rows["design, V/s"]["min_sv_db"], 3) == -0.988
+    assert rows["design, V/s"]["max_real_closed_loop"] == pytest.approx(rows["design"]["max_real_closed_loop"], rel=1e-12)
+    assert 0 < rows["design, V/s"]["min_sv_db"] - rows["+ L/R lag"]["min_sv_db"] < 0.01
+    assert round(rows["+ back-emf"]["min_sv_db"], 2) == -0.61
+    assert round(rows["design_gains_on_motor"]["min_sv_db"], 2) == -0.87
+    assert round(rows["motor"]["min_sv_db"], 2) == -0.92
+
+
+def test_voltage_input_is_a_similarity_of_the_loop():
+    lp = _loop("mimo", "design")
+    v = loops.voltage_input(lp, P)
+    L, Lv = rb.loop_response(lp.A, lp.B, lp.K, W), rb.loop_response(v.A, v.B, v.K, W)
+    D = np.diag([P.R_W, P.R_D])
+    np.testing.assert_allclose(Lv, D @ L @ np.linalg.inv(D), rtol=1e-10, atol=0)
+    assert v.inputs == ("du_W", "du_D")
+    with pytest.raises(ValueError, match="motor-free"):
+        loops.voltage_input(_loop("mimo", "motor"), P)
+    with pytest.raises(ValueError, match="motor dynamics"):
+        loops.without_back_emf(lp)
+
+
+DEFAULTS = dict(omega_min=1e-4, omega_max=1e3, n_omega=4000, loop_model="motor", friction_variation=1.0,
+                motor_constant_variation=-0.5, siso_motor_constant_variation=-0.2,
+                mimo_Q_diag=[1, 0, 50, 1000, 0], mimo_R_diag=[1, 10], siso_Q_diag=[2, 20, 0], siso_R_diag=[1],
+                elevation_Q_diag=[1, 10, 0], elevation_R_diag=[10], map_friction=[-1.0, 4.0, 51],
+                map_motor_constant=[-0.99, 2.01, 61], eq46_map_stride=5, mu_points_per_decade=10,
+                mu_complex_fraction=0.05, plant={})
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("map_friction", [-1.5, 4.0, 51], r"map_friction = \[-1.5, 4.0, 51\]: start must be >= -1"),
+    ("map_motor_constant", [0.0, 2.0], r"map_motor_constant = \[0.0, 2.0\]: must be \[start, stop, number"),
+    ("eq46_map_stride", 0, "eq46_map_stride = 0: must be an integer >= 1"),
+    ("mu_points_per_decade", 2, "mu_points_per_decade = 2: at least 5 frequencies per decade"),
+    ("mu_complex_fraction", -0.1, r"mu_complex_fraction = -0.1: must be in \[0, 1\]"),
+])
+def test_new_parameters_are_checked(name, value, message):
+    checks.singular_values(**DEFAULTS)
+    with pytest.raises(ValueError, match=message):
+        checks.singular_values(**{**DEFAULTS, name: value})
