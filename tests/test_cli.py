@@ -284,6 +284,10 @@ def assert_refused(r, out, *messages):
     ("singular_values", ["-p", "n_omega", "2"],
      ["n_omega = 2: too coarse a grid: at least 351 frequencies are needed from 0.0001 to 1000 rad/s "
       "(50 per decade over 7 decades)"]),
+    ("singular_values", ["-p", "mu_complex_fraction", "2"],
+     ["mu_complex_fraction = 2: must be in [0, 1] (0: purely real blocks"]),
+    ("singular_values", ["-p", "map_motor_constant", "[-1, 2, 61]"],
+     ["map_motor_constant = [-1, 2, 61]: start must be > -1"]),
     ("dynamics", ["-p", "I_B", "1e6", "-p", "plant", "{I_B: 5e7}"],
      ["plant['I_B'] = 50000000.0 conflicts with the notebook parameter I_B = 1000000.0"]),
     ("lqr_synthesis", ["-p", "dt", "0.1", "-p", "dt", "0.2"],
@@ -418,3 +422,42 @@ def test_every_notebook_parameter_is_checked(path):
     spec = cli.notebook_parameters(path)
     assert checks.parameter_names(path.stem) == tuple(spec)
     checks.check_notebook(path.stem, {name: info["default"] for name, info in spec.items()})
+
+
+def test_singular_values_stability_results(default_runs):
+    """The stability keys of the results, against eigenvalues computed here from the design models."""
+    from balloonlqr import loops, models, robustness as rb, study
+    from balloonlqr.params import BalloonParams
+
+    res = json.loads((default_runs / "04_singular_values.json").read_text())
+    p = BalloonParams()
+    lp = loops.build_loop("mimo", res["loop_model"], p, *study.weights("mimo"))
+
+    def max_real(f, k):
+        sys_ = models.design_model("mimo", p.varied(friction=f, motor_constant=k), motor=True)
+        return np.linalg.eigvals(np.asarray(sys_.A) - np.asarray(sys_.B) @ lp.K).real.max()
+
+    lam = max_real(res["variation"]["friction"], res["variation"]["motor_constant"])
+    assert res["perturbed_max_real_eigenvalue"] == pytest.approx(lam, rel=1e-9)
+    assert res["perturbed_closed_loop_stable"] is bool(lam < 0) is True
+    m = res["stability_map"]
+    assert list(m) == ["friction_variation", "motor_constant_variation", "max_real_eigenvalue", "eq46_passed"]
+    f, k = m["friction_variation"], m["motor_constant_variation"]
+    assert f[0] == -1.0 and f[-1] >= 4.0 and k[0] == -0.99 and k[-1] >= 2.0
+    eig = np.array(m["max_real_eigenvalue"])
+    assert eig.shape == (len(f), len(k)) == np.array(m["eq46_passed"]).shape
+    for i in range(0, len(f), 3):
+        for j in range(0, len(k), 3):
+            assert eig[i, j] == pytest.approx(max_real(f[i], k[j]), rel=1e-9, abs=1e-12)
+    w = rb.frequency_grid(res["parameters"]["notebook"]["omega_min"], res["parameters"]["notebook"]["omega_max"],
+                          res["parameters"]["notebook"]["n_omega"])
+    for i, j in ((0, 0), (4, 6), (10, 3)):
+        t = loops.analyse(lp, w, p.varied(friction=f[i], motor_constant=k[j]))["test"]
+        assert m["eq46_passed"][i][j] is t.passed
+    mu = res["mu"]
+    assert mu["k_mu"] <= mu["k_exact"] and mu["k_eq46"] < mu["k_exact"] < 1
+    assert mu["k_mu"] <= 1 / mu["peak_upper_bound"] + 1e-3
+    # k_exact by bisection on the eigenvalues: the box is stable, a box 2 tolerances larger is not
+    for kk, stable in ((mu["k_exact"], True), (mu["k_exact"] + 2 * mu["bisection_tol"], False)):
+        axis = np.linspace(-kk, kk, 41)
+        assert all(max_real(a, b) < 0 for a in axis for b in axis) is stable
