@@ -495,9 +495,15 @@ def _robustness_claims(params: BalloonParams) -> list[dict]:
     lp = loops.build_loop("mimo", "motor", params, Q, R)
     mot = loops.analyse(lp, w, P)
     m = mot["margins"]
+    # the Table 2 gains on the same voltage-input plant: a second model whose minimum rounds alike
+    other = loops.analyse(loops.build_loop("mimo", "design_gains_on_motor", params, Q, R), w)
     for x in compare_margins(rb.db(mot["min_sv"]), m.gain_margin_db, m.phase_margin_deg):
+        verdict = "matched" if x["matched"] else f"differs by {report.num(x['computed'] - x['printed'], 2)}"
+        if x["matched"] and x["quantity"].startswith("min σ"):
+            verdict += (f" by rounding; consistent with a voltage-input loop, not a unique model: the Table 2 "
+                        f"gains on the 7-state plant give {report.num(rb.db(other['min_sv']), 2)} dB, which rounds alike")
         rows.append(_row("V", x["quantity"] + " (7-state loop)", report.num(x["printed"], 1), report.num(x["computed"], 2),
-                         "matched" if x["matched"] else f"differs by {report.num(x['computed'] - x['printed'], 2)}"))
+                         verdict))
     equal_R = [float(np.mean(R))] * len(R)
     eq = loops.analyse(loops.build_loop("mimo", "design", params, Q, equal_R), w)
     rows.append(_row("IV", "equal control weights give min σ(I+L) ≥ 0 dB, (−6, ∞) dB, ±60°", "0 dB",
