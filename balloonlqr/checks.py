@@ -22,6 +22,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from . import loops, models, robustness as rb, simulate as sm, stability, synthesis
 from .params import BalloonParams
 
 __all__ = [
@@ -100,8 +101,6 @@ def _plant(plant: Any, own: Mapping[str, Any] | None = None) -> BalloonParams:
 
 def _weights(loop: str, q_name: str, Q: Any, r_name: str, R: Any, params: BalloonParams):
     """One loop's diagonal LQR weights, checked against its motor-free design model."""
-    from . import models, synthesis
-
     model = models.design_model(loop, params, motor=False)
     for name, value, labels in ((q_name, Q, model.state_labels), (r_name, R, model.input_labels)):
         if not isinstance(value, (list, tuple)):
@@ -130,8 +129,6 @@ def _weights(loop: str, q_name: str, Q: Any, r_name: str, R: Any, params: Balloo
 
 def _design(loop: str, model, q_name, Q, r_name, R, dt_name, dt):
     """The continuous and sampled designs exist; blame the weights or the interval."""
-    from . import models, synthesis
-
     try:
         synthesis.lqr(model, Q, R)
     except ValueError as exc:
@@ -207,9 +204,6 @@ def time_responses(*, command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode
     second) and refuses run lengths within which they do not settle: the
     chapter's Sec. V claims compare settling times and overshoots.
     """
-    from . import models, synthesis
-    from . import simulate as sm
-
     params = _plant(plant, {"I_B": I_B, "I_D": I_D, "I_BH": I_BH, "k_BD": k_BD, "k_GBH": k_GBH})
     cmd = _number("command_deg", command_deg)
     if cmd == 0:
@@ -269,8 +263,6 @@ def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_varia
     ``n_omega`` must give at least :data:`balloonlqr.robustness.MIN_POINTS_PER_DECADE`
     points per decade, or the grid misses the minimum of σ(I + L).
     """
-    from . import loops, robustness as rb
-
     params = _plant(plant)
     rb.frequency_grid(omega_min, omega_max, 2)  # names omega_min / omega_max
     if isinstance(n_omega, bool) or not isinstance(n_omega, (int, np.integer)):
@@ -291,8 +283,6 @@ def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_varia
     _variation("motor_constant_variation", motor_constant_variation, closed=False, what="motor constants")
     _variation("siso_motor_constant_variation", siso_motor_constant_variation, closed=False,
                what="decoupler motor constant")
-    from . import stability
-
     for name, spec, closed in (("map_friction", map_friction, True),
                                ("map_motor_constant", map_motor_constant, False)):
         try:
@@ -325,8 +315,6 @@ def reproducing(*, example_mimo_R_diag) -> None:
     Q = [1, 0, 50, 1000, 0]
     model = _weights("mimo", "mimo_Q_diag", Q, "example_mimo_R_diag", example_mimo_R_diag, params)
     _design("mimo", model, "mimo_Q_diag", Q, "example_mimo_R_diag", example_mimo_R_diag, None, None)
-    from . import synthesis
-
     try:
         synthesis.design(model, Q, example_mimo_R_diag, 0.1)
     except ValueError as exc:

@@ -241,6 +241,11 @@ def sensitivity_runs(params: BalloonParams, gains: dict, *, friction: float, mot
     return out
 
 
+def _iae_change(m: dict, base: dict) -> float:
+    """Relative change of the IAE of step metrics ``m`` from ``base``."""
+    return _rel(m["iae_deg_s"], base["iae_deg_s"])
+
+
 def _rel(a: float, b: float) -> float:
     """Relative change of a from b."""
     return a / b - 1.0
@@ -305,8 +310,8 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
         return all(abs(fr[i][k] - nom[i][k]) < abs(mc[i][k] - nom[i][k])
                    for i in (0, 1) for k in ("overshoot_deg", "iae_deg_s"))
 
-    shared = {"decoupler_constant": f"K_D {_change(changes['decoupler_constant'])}",
-              "mimo_P": f"μ {_change(changes['friction'])} with K {_change(changes['motor_constant'])}"}
+    shared = {"decoupler_constant": f"K_D {report.signed_pct(changes['decoupler_constant'])}",
+              "mimo_P": f"μ {report.signed_pct(changes['friction'])} with K {report.signed_pct(changes['motor_constant'])}"}
     more = {k: rel_iae(sens[k]) for k in shared}
     fr, mc = sens["friction"], sens["motor_constant"]
     return [
@@ -324,26 +329,21 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
                      f"IAE {s['iae_deg_s']:.1f} vs {n['iae_deg_s']:.1f} deg·s",
          "holds": s["overshoot_deg"] > n["overshoot_deg"] and s["iae_deg_s"] > n["iae_deg_s"]},
         {"claim": "decoupler-only is more sensitive, above all to a lower K_D",
-         "evidence": "; ".join(f"{label} on both loops: IAE {_change_signed(sens[k][1], sens['nominal'][1])} "
-                               f"decoupler-only vs {_change_signed(sens[k][0], sens['nominal'][0])} MIMO"
+         "evidence": "; ".join(f"{label} on both loops: IAE {report.signed_pct(_iae_change(sens[k][1], sens['nominal'][1]), 1)} "
+                               f"decoupler-only vs {report.signed_pct(_iae_change(sens[k][0], sens['nominal'][0]), 1)} MIMO"
                                for k, label in shared.items()),
          "holds": all(v[1] > v[0] for v in more.values())},
         {"claim": "both loops less sensitive to friction than to motor constants",
-         "evidence": f"μ {_change(changes['friction'])}: IAE {_change_signed(fr[0], sens['nominal'][0])} MIMO, "
-                     f"{_change_signed(fr[1], sens['nominal'][1])} decoupler-only; K {_change(changes['motor_constant'])}: "
-                     f"{_change_signed(mc[0], sens['nominal'][0])}, {_change_signed(mc[1], sens['nominal'][1])} "
+         "evidence": f"μ {report.signed_pct(changes['friction'])}: IAE {report.signed_pct(_iae_change(fr[0], sens['nominal'][0]), 1)} MIMO, "
+                     f"{report.signed_pct(_iae_change(fr[1], sens['nominal'][1]), 1)} decoupler-only; K {report.signed_pct(changes['motor_constant'])}: "
+                     f"{report.signed_pct(_iae_change(mc[0], sens['nominal'][0]), 1)}, {report.signed_pct(_iae_change(mc[1], sens['nominal'][1]), 1)} "
                      f"({drive} drive). Context: the back-emf damping K·K_b/R is {damping['W']:.1f}× the flywheel's "
                      f"and {damping['D']:.1f}× the decoupler's bearing friction with voltage drive; with {other} "
                      f"drive the claim {'holds too' if friction_smaller(sensitivity[other]) else 'fails'} "
-                     f"(IAE {_change_signed(sensitivity[other]['friction'][0], sensitivity[other]['nominal'][0])} "
-                     f"vs {_change_signed(sensitivity[other]['motor_constant'][0], sensitivity[other]['nominal'][0])} MIMO)",
+                     f"(IAE {report.signed_pct(_iae_change(sensitivity[other]['friction'][0], sensitivity[other]['nominal'][0]), 1)} "
+                     f"vs {report.signed_pct(_iae_change(sensitivity[other]['motor_constant'][0], sensitivity[other]['nominal'][0]), 1)} MIMO)",
          "holds": friction_smaller(sens)},
     ]
-
-
-def _change_pct(x: float) -> str:
-    """A relative change as a signed percentage, whole percent: ``+26 %``."""
-    return f"{'+' if x >= 0 else '−'}{abs(x) * 100:.0f} %"
 
 
 def motor_dynamics_cost(params: BalloonParams, K_table2, *, command_deg: float, flywheel_rpm: float,
@@ -395,12 +395,6 @@ def fig7_overspeed(params: BalloonParams, K, *, command_deg: float, flywheel_rpm
     return out
 
 
-def _change_signed(m: dict, base: dict) -> str:
-    """The IAE change of m from base as a signed percentage with one decimal."""
-    x = _rel(m["iae_deg_s"], base["iae_deg_s"]) * 100
-    return f"{'+' if x >= 0 else '−'}{abs(x):.1f} %"
-
-
 # ---------------------------------------------------------------------------
 # The summary chapter: every quantitative claim of Secs. III-VI
 
@@ -414,11 +408,6 @@ INTEGRAL_GAIN_MAX = 2e-3
 FINAL_ERROR_MAX_DEG = 0.01
 #: Frequency grid of the summary's singular-value claims: ω_min, ω_max (rad/s), points.
 SUMMARY_GRID = (1e-4, 1e3, 4000)
-
-
-def _change(x: float) -> str:
-    """A relative change as a signed percentage: ``+100 %``, ``−50 %``."""
-    return f"{'+' if x > 0 else '−'}{abs(x) * 100:.0f} %"
 
 
 def _verdict(ok: bool, detail: str = "") -> str:
@@ -473,12 +462,12 @@ def _sec3_claims(params: BalloonParams, designs: dict) -> list[dict]:
                                flywheel_rpm=run["flywheel_rpm"], t_final=run["t_final"], dt=run["dt"])
     text = "; ".join(
         f"{e} entry: overshoot {report.num(c['omitted']['overshoot_deg'], 2)} vs "
-        f"{report.num(c['kept']['overshoot_deg'], 2)} deg ({_change_pct(c['overshoot_change'])}), IAE "
-        f"{_change_pct(c['iae_change'])}" for e, c in cost.items())
+        f"{report.num(c['kept']['overshoot_deg'], 2)} deg ({report.signed_pct(c['overshoot_change'])}), IAE "
+        f"{report.signed_pct(c['iae_change'])}" for e, c in cost.items())
     rows.append(_row("III.B", "removing the motor dynamics costs little or no performance", "little or none",
                      f"{text} (gains with the motor omitted vs kept, continuous)",
                      "differs (\"little\" is not quantified; the overshoot grows by "
-                     f"{_change_pct(cost[run['command_entry']]['overshoot_change'])})"))
+                     f"{report.signed_pct(cost[run['command_entry']]['overshoot_change'])})"))
     Qs, Rs = study.weights("siso")
     Ks = synthesis.lqr(models.design_model("siso", params, motor=False), [INTEGRAL_WEIGHT_PROBE, *Qs[1:]], Rs)[0]
     rows.append(_row("III.B", "integral gain → 0 as the integrator weight → 0", "→ 0",
@@ -515,8 +504,8 @@ def _robustness_claims(params: BalloonParams) -> list[dict]:
     g_f = loops.analyse(lp, w, params.varied(friction=v.friction))["test"].min_gap_db
     g_k = loops.analyse(lp, w, params.varied(motor_constant=v.motor_constant))["test"].min_gap_db
     rows.append(_row("V", "more sensitive to motor constants than to friction (singular values)", "yes",
-                     f"gap {report.num(g_k, 2)} dB (K {_change(v.motor_constant)}) vs {report.num(g_f, 2)} dB "
-                     f"(μ {_change(v.friction)})", _verdict(g_k < g_f)))
+                     f"gap {report.num(g_k, 2)} dB (K {report.signed_pct(v.motor_constant)}) vs {report.num(g_f, 2)} dB "
+                     f"(μ {report.signed_pct(v.friction)})", _verdict(g_k < g_f)))
     return rows
 
 

@@ -31,6 +31,7 @@ import json
 import logging
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -39,7 +40,11 @@ import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from . import bookpages
+import yaml
+
+from . import bookpages, verify
+from .params import PERTURB_ENV, check_perturbation
+from .verify import ATOL, RTOL
 
 __all__ = [
     "REPO",
@@ -162,49 +167,37 @@ def _describe(spec: Mapping[str, Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-_YAML_LOADER = None
-
-
-def _yaml_loader():
+class _YamlLoader(yaml.SafeLoader):
     """A SafeLoader that reads numbers as YAML 1.2 does, and refuses duplicate keys.
 
     PyYAML implements YAML 1.1, where a float needs a decimal point: ``1e-2``
     and ``1e6`` would be strings.  The loader adds the YAML 1.2 core-schema
-    float pattern, so the ordinary spellings are numbers; integers stay
-    integers.  A mapping that gives a key twice is an error, not "last wins".
+    float pattern (after the integer pattern, so integers stay integers), so the
+    ordinary spellings are numbers.  A mapping that gives a key twice is an
+    error, not "last wins".
     """
-    global _YAML_LOADER
-    if _YAML_LOADER is not None:
-        return _YAML_LOADER
-    import re
 
-    import yaml
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark,
+                    f"found the key {key!r} twice", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
-    class Loader(yaml.SafeLoader):
-        def construct_mapping(self, node, deep=False):
-            seen = set()
-            for key_node, _ in node.value:
-                key = self.construct_object(key_node, deep=True)
-                if key in seen:
-                    raise yaml.constructor.ConstructorError(
-                        "while constructing a mapping", node.start_mark,
-                        f"found the key {key!r} twice", key_node.start_mark)
-                seen.add(key)
-            return super().construct_mapping(node, deep=deep)
 
-    Loader.add_implicit_resolver(
-        "tag:yaml.org,2002:float",
-        re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
-        list("-+.0123456789"))
-    _YAML_LOADER = Loader
-    return Loader
+_YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
+    list("-+.0123456789"))
 
 
 def _yaml(text: str, what: str):
-    import yaml
-
     try:
-        return yaml.load(text, Loader=_yaml_loader())
+        return yaml.load(text, Loader=_YamlLoader)
     except yaml.YAMLError as exc:
         raise UsageError(f"{what} is not valid YAML: {exc}") from None
 
@@ -317,7 +310,7 @@ def check_values(path: Path, values: Mapping[str, Any]) -> None:
     UsageError
         Naming the notebook parameter and its value.
     """
-    from . import checks
+    from . import checks  # scipy and python-control: not loaded for `list`, `verify DIR` or --help
 
     check_parameters(path, values)
     full = {name: info["default"] for name, info in notebook_parameters(path).items()}
@@ -417,8 +410,6 @@ def _join_streams(outputs: list) -> list:
 @contextlib.contextmanager
 def _perturbation(perturb: float):
     """Set the round-off check's ``BALLOONLQR_PERTURB`` for the kernels started inside."""
-    from .params import PERTURB_ENV
-
     old = os.environ.get(PERTURB_ENV)
     if perturb:
         os.environ[PERTURB_ENV] = repr(float(perturb))
@@ -654,8 +645,6 @@ def verify_run(directory: str | None, *, rtol: float, atol: float, perturb: floa
     Without ``directory``, every notebook is first executed with its defaults
     into a temporary folder (removed afterwards).
     """
-    from . import verify
-
     with contextlib.ExitStack() as stack:
         if directory is None:
             tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="balloonlqr-verify-")))
@@ -700,12 +689,9 @@ def _tolerance(text: str) -> float:
 
 def _perturb_value(text: str) -> float:
     try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and abs(value) < 1e-3):
-        raise argparse.ArgumentTypeError(f"must be a finite number with |value| < 1e-3, got {text!r}")
-    return value
+        return check_perturbation(text, "the value")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("the value must be", "must be")) from None
 
 
 # ----------------------------------------------------------------------------
@@ -736,8 +722,6 @@ def _parser() -> argparse.ArgumentParser:
     book.add_argument("--no-html", action="store_true", help="execute only; skip Jupyter Book")
 
     sub.add_parser("list", help="list the notebooks and their parameters")
-
-    from .verify import ATOL, RTOL
 
     ver = sub.add_parser("verify", help="did this machine reproduce the book? compare results JSON by tolerance",
                          description="Compare DIR/<stem>.json with book/<stem>.json key by key; without DIR, "

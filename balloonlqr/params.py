@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 __all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation",
-           "PERTURB_ENV", "perturbation_from_env"]
+           "PERTURB_ENV", "MAX_PERTURBATION", "perturbation_from_env", "check_perturbation"]
 
 #: Motor labels used in field names: elevation, decoupler, flywheel.
 MOTORS = ("E", "D", "W")
@@ -52,16 +52,33 @@ def perturbation_from_env() -> float:
     text = os.environ.get(PERTURB_ENV, "").strip()
     if not text:
         return 0.0
+    return check_perturbation(text, PERTURB_ENV)
+
+
+#: Largest relative perturbation the round-off check accepts: a perturbation, not a new parameter set.
+MAX_PERTURBATION = 1e-3
+
+
+def check_perturbation(text: str, name: str) -> float:
+    """``text`` as a relative perturbation δ, finite with ``|δ| <`` :data:`MAX_PERTURBATION`.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the text.
+    """
     try:
         value = float(text)
     except ValueError:
         value = math.nan
-    if not (math.isfinite(value) and abs(value) < 1e-3):
-        raise ValueError(f"{PERTURB_ENV} must be a finite number with |value| < 1e-3, got {text!r}")
+    if not (math.isfinite(value) and abs(value) < MAX_PERTURBATION):
+        raise ValueError(f"{name} must be a finite number with |value| < {MAX_PERTURBATION:g}, got {text!r}")
     return value
 
 
 _PERTURB = perturbation_from_env()
+
+
 _SIGNS = itertools.cycle((1.0, -1.0))
 
 

@@ -40,7 +40,7 @@ from .paper import printed_decimals
 __all__ = [
     "MAX_SIGNIFICANT", "EPS", "round_sig", "sig", "below", "accuracy_floor", "condition_number",
     "condition_value", "glue",
-    "num", "settling", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
+    "num", "signed_pct", "settling", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
     "gain_comparison_table", "eigenvalue_comparison_table", "claims_table", "show",
 ]
 
@@ -165,6 +165,12 @@ def num(x, digits: int = 4) -> str:
     if float(s) == 0.0:
         s = s.lstrip("-")
     return s
+
+
+def signed_pct(x, decimals: int = 0) -> str:
+    """A relative change as a signed percentage with a true minus sign: ``+26 %``, ``−50 %``, ``+0.5 %``."""
+    x = 100.0 * float(x)
+    return f"{'+' if x >= 0 else '−'}{abs(x):.{decimals}f} %"
 
 
 def settling(ts, digits: int = 1, unit: str = "") -> str:

@@ -20,7 +20,7 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from .models import pbh_test
+from .models import design_model, pbh_test
 
 __all__ = [
     "padded_lqr",
@@ -566,8 +566,6 @@ def design_loops(params, weights, dt: float, *, motor: bool = False) -> dict[str
     -------
     dict of LQRDesign, by loop
     """
-    from .models import design_model
-
     return {
         loop: design(design_model(loop, params, motor=motor), Q, R, dt)
         for loop, (Q, R) in weights.items()
