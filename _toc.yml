@@ -11,6 +11,9 @@ parts:
       - file: book/03_lqr_synthesis
       - file: book/04_singular_values
       - file: book/05_time_responses
+  - caption: Beyond the paper
+    chapters:
+      - file: book/06_pointing_accuracy
   - caption: Reference
     chapters:
       - file: book/08_errata

@@ -33,6 +33,7 @@ __all__ = [
     "state_spaces",
     "lqr_synthesis",
     "time_responses",
+    "pointing_accuracy",
     "singular_values",
     "errata",
     "reproducing",
@@ -321,12 +322,80 @@ def reproducing(*, example_mimo_R_diag) -> None:
         _fail("example_mimo_R_diag", example_mimo_R_diag, f"no sampled design exists: {exc}")
 
 
+def _multiple(name: str, T: float, dt: float, what: str) -> None:
+    n = T / dt
+    if abs(n - round(n)) > 1e-9 * max(1.0, n):
+        _fail(name, T, f"must be a whole number of sample intervals dt = {dt:g} s ({what})")
+
+
+def pointing_accuracy(*, sources, duration_s, slew_duration_s, seed, substeps, reference_s, dt, command_deg,
+                      flywheel_rpm, coulomb_D, coulomb_W, coulomb_E, static_ratio, stribeck_deg_s,
+                      voltage_limit_V, current_limit_D_A, current_limit_W_A, current_limit_E_A, antiwindup,
+                      antiwindup_tracking_s, azimuth_noise_arcsec, elevation_noise_arcsec, gyro_noise_deg_s,
+                      tach_noise_rpm, azimuth_lsb_arcsec, elevation_lsb_arcsec, gyro_lsb_deg_s, tach_lsb_rpm,
+                      balloon_rate_deg_s, wind_torque_rms, wind_correlation_s, torsion_amplitude_deg,
+                      torsion_period_s, mimo_Q_diag, mimo_R_diag, siso_Q_diag, siso_R_diag, elevation_Q_diag,
+                      elevation_R_diag, plant) -> None:
+    """``06_pointing_accuracy``: the sources, run lengths, seed, every source's magnitude, weights, plant."""
+    from . import pointing
+    params = _plant(plant)
+    if not isinstance(sources, (list, tuple)):
+        _fail("sources", sources, f"must be a list of source names (any of {', '.join(pointing.SOURCES)}), "
+                                  "or [] for the ideal loop")
+    unknown = [s for s in sources if s not in pointing.SOURCES]
+    if unknown:
+        _fail("sources", list(sources), f"unknown source(s) {', '.join(map(repr, unknown))}; the sources are "
+                                        f"{', '.join(pointing.SOURCES)}")
+    if len(set(sources)) != len(sources):
+        _fail("sources", list(sources), "names a source twice")
+    dt = _positive("dt", dt, "the controller sample interval, s")
+    d = _positive("duration_s", duration_s, "the length of the hold runs, s")
+    if d <= pointing.HOLD_WINDOW_S:
+        _fail("duration_s", duration_s, f"must be longer than the first {pointing.HOLD_WINDOW_S:g} s, which "
+                                        "the hold statistics leave out")
+    _multiple("duration_s", d, dt, "the hold runs")
+    _multiple("slew_duration_s", _positive("slew_duration_s", slew_duration_s, "the length of the slews, s"),
+              dt, "the slews")
+    _multiple("reference_s", _positive("reference_s", reference_s, "the length of the reference check, s"),
+              dt, "the reference check")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        _fail("seed", seed, "must be an integer >= 0 (the seed of numpy's SeedSequence)")
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or not 1 <= substeps <= 10000:
+        _fail("substeps", substeps, "must be an integer from 1 to 10000 (engine substeps per sample)")
+    if _number("command_deg", command_deg) == 0:
+        _fail("command_deg", command_deg, "must be a nonzero step, deg (the slew)")
+    _number("flywheel_rpm", flywheel_rpm)
+    if not isinstance(antiwindup, bool):
+        _fail("antiwindup", antiwindup, "must be true or false")
+    nonneg = dict(coulomb_D=coulomb_D, coulomb_W=coulomb_W, coulomb_E=coulomb_E,
+                  azimuth_noise_arcsec=azimuth_noise_arcsec, elevation_noise_arcsec=elevation_noise_arcsec,
+                  gyro_noise_deg_s=gyro_noise_deg_s, tach_noise_rpm=tach_noise_rpm,
+                  azimuth_lsb_arcsec=azimuth_lsb_arcsec, elevation_lsb_arcsec=elevation_lsb_arcsec,
+                  gyro_lsb_deg_s=gyro_lsb_deg_s, tach_lsb_rpm=tach_lsb_rpm, balloon_rate_deg_s=balloon_rate_deg_s,
+                  wind_torque_rms=wind_torque_rms, torsion_amplitude_deg=torsion_amplitude_deg)
+    for name, value in nonneg.items():
+        if _number(name, value) < 0:
+            _fail(name, value, f"must be >= 0 ({pointing.CONFIG_NOTES[name][1] or 'a magnitude'})")
+    positive = dict(stribeck_deg_s=stribeck_deg_s, voltage_limit_V=voltage_limit_V,
+                    current_limit_D_A=current_limit_D_A, current_limit_W_A=current_limit_W_A,
+                    current_limit_E_A=current_limit_E_A, antiwindup_tracking_s=antiwindup_tracking_s,
+                    wind_correlation_s=wind_correlation_s, torsion_period_s=torsion_period_s)
+    for name, value in positive.items():
+        _positive(name, value, pointing.CONFIG_NOTES[name][1])
+    if _number("static_ratio", static_ratio) < 1:
+        _fail("static_ratio", static_ratio, "must be >= 1: the breakaway torque is at least the kinetic one "
+                                            "(1.1-2 is usual)")
+    _all_weights(params, dt, mimo_Q_diag=mimo_Q_diag, mimo_R_diag=mimo_R_diag, siso_Q_diag=siso_Q_diag,
+                 siso_R_diag=siso_R_diag, elevation_Q_diag=elevation_Q_diag, elevation_R_diag=elevation_R_diag)
+
+
 _CHECKS: dict[str, Callable[..., None]] = {
     "00_summary": summary,
     "01_dynamics": dynamics,
     "02_state_spaces": state_spaces,
     "03_lqr_synthesis": lqr_synthesis,
     "05_time_responses": time_responses,
+    "06_pointing_accuracy": pointing_accuracy,
     "04_singular_values": singular_values,
     "08_errata": errata,
     "09_reproducing": reproducing,

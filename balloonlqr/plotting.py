@@ -13,7 +13,8 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot", "provenance", "show"]
+__all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot", "provenance", "show",
+           "pointing_hold_figure", "pointing_drive_figure", "budget_figure"]
 
 #: Matplotlib settings shared by every figure.  ``svg.hashsalt`` and a fixed
 #: figure DPI keep saved images byte-identical between builds.
@@ -140,3 +141,69 @@ def show(fig, source: str):
     fig.text(0.01, 0.005, source, fontsize=6.5, color="0.45", ha="left", va="bottom")
     fig.subplots_adjust(bottom=max(fig.subplotpars.bottom, 0.14))
     plt.show()
+
+
+def pointing_hold_figure(runs: dict, *, requirement_arcsec: float, window_s: float):
+    """Pointing error against time and its histogram, one row per mode (``runs``: mode -> pointing.Run)."""
+    fig, axes = plt.subplots(len(runs), 2, figsize=(10, 2.6 * len(runs)), squeeze=False,
+                             gridspec_kw={"width_ratios": [3, 1]})
+    for row, (mode, r) in zip(axes, runs.items()):
+        e = r.error_arcsec
+        row[0].plot(r.t, e, lw=0.7)
+        for s in (-1, 1):
+            row[0].axhline(s * requirement_arcsec, color="C1", lw=0.8, ls="--")
+        row[0].axvspan(0, window_s, color="0.9", lw=0)
+        row[0].set_ylabel(f"{mode}\nerror (arcsec)")
+        win = r.t >= window_s
+        row[1].hist(e[win], bins=60, color="C0", orientation="horizontal")
+        row[1].axhline(requirement_arcsec, color="C1", lw=0.8, ls="--")
+        row[1].axhline(-requirement_arcsec, color="C1", lw=0.8, ls="--")
+        row[1].set_xlabel("samples")
+    axes[-1, 0].set_xlabel("time (s)")
+    axes[0, 0].set_title("pointing error (dashed: ±0.1°; grey: left out of the statistics)")
+    fig.tight_layout()
+    return fig
+
+
+def pointing_drive_figure(runs: dict, *, voltage_limit: float):
+    """Flywheel speed (MIMO) and amplifier voltages of the hold runs, samples at a limit marked."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    if "mimo" in runs:
+        r = runs["mimo"]
+        axes[0].plot(r.t, r.flywheel_rpm, lw=0.8)
+        axes[0].set_ylabel("flywheel speed, MIMO (rpm)")
+    axes[0].set_xlabel("time (s)")
+    for j, (mode, r) in enumerate(runs.items()):
+        ctrl = list(r.setup.arrays["ctrl"])
+        for c in ctrl:
+            axes[1].plot(r.t[:-1], r.u[:, c], lw=0.6, color=f"C{j}",
+                         label=f"{mode} {r.setup.inputs[c]}" if len(ctrl) > 1 else f"{mode}")
+        sat = r.saturated
+        if sat.any():
+            axes[1].plot(r.t[:-1][sat], r.u[sat][:, ctrl[0]], "x", ms=3, color="C3")
+    for s in (-1, 1):
+        axes[1].axhline(s * voltage_limit, color="0.5", lw=0.8, ls=":")
+    axes[1].set_xlabel("time (s)")
+    axes[1].set_ylabel("amplifier output (V)")
+    axes[1].legend(loc="best", fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def budget_figure(rows: list, *, requirement_arcsec: float):
+    """Bars of the rms error of each budget line (``rows``: (label, {mode: rms or None})), log scale."""
+    modes = list(rows[0][1])
+    fig, ax = plt.subplots(figsize=(10, 4.2))
+    width = 0.8 / len(modes)
+    x = np.arange(len(rows))
+    for j, mode in enumerate(modes):
+        vals = [r[1][mode] for r in rows]
+        v = np.array([np.nan if a is None else max(a, 1e-3) for a in vals])
+        ax.bar(x + (j - (len(modes) - 1) / 2) * width, v, width, label=mode, color=f"C{j}")
+    ax.axhline(requirement_arcsec, color="C1", lw=0.8, ls="--", label="0.1°")
+    ax.set_yscale("log")
+    ax.set_xticks(x, [r[0] for r in rows], rotation=40, ha="right", fontsize=8)
+    ax.set_ylabel("rms error over the hold (arcsec)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -295,3 +295,15 @@ def show(markdown: str, source: str | None = None) -> None:
     if source:
         markdown = f"{markdown}\n\n*{source}*"
     display(Markdown(markdown))
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def decade(x) -> str:
+    """The decade that holds x > 0, ``10³–10⁴``: for chaotic quantities, whose digits round-off moves."""
+    x = float(x)
+    if not (np.isfinite(x) and x > 0):
+        return "—" if np.isnan(x) else str(x)
+    k = int(np.floor(np.log10(x)))
+    return f"10{str(k).translate(_SUPERSCRIPT)}–10{str(k + 1).translate(_SUPERSCRIPT)}"

@@ -22,7 +22,13 @@ where they disagree:
 * mappings must have the same keys, lists the same length;
 * the ``environment`` record (Python and package versions, which the
   Reproducing chapter writes) describes the machine, not the computation:
-  its differences are listed as notes and do not fail the comparison.
+  its differences are listed as notes and do not fail the comparison;
+* chaotic statistics: a reference may name, under ``statistical``, key
+  patterns (regular expressions on the key path) and a relative tolerance
+  ``rtol`` with the reason.  The pointing chapter does so for the statistics
+  of its stick-slip runs, which round-off moves by up to a few per cent
+  (measured there); those keys are compared with that tolerance, and the
+  ``statistical`` record itself is a note.
 
 :func:`verify_dir` applies it to every ``<stem>.json`` of a folder against
 ``book/<stem>.json``; ``balloonlqr verify`` is its command-line form.
@@ -39,6 +45,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator, Mapping
@@ -51,7 +58,9 @@ RTOL = 1e-6
 #: Default absolute floor of :func:`compare`, for round-off-sized quantities.
 ATOL = 1e-9
 #: Top-level keys that record the machine rather than results: compared for information only.
-PROVENANCE_KEYS = ("environment",)
+PROVENANCE_KEYS = ("environment", "statistical")
+#: Top-level key of a results file that names its chaotic statistics (see :func:`compare`).
+STATISTICAL_KEY = "statistical"
 
 
 @dataclass(frozen=True)
@@ -89,14 +98,28 @@ def _number(x):
     return None
 
 
-def _walk(ref: Any, cand: Any, path: str, rtol: float, atol: float) -> Iterator[Difference]:
+def _statistical(reference: Any) -> tuple[float, list]:
+    """The reference's statistical tolerance and the key patterns it applies to (none: ``(0, [])``)."""
+    if not isinstance(reference, dict) or not isinstance(reference.get(STATISTICAL_KEY), dict):
+        return 0.0, []
+    spec = reference[STATISTICAL_KEY]
+    r = spec.get("rtol")
+    if not _is_number(r) or not math.isfinite(r) or r < 0:
+        raise ValueError(f"the reference's {STATISTICAL_KEY}.rtol must be a finite number >= 0, got {r!r}")
+    return float(r), [re.compile(k) for k in spec.get("keys", [])]
+
+
+def _walk(ref: Any, cand: Any, path: str, rtol: float, atol: float, stat=(0.0, [])) -> Iterator[Difference]:
     r, c = _number(ref), _number(cand)
     if r is not None and c is not None and (_is_number(ref) or _is_number(cand)):
         if math.isinf(r) or math.isinf(c):
             if r != c:
                 yield Difference(path, ref, cand, None)
             return
-        tol = atol + rtol * abs(r)
+        rt = rtol
+        if stat[1] and any(p.fullmatch(path.split(".", 1)[1] if stat[2] else path) for p in stat[1]):
+            rt = max(rtol, stat[0])
+        tol = atol + rt * abs(r)
         if abs(r - c) > tol:
             yield Difference(path, ref, cand, tol)
         return
@@ -106,7 +129,7 @@ def _walk(ref: Any, cand: Any, path: str, rtol: float, atol: float) -> Iterator[
             if key not in cand:
                 yield Difference(sub, ref[key], "(missing)", None)
             else:
-                yield from _walk(ref[key], cand[key], sub, rtol, atol)
+                yield from _walk(ref[key], cand[key], sub, rtol, atol, stat)
         for key in cand:
             if key not in ref:
                 yield Difference(f"{path}.{key}" if path else str(key), "(missing)", cand[key], None)
@@ -116,7 +139,7 @@ def _walk(ref: Any, cand: Any, path: str, rtol: float, atol: float) -> Iterator[
             yield Difference(f"{path} (length)", len(ref), len(cand), None)
             return
         for i, (a, b) in enumerate(zip(ref, cand)):
-            yield from _walk(a, b, f"{path}[{i}]", rtol, atol)
+            yield from _walk(a, b, f"{path}[{i}]", rtol, atol, stat)
         return
     if type(ref) is not type(cand) or ref != cand:
         yield Difference(path, ref, cand, None)
@@ -148,7 +171,8 @@ def compare(reference: Any, candidate: Any, *, rtol: float = RTOL, atol: float =
         Empty when the two agree.
     """
     _check_tolerances(rtol, atol)
-    return list(_walk(reference, candidate, path, rtol, atol))
+    r, keys = _statistical(reference)
+    return list(_walk(reference, candidate, path, rtol, atol, (r, keys, bool(path))))
 
 
 def _load(path: Path) -> Any:

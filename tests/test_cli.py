@@ -29,7 +29,7 @@ def test_resolve_notebook(name):
 
 
 def test_resolve_unknown_notebook():
-    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, singular_values, time_responses, errata, reproducing"):
+    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, singular_values, time_responses, pointing_accuracy, errata, reproducing"):
         cli.resolve_notebook("nope")
 
 

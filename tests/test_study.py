@@ -1,5 +1,6 @@
 """One home for the setup: the chapters' parameter defaults are the package's values."""
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -8,6 +9,7 @@ import pytest
 
 from balloonlqr import cli, paper, study
 from balloonlqr.params import BalloonParams
+from balloonlqr.pointing import SOURCES, PointingConfig
 
 REPO = Path(__file__).resolve().parents[1]
 W, C, RUN = study.WEIGHTS, study.CASES, study.RUN
@@ -26,11 +28,14 @@ HOME = {
     "friction_variation": C["mimo"]["P"].friction, "motor_constant_variation": C["mimo"]["P"].motor_constant,
     "siso_motor_constant_variation": C["siso"]["P"].motor_constant,
     **{name: getattr(BalloonParams(), name) for name in BalloonParams.field_names()},
+    **{f.name: getattr(PointingConfig(), f.name) for f in dataclasses.fields(PointingConfig)},
+    "sources": list(SOURCES),
 }
 #: parameters that belong to one chapter only (run lengths, grids, switches, examples)
 OWN = {"plant", "mode", "back_emf_varies", "conservation_t_final", "friction_t_final", "omega_min", "omega_max",
        "n_omega", "loop_model", "example_mimo_R_diag", "map_friction", "map_motor_constant", "eq46_map_stride",
-       "mu_points_per_decade", "mu_complex_fraction"}
+       "mu_points_per_decade", "mu_complex_fraction",
+       "duration_s", "slew_duration_s", "seed", "substeps", "reference_s"}
 
 PARAMS = [(p.stem, name, info["default"]) for p in cli.notebooks()
           for name, info in cli.notebook_parameters(p).items()]
