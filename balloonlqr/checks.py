@@ -334,7 +334,7 @@ def pointing_accuracy(*, sources, duration_s, slew_duration_s, seed, substeps, r
                       antiwindup_tracking_s, azimuth_noise_arcsec, elevation_noise_arcsec, gyro_noise_deg_s,
                       tach_noise_rpm, azimuth_lsb_arcsec, elevation_lsb_arcsec, gyro_lsb_deg_s, tach_lsb_rpm,
                       balloon_rate_deg_s, wind_torque_rms, wind_correlation_s, torsion_amplitude_deg,
-                      torsion_period_s, mimo_Q_diag, mimo_R_diag, siso_Q_diag, siso_R_diag, elevation_Q_diag,
+                      torsion_period_s, feedforward_deadband_deg_s, mimo_Q_diag, mimo_R_diag, siso_Q_diag, siso_R_diag, elevation_Q_diag,
                       elevation_R_diag, plant) -> None:
     """``06_pointing_accuracy``: the sources, run lengths, seed, every source's magnitude, weights, plant."""
     from . import pointing
@@ -372,7 +372,8 @@ def pointing_accuracy(*, sources, duration_s, slew_duration_s, seed, substeps, r
                   gyro_noise_deg_s=gyro_noise_deg_s, tach_noise_rpm=tach_noise_rpm,
                   azimuth_lsb_arcsec=azimuth_lsb_arcsec, elevation_lsb_arcsec=elevation_lsb_arcsec,
                   gyro_lsb_deg_s=gyro_lsb_deg_s, tach_lsb_rpm=tach_lsb_rpm, balloon_rate_deg_s=balloon_rate_deg_s,
-                  wind_torque_rms=wind_torque_rms, torsion_amplitude_deg=torsion_amplitude_deg)
+                  wind_torque_rms=wind_torque_rms, torsion_amplitude_deg=torsion_amplitude_deg,
+                  feedforward_deadband_deg_s=feedforward_deadband_deg_s)
     for name, value in nonneg.items():
         if _number(name, value) < 0:
             _fail(name, value, f"must be >= 0 ({pointing.CONFIG_NOTES[name][1] or 'a magnitude'})")

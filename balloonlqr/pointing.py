@@ -140,6 +140,10 @@ class PointingConfig:
         Its correlation time τ_w: one-sided spectrum ``4 σ² τ_w / (1 + (2π f τ_w)²)``.
     torsion_amplitude_deg, torsion_period_s : float
         Amplitude and period of the flight train's torsional oscillation.
+    feedforward_deadband_deg_s : float
+        Rate below which the friction feed-forward (an option of
+        :func:`setup`, not a source) treats the bearing as stuck: the
+        resolution of the rate read from the bearing's shaft encoder.
     """
 
     coulomb_D: float = 0.5
@@ -166,6 +170,7 @@ class PointingConfig:
     wind_correlation_s: float = 60.0
     torsion_amplitude_deg: float = 20.0
     torsion_period_s: float = 68.0
+    feedforward_deadband_deg_s: float = 0.001
 
     def replace(self, **changes) -> "PointingConfig":
         """A copy with some fields changed."""
@@ -534,12 +539,19 @@ def setup(mode: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
                   stuck0=stuck0, x0=x0, ctrl=ctrl, u0=u0, Ki=Ki, Kp=Kp, Kaw=Kaw, Ce=Ce_y, ce=lp.ce,
                   Cp=Cp_y, cp=lp.cp, p0=lp.p0, Cm=Cm, noise=noise, qstep=qstep, vmax=vmax, imax=imax, Rw=Rw,
                   emf=emf, sat_on="saturation" in on, aw_on=("saturation" in on) and cfg.antiwindup,
-                  delay_on="delay" in on, ffrow=ffrow, ffV=ffV, spring_k=spring_k, Stw=Stw, Twd=Twd, dsub=dsub, n_sub=substeps,
-                  nsamples=nsamples, dt=dt, angle=angle, command=lp.command)
+                  delay_on="delay" in on, ffrow=ffrow, ffV=ffV, ff_band=math.radians(cfg.feedforward_deadband_deg_s),
+                  spring_k=spring_k, Stw=Stw, Twd=Twd, dsub=dsub, n_sub=substeps, nsamples=nsamples, dt=dt, angle=angle, command=lp.command)
     arrays = {k: (np.ascontiguousarray(v, dtype=float) if isinstance(v, np.ndarray) and v.dtype != np.int64
                   and v.dtype != bool else v) for k, v in arrays.items()}
     return Setup(mode, scenario, src, dt, substeps, nsamples, lp.command, angle, A, Bin, E, Sv, bearings,
                  arrays, x0, u0, stuck0, wind, (a_T, w_T), lp.states, lp.inputs, meas)
+
+
+#: The inputs of :func:`balloonlqr.sdengine.run_kernel`, in its order (the keys of ``Setup.arrays``).
+_KERNEL_ARGS = ("Phi", "Gam", "Lx", "Lw", "Pimp", "Sv", "Tc", "Ts", "vs", "stiction", "stuck0", "x0", "ctrl", "u0",
+                "Ki", "Kp", "Kaw", "Ce", "ce", "Cp", "cp", "p0", "Cm", "noise", "qstep", "vmax", "imax", "Rw", "emf",
+                "sat_on", "aw_on", "delay_on", "ffrow", "ffV", "ff_band", "spring_k", "Stw", "Twd", "dsub", "n_sub",
+                "nsamples", "dt", "angle", "command")
 
 
 def run(s: Setup) -> Run:
@@ -558,12 +570,7 @@ def run(s: Setup) -> Run:
     out_uc = np.empty((s.nsamples, len(a["ctrl"])))
     out_sat = np.zeros(s.nsamples, dtype=np.bool_)
     events = np.zeros(len(s.bearings), dtype=np.int64)
-    code = run_kernel(a["Phi"], a["Gam"], a["Lx"], a["Lw"], a["Pimp"], a["Sv"], a["Tc"], a["Ts"], a["vs"],
-                      a["stiction"], a["stuck0"], a["x0"], a["ctrl"], a["u0"], a["Ki"], a["Kp"], a["Kaw"],
-                      a["Ce"], a["ce"], a["Cp"], a["cp"], a["p0"], a["Cm"], a["noise"], a["qstep"],
-                      a["vmax"], a["imax"], a["Rw"], a["emf"], a["sat_on"], a["aw_on"], a["delay_on"], a["ffrow"], a["ffV"],
-                      a["spring_k"], a["Stw"], a["Twd"], a["dsub"], a["n_sub"], a["nsamples"], a["dt"],
-                      a["angle"], a["command"], out_err, out_x, out_u, out_uc, out_sat, events)
+    code = run_kernel(*(a[k] for k in _KERNEL_ARGS), out_err, out_x, out_u, out_uc, out_sat, events)
     if code:
         raise sm.SimulationError(f"the {s.mode} {s.scenario} run diverged at t = {(code - 1) * s.dt:g} s")
     return Run(s.t, out_err / ARCSEC, out_x, out_u, out_uc, out_sat, events, s)
@@ -655,7 +662,7 @@ def error_budget(mode, params, gain, *, sources=SOURCES, **kw) -> dict:
         (azimuth-only sources on the elevation axis) has ``None``.
     """
     src = _sources(sources)
-    applicable = [s for s in src if not (mode == "elevation" and s in AZIMUTH_SOURCES)]
+    applicable = mode_sources(mode, src)
     jobs = {"none": []}
     for s in applicable:
         jobs[f"alone:{s}"] = [s]
@@ -762,7 +769,8 @@ def simulate_events(s: Setup, *, rtol: float = 1e-9, atol: float = 1e-12, method
         e = a["Ce"] @ y + a["ce"]
         pp = a["Cp"] @ y + a["cp"] - a["p0"]
         uc = a["u0"][ctrl] - a["Ki"] @ xi - a["Kp"] @ pp
-        uc = uc + a["ffV"][ctrl] * np.sign(a["ffrow"][ctrl] @ x)
+        rate = a["ffrow"][ctrl] @ x
+        uc = uc + a["ffV"][ctrl] * np.where(np.abs(rate) > a["ff_band"], np.sign(rate), 0.0)
         us = uc.copy()
         sat = False
         if a["sat_on"]:
@@ -869,6 +877,8 @@ CONFIG_NOTES = {
     "wind_correlation_s": ("wind", "s", "gusts and shear changing over a minute"),
     "torsion_amplitude_deg": ("flight_train_torsion", "deg", "EBEX 2013: tens of degrees"),
     "torsion_period_s": ("flight_train_torsion", "s", "EBEX 2013: 58-79 s; the middle value"),
+    "feedforward_deadband_deg_s": ("(feed-forward)", "deg/s", "the rate resolution of a shaft encoder read "
+                                   "at 10 Hz; below it the bearing counts as stuck and nothing is fed forward"),
 }
 
 #: What modern balloon pointing systems of the same pivot-plus-reaction-wheel kind achieve.
@@ -921,12 +931,13 @@ ROUND_OFF_ARCSEC = 1e-3
 
 
 def chaotic(sources) -> bool:
-    """Whether a run's statistics are chaotic: with stiction and anything that moves a bearing.
+    """Whether a run's statistics depend on round-off: with stiction and anything that moves a bearing.
 
-    Stick-slip runs are sensitive to the last bit: a relative change of 1e-15
-    of the plant's parameters moves an hour's rms error by up to 20 % (the
-    pointing chapter measures it).  Their digits are therefore not shown; the
-    decade is, and verify compares them with the statistical tolerance.
+    Every stick and breakaway is a threshold decision, and thousands of them
+    in an hour amplify the last bit: a relative change of 1e-12 of the
+    plant's parameters moves an hour's rms error by up to 2 % (the pointing
+    chapter's round-off check).  Their digits are therefore not shown; the
+    decade is, and verify compares them with :data:`STATISTICAL_RTOL`.
     """
     s = set(sources)
     return "stiction" in s and bool(s - {"stiction", "saturation", "delay"})
@@ -1026,7 +1037,7 @@ def seed_spread(params, gains, *, sources=SOURCES, duration_s=3600.0, n_seeds=4,
     children = np.random.SeedSequence(seed).spawn(n_seeds)
     out = {}
     for mode in MODES:
-        src = [s for s in sources if not (mode == "elevation" and s in AZIMUTH_SOURCES)]
+        src = mode_sources(mode, sources)
         vals = [hold_metrics(run(setup(mode, params, gains[mode], sources=src, duration_s=duration_s,
                                        seed=int(c.generate_state(1)[0]), **kw)))["rms_error_arcsec"]
                 for c in children]
@@ -1059,7 +1070,7 @@ def improvements(params, weights, *, sources=SOURCES, duration_s=3600.0, config=
     for name, (g, d, c, ff) in variants.items():
         out[name] = {}
         for mode in MODES:
-            src = [s for s in sources if not (mode == "elevation" and s in AZIMUTH_SOURCES)]
+            src = mode_sources(mode, sources)
             out[name][mode] = hold_metrics(run(setup(mode, params, g[mode], sources=src, duration_s=duration_s,
                                                      config=c, dt=d, friction_feedforward=ff, **kw)))
     return out
@@ -1075,7 +1086,7 @@ def verdict_text(verdict: dict, modes: dict, improvements: dict, sources, budget
     lines = []
     for mode, v in verdict.items():
         m = modes[mode]
-        src = [s for s in sources if not (mode == "elevation" and s in AZIMUTH_SOURCES)]
+        src = mode_sources(mode, sources)
         peak = show_arcsec(m["peak_error_arcsec"], src)
         if v["meets_0p1_deg"]:
             lines.append(f"- **{mode}: meets 0.1°** (peak {peak}″ over the hold).")
@@ -1126,19 +1137,20 @@ def budget_records(budget: dict, sources) -> list[dict]:
     return out
 
 
-#: Relative tolerance with which verify compares the chaotic statistics (see :func:`statistical_spec`).
-STATISTICAL_RTOL = 0.5
+#: Relative tolerance with which verify compares the chaotic statistics (see :func:`statistical_spec`):
+#: five times the largest change the round-off check measured (2 %, the decoupler-only rms with the
+#: friction feed-forward).
+STATISTICAL_RTOL = 0.1
 
 
 def statistical_spec() -> dict:
     """The results file's ``statistical`` record: which keys are chaotic statistics, and their tolerance.
 
     Every error, voltage and time statistic of a run (the round-off-sized
-    ones are compared with the absolute floor anyway).  The tolerance, a
-    factor of 1.5, is set from the measured sensitivity: a relative change
-    of 1e-15 of the plant moves an hour's rms by up to 20 % for the small
-    errors and by well under 1 % for the large ones, and the seed-to-seed
-    spread is recorded beside it (``seed_spread``).
+    ones are stored as bounds, see :func:`record`).  The tolerance is set
+    from the measured sensitivity: a relative change of 1e-12 of the plant
+    moves an hour's stick-slip statistics by 1e-9 to 2e-2 (the decoupler
+    loop, whose light body rattles against its bearing, the most).
     """
     stat = r"(rms|peak|p95)_error_arcsec|max_abs_voltage|saturated_fraction|flywheel_rpm_(min|max)"
     return {
@@ -1153,5 +1165,120 @@ def statistical_spec() -> dict:
             r"stiction_check\.reference\[\d+\]\.(max_difference_arcsec|max_error_arcsec|"
             r"max_difference_relative)",
         ],
-        "why": "stick-slip statistics are chaotic: their digits depend on round-off (see the pointing chapter)",
+        "why": "stick-slip statistics depend on round-off in their last digits: a 1e-12 change of the plant "
+               "moves them by up to 2 % (see the pointing chapter)",
     }
+
+
+def record(value):
+    """A statistic for the results file: the bound ``"< 0.001"`` if round-off-sized, else the number."""
+    if value is None or isinstance(value, bool) or value >= ROUND_OFF_ARCSEC:
+        return value
+    return f"< {ROUND_OFF_ARCSEC:g}"
+
+
+_ARCSEC_KEYS = ("rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "rms_arcsec", "peak_arcsec",
+                "rms_all_but_arcsec", "rms_error_after_arcsec", "min", "max", "mean")
+
+
+def _bounded(obj):
+    if isinstance(obj, dict):
+        return {k: (record(v) if k in _ARCSEC_KEYS and not isinstance(v, (dict, list)) else _bounded(v))
+                for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_bounded(v) for v in obj]
+    return obj
+
+
+def chapter_results(*, modes, budget, sources, slew, windup, noise_levels, improvements, check, spread,
+                    params, notebook_parameters) -> dict:
+    """The pointing chapter's results file: the keys the chapter documents, round-off-sized values as bounds."""
+    from . import report
+    out = {
+        "modes": {mode: {k: v for k, v in m.items() if k != "stick_events"}
+                  | {"stick_slip": {b: bool(k) for b, k in m["stick_events"].items()}} for mode, m in modes.items()},
+        "error_budget": budget_records(budget, sources),
+        "slew": slew,
+        "windup": windup,
+        "noise_levels": noise_levels,
+        "improvements": {name: {m: {k: v[m][k] for k in ("rms_error_arcsec", "peak_error_arcsec", "meets_0p1_deg")}
+                                for m in MODES} for name, v in improvements.items()},
+        "verdict": verdict(modes),
+        "stiction_check": {**check, "holding_drift_rad": {k: report.below(v, 1e-12)
+                                                          for k, v in check["holding_drift_rad"].items()}},
+        "torsion": {"locked_period_s": torsion_period_locked(params),
+                    "k_BD_for_ebex": [k_BD_for_period(params, P) for P in (79.0, 58.0)]},
+        "seed_spread": spread,
+        "statistical": statistical_spec(),
+        "parameters": {"notebook": dict(notebook_parameters), "plant": params.as_dict()},
+    }
+    return _bounded(out)
+
+
+# ----------------------------------------------------------------------------------------------
+# The chapter's tables (Markdown-ready rows; the notebook only shows them)
+
+
+def mode_sources(mode: str, sources) -> list[str]:
+    """The sources that act on ``mode`` (the azimuth-only ones leave the elevation axis alone)."""
+    return [s for s in sources if not (mode == "elevation" and s in AZIMUTH_SOURCES)]
+
+
+def hold_table(modes: dict, sources) -> tuple[list, list]:
+    """Headers and rows of the hold statistics of every mode."""
+    rows = []
+    for mode, m in modes.items():
+        src = mode_sources(mode, sources)
+        rows.append([mode] + [show_arcsec(m[k], src) for k in ("rms_error_arcsec", "p95_error_arcsec",
+                                                                 "peak_error_arcsec")]
+                    + ["yes" if m["meets_0p1_deg"] else "no", "yes" if m["saturated_fraction"] > 0 else "no",
+                       ", ".join(f"{b} {'yes' if k else 'no'}" for b, k in m["stick_events"].items())])
+    return ["mode", "rms (″)", "95 % (″)", "peak (″)", "peak ≤ 0.1°", "at a limit", "stick-slip"], rows
+
+
+def budget_table(budget: dict, sources) -> tuple[list, list, list]:
+    """Headers and rows of the error budget, and the bars of its figure (label, {mode: rms})."""
+    rows, bars = [], []
+    for s in sources:
+        row = [s]
+        for mode in MODES:
+            a, w = budget[mode]["alone"][s], budget[mode]["without"][s]
+            rest = [x for x in mode_sources(mode, sources) if x != s]
+            row += [show_arcsec(a and a["rms_error_arcsec"], [s]),
+                    show_arcsec(w and w["rms_error_arcsec"], rest, headline=False)]
+        rows.append(row)
+        bars.append((f"{s} alone", {m: budget[m]["alone"][s] and budget[m]["alone"][s]["rms_error_arcsec"]
+                                    for m in MODES}))
+    total, combined = ["all together"], ["RSS of the single sources"]
+    for mode in MODES:
+        b = budget[mode]
+        total += [show_arcsec(b["all"]["rms_error_arcsec"], mode_sources(mode, sources)), ""]
+        combined += [show_arcsec(rss(m["rms_error_arcsec"] for m in b["alone"].values() if m), []), ""]
+    bars.append(("all together", {m: budget[m]["all"]["rms_error_arcsec"] for m in MODES}))
+    head = ["source"] + [f"{mode} {k} (″ rms)" for mode in MODES for k in ("alone", "all but")]
+    return head, rows + [total, combined], bars
+
+
+def slew_table(windup: dict, slew: dict, sources) -> tuple[list, list]:
+    """Headers and rows of the slews: saturation alone with anti-windup on and off, then every source."""
+    from . import report
+    rows = [[f"mimo, saturation only, anti-windup {k}", report.sig(v["overshoot_deg"], 3),
+             report.settling(v["time_to_0p1_deg_s"], unit=" s"), report.sig(v["saturated_fraction"], 3)]
+            for k, v in windup.items()]
+    for mode, v in slew.items():
+        c = chaotic(mode_sources(mode, sources))
+        t_in = v["time_to_0p1_deg_s"]
+        shown = report.decade if c else (lambda x: report.sig(x, 3))
+        rows.append([f"{mode}, all sources", shown(v["overshoot_deg"]),
+                     "never (in the run)" if t_in is None
+                     else (report.decade(t_in) + " s" if c else report.settling(t_in, unit=" s")),
+                     "yes" if v["saturated_fraction"] > 0 else "no"])
+    return ["run", "overshoot (deg)", "time to stay within 0.1°", "fraction at a limit"], rows
+
+
+def improvements_table(improvements: dict, sources) -> tuple[list, list]:
+    """Headers and rows of the four changes against the design as it is."""
+    rows = [[name] + [show_arcsec(v[m]["rms_error_arcsec"], mode_sources(m, sources)) for m in MODES]
+            + [", ".join(m for m in MODES if v[m]["meets_0p1_deg"]) or "none"]
+            for name, v in improvements.items()]
+    return ["change"] + [f"{m} rms (″)" for m in MODES] + ["meets 0.1°"], rows

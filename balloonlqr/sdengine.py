@@ -49,7 +49,7 @@ def _combo(stuck):
 @njit(cache=True)
 def run_kernel(Phi, Gam, Lx, Lw, Pimp, Sv, Tc, Ts, vs, stiction, stuck0,
                x0, ctrl, u0, Ki, Kp, Kaw, Ce, ce, Cp, cp, p0, Cm, noise, qstep,
-               vmax, imax, Rw, emf, sat_on, aw_on, delay_on, ffrow, ffV,
+               vmax, imax, Rw, emf, sat_on, aw_on, delay_on, ffrow, ffV, ff_band,
                spring_k, Stw, Twd, dsub, n_sub, nsamples, dt, angle, command,
                out_err, out_x, out_u, out_uc, out_sat, out_events):
     """Step one run; fill the output arrays; return 0, or the sample index where it diverged plus one.
@@ -61,7 +61,7 @@ def run_kernel(Phi, Gam, Lx, Lw, Pimp, Sv, Tc, Ts, vs, stiction, stuck0,
     integrated and proportional signals in the measurements, ``Ki (mc, ni)``,
     ``Kp (mc, np)``, ``Kaw (ni, mc)`` the anti-windup map; ``emf (m, n)`` the
     back-emf of each motor; ``ffrow (m, n)``, ``ffV (m)`` the friction
-    feed-forward ``u += ffV sgn(ffrow x)``; ``Stw (nr, n)``, ``Twd (nr, nd)`` the spring
+    feed-forward ``u += ffV sgn(ffrow x)`` outside the dead band ``|ffrow x| ≤ ff_band``; ``Stw (nr, n)``, ``Twd (nr, nd)`` the spring
     twists and the disturbances' offsets of them; ``dsub (nsamples·n_sub, nd)``
     the disturbance inputs per substep.  Outputs at the samples 0..nsamples:
     ``out_err``, ``out_x``; per interval: ``out_u`` (applied), ``out_uc``
@@ -89,6 +89,7 @@ def run_kernel(Phi, Gam, Lx, Lw, Pimp, Sv, Tc, Ts, vs, stiction, stuck0,
     u_now = u0.copy()
     stuck = stuck0.copy()
     dirn = np.zeros(nb)
+    fresh = np.zeros(nb, dtype=np.bool_)
     w = np.zeros(Gam.shape[2])
     o_tau = m
     o_r = m + nb
@@ -129,9 +130,9 @@ def run_kernel(Phi, Gam, Lx, Lw, Pimp, Sv, Tc, Ts, vs, stiction, stuck0,
                 rate = 0.0
                 for i in range(n):
                     rate += ffrow[i_in, i] * x[i]
-                if rate > 0.0:
+                if rate > ff_band:
                     v += ffV[i_in]
-                elif rate < 0.0:
+                elif rate < -ff_band:
                     v -= ffV[i_in]
             uc[a] = v
             us[a] = v
@@ -203,6 +204,7 @@ def run_kernel(Phi, Gam, Lx, Lw, Pimp, Sv, Tc, Ts, vs, stiction, stuck0,
                             if abs(lam) > Ts[b]:
                                 stuck[b] = False
                                 dirn[b] = 1.0 if lam > 0.0 else -1.0
+                                fresh[b] = True
                                 released = True
                     if released:
                         c = _combo(stuck)
@@ -211,7 +213,9 @@ def run_kernel(Phi, Gam, Lx, Lw, Pimp, Sv, Tc, Ts, vs, stiction, stuck0,
                         v = 0.0
                         for i in range(n):
                             v += Sv[b, i] * x[i]
-                        if v > 0.0:
+                        if fresh[b]:                      # just broken away: its rate is 0 (to round-off),
+                            fresh[b] = False              # it slips the way the torque pushes it
+                        elif v > 0.0:
                             dirn[b] = 1.0
                         elif v < 0.0:
                             dirn[b] = -1.0

@@ -130,10 +130,10 @@ def test_verify_compares_chaotic_statistics_with_the_statistical_tolerance():
     ref = {"modes": {"mimo": {"rms_error_arcsec": 100.0, "meets_0p1_deg": True}}, "other": 1.0,
            "statistical": pt.statistical_spec()}
     near = json.loads(json.dumps(ref))
-    near["modes"]["mimo"]["rms_error_arcsec"] = 140.0
+    near["modes"]["mimo"]["rms_error_arcsec"] = 108.0
     assert verify.compare(ref, near, path="06_pointing_accuracy") == []
     far = json.loads(json.dumps(near))
-    far["modes"]["mimo"]["rms_error_arcsec"] = 160.0
+    far["modes"]["mimo"]["rms_error_arcsec"] = 112.0
     far["other"] = 1.001
     paths = [d.path for d in verify.compare(ref, far, path="06_pointing_accuracy")]
     assert paths == ["06_pointing_accuracy.modes.mimo.rms_error_arcsec", "06_pointing_accuracy.other"]
@@ -171,3 +171,28 @@ def test_the_chapter_refuses_bad_parameters(tmp_path, args, message):
                        capture_output=True, text=True, cwd=REPO, timeout=120)
     assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_the_engine_is_called_with_its_arguments_in_order():
+    import inspect
+    from balloonlqr import sdengine
+    names = list(inspect.signature(sdengine.run_kernel.py_func).parameters)
+    assert tuple(names[:len(pt._KERNEL_ARGS)]) == pt._KERNEL_ARGS
+    assert names[len(pt._KERNEL_ARGS):] == ["out_err", "out_x", "out_u", "out_uc", "out_sat", "out_events"]
+
+
+def test_round_off_sized_statistics_are_stored_as_bounds():
+    assert pt.record(2e-8) == "< 0.001" and pt.record(0.5) == 0.5 and pt.record(None) is None
+    res = pt._bounded({"a": {"rms_arcsec": 1e-9, "peak_arcsec": 3.0, "k_BD": 1e-9}})
+    assert res == {"a": {"rms_arcsec": "< 0.001", "peak_arcsec": 3.0, "k_BD": 1e-9}}
+
+
+def test_a_fresh_breakaway_slips_the_way_the_torque_pushes():
+    # the feed-forward and the breakaway read the bearing's rate; right after breakaway it is 0 to
+    # round-off, and its sign must not decide anything: a 1e-12 change of the plant leaves the
+    # stick-slip statistics within the statistical tolerance
+    a = pt.hold_metrics(hold("decoupler_only", pt.SOURCES, friction_feedforward=1.0, duration_s=1200.0))
+    q = P.replace(I_D=P.I_D * (1 + 1e-12), K_D=P.K_D * (1 - 1e-12))
+    b = pt.hold_metrics(pt.run(pt.setup("decoupler_only", q, G["decoupler_only"], sources=pt.SOURCES,
+                                        friction_feedforward=1.0, duration_s=1200.0)))
+    assert b["rms_error_arcsec"] == pytest.approx(a["rms_error_arcsec"], rel=pt.STATISTICAL_RTOL)
