@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Bearing", "stribeck", "STATIC_RATIO_RANGE"]
+__all__ = ["Bearing", "kinetic", "stribeck", "STATIC_RATIO_RANGE"]
 
 #: Plausible range of the static-to-kinetic friction ratio T_S / T_C of a rolling bearing (the
 #: default is 1.5; see the pointing chapter).
@@ -79,10 +79,19 @@ class Bearing:
         return self.static_ratio * self.coulomb
 
 
+def kinetic(v, T_C: float, T_S: float, v_S: float):
+    """The magnitude of a slipping bearing's dry friction at relative rate v: ``T_C + (T_S - T_C) exp(-(v/v_S)²)``.
+
+    It acts against the side the bearing slips on (see :func:`stribeck`); at
+    v = 0 that side is the direction of the torque that broke it away.
+    """
+    v = np.asarray(v, dtype=float)
+    return T_C + (T_S - T_C) * np.exp(-(v / v_S) ** 2)
+
+
 def stribeck(v, T_C: float, T_S: float, v_S: float):
     """The slipping bearing's dry-friction torque at relative rate v (0 at v = 0; stuck is separate).
 
     ``τ(v) = sgn(v) [T_C + (T_S - T_C) exp(-(v/v_S)²)]``, lbf·ft.
     """
-    v = np.asarray(v, dtype=float)
-    return np.sign(v) * (T_C + (T_S - T_C) * np.exp(-(v / v_S) ** 2))
+    return np.sign(np.asarray(v, dtype=float)) * kinetic(v, T_C, T_S, v_S)

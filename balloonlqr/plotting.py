@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot", "provenance", "show",
-           "pointing_hold_figure", "pointing_drive_figure", "budget_figure"]
+           "pointing_hold_figure", "pointing_drive_figure", "budget_figure", "windup_figure"]
 
 #: Matplotlib settings shared by every figure.  ``svg.hashsalt`` and a fixed
 #: figure DPI keep saved images byte-identical between builds.
@@ -205,5 +205,26 @@ def budget_figure(rows: list, *, requirement_arcsec: float):
     ax.set_xticks(x, [r[0] for r in rows], rotation=40, ha="right", fontsize=8)
     ax.set_ylabel("rms error over the hold (arcsec)")
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def windup_figure(runs: dict, *, command_deg: float):
+    """The slew with anti-windup on and off (``runs``: bool -> pointing.Run): azimuth, and the wheel's
+    amplifier output before and after its limit."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for aw, r in runs.items():
+        lab = f"anti-windup {'on' if aw else 'off'}"
+        axes[0].plot(r.t, command_deg - r.error_arcsec / 3600, lw=1, label=lab)
+        axes[1].plot(r.t[:-1], r.u_unlimited[:, 0], lw=0.8, label=f"u_W unlimited, {lab}")
+        axes[1].plot(r.t[:-1], r.u[:, 0], lw=0.8, ls="--", label=f"u_W applied, {lab}")
+    axes[0].axhline(command_deg, color="0.5", lw=0.8)
+    axes[0].set_xlim(0, 200)
+    axes[1].set_xlim(0, 60)
+    axes[0].set_ylabel("azimuth ψ (deg)")
+    axes[1].set_ylabel("flywheel amplifier (V)")
+    for ax in axes:
+        ax.set_xlabel("time (s)")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     return fig

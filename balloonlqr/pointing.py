@@ -54,7 +54,7 @@ from scipy.integrate import solve_ivp
 
 from . import dynamics, simulate as sm
 from .dynamics import ID, IE, IW, PHI, PHID, QB, QD, QG, UD, UW, VB, VD, VG, VW
-from .friction import Bearing
+from .friction import Bearing, kinetic, stribeck
 from .params import BalloonParams
 from .sdengine import run_kernel
 
@@ -219,9 +219,7 @@ class Setup:
     Sv: np.ndarray
     bearings: list
     arrays: dict = field(repr=False)
-    x0: np.ndarray = field(repr=False)
     u0: np.ndarray = field(repr=False)
-    stuck0: np.ndarray = field(repr=False)
     wind: np.ndarray = field(repr=False)
     torsion: tuple = (0.0, 1.0)
     states: tuple = ()
@@ -512,8 +510,8 @@ def setup(mode: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
             x0[VW] = flywheel_rpm * RPM
     v_rel = Sv @ x0
     stuck0 = np.array([stiction and v == 0.0 for v in v_rel])
-    tau0 = np.array([0.0 if (not stiction or s) else np.sign(v) * (b.coulomb + (b.breakaway - b.coulomb)
-                     * math.exp(-(v / b.stribeck_velocity) ** 2)) for v, s, b in zip(v_rel, stuck0, bearings)])
+    tau0 = np.array([0.0 if (not stiction or s) else float(stribeck(v, b.coulomb, b.breakaway, b.stribeck_velocity))
+                     for v, s, b in zip(v_rel, stuck0, bearings)])
     # motor torques that hold it: every acceleration zero with the friction of the slipping bearings
     u0 = np.zeros(m)
     if mode != "elevation":
@@ -544,7 +542,7 @@ def setup(mode: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
     arrays = {k: (np.ascontiguousarray(v, dtype=float) if isinstance(v, np.ndarray) and v.dtype != np.int64
                   and v.dtype != bool else v) for k, v in arrays.items()}
     return Setup(mode, scenario, src, dt, substeps, nsamples, lp.command, angle, A, Bin, E, Sv, bearings,
-                 arrays, x0, u0, stuck0, wind, (a_T, w_T), lp.states, lp.inputs, meas)
+                 arrays, u0, wind, (a_T, w_T), lp.states, lp.inputs, meas)
 
 
 #: The inputs of :func:`balloonlqr.sdengine.run_kernel`, in its order (the keys of ``Setup.arrays``).
@@ -733,7 +731,7 @@ def simulate_events(s: Setup, *, rtol: float = 1e-9, atol: float = 1e-12, method
             for b in range(nb):
                 if not stuck[b]:                      # the sign is the side it slips on (kept by the events)
                     v = Sv[b] @ x
-                    w[o_tau + b] = dirn[b] * (Tc[b] + (Ts[b] - Tc[b]) * math.exp(-(v / vs[b]) ** 2))
+                    w[o_tau + b] = dirn[b] * float(kinetic(v, Tc[b], Ts[b], vs[b]))
         return w
 
     def lam(t, x, u, k, stuck, dirn, c_stuck):

@@ -196,3 +196,13 @@ def test_a_fresh_breakaway_slips_the_way_the_torque_pushes():
     b = pt.hold_metrics(pt.run(pt.setup("decoupler_only", q, G["decoupler_only"], sources=pt.SOURCES,
                                         friction_feedforward=1.0, duration_s=1200.0)))
     assert b["rms_error_arcsec"] == pytest.approx(a["rms_error_arcsec"], rel=pt.STATISTICAL_RTOL)
+
+
+def test_the_stribeck_curve_falls_from_breakaway_to_kinetic():
+    from balloonlqr import friction
+    assert friction.kinetic(0.0, 0.5, 0.75, 1e-3) == 0.75
+    assert friction.kinetic(1.0, 0.5, 0.75, 1e-3) == 0.5
+    assert friction.stribeck(0.0, 0.5, 0.75, 1e-3) == 0.0
+    assert friction.stribeck(-2e-3, 0.5, 0.75, 1e-3) == pytest.approx(-(0.5 + 0.25 * np.exp(-4.0)))
+    with pytest.raises(ValueError, match="static_ratio must be a finite number >= 1"):
+        friction.Bearing("decoupler", 0.5, 0.9, 1e-3)
