@@ -445,24 +445,39 @@ def _kernel_manager(log: Path, launched: list):
     return QuietKernelManager
 
 
+#: The loggers through which nbclient reports: its own (traitlets') and the one papermill hands it.
+_LIBRARY_LOGGERS = ("traitlets", "papermill")
+
+
 @contextlib.contextmanager
 def _library_log(path: Path):
-    """Send the messages that nbclient logs (through traitlets' logger) to ``path``, not to stderr.
+    """Send the messages that nbclient logs to ``path``, not to stderr.
 
-    The command reports a failing cell, a dead kernel and an interrupt itself, in one line;
-    nbclient's own lines (e.g. "Kernel died while waiting for execute reply" after Ctrl-C)
-    would only repeat them.
+    nbclient logs through traitlets' logger, or through papermill's when
+    papermill runs it.  The command reports a failing cell, a dead kernel and
+    an interrupt itself, in one line; nbclient's own lines (e.g. "Kernel died
+    while waiting for execute reply" after Ctrl-C) would only repeat them.
     """
-    logger = logging.getLogger("traitlets")
+    loggers = [logging.getLogger(name) for name in _LIBRARY_LOGGERS]
     handler = logging.FileHandler(path, encoding="utf-8")
-    old_propagate = logger.propagate
-    logger.addHandler(handler)
-    logger.propagate = False
+    old = [lg.propagate for lg in loggers]
+    for lg in loggers:
+        lg.addHandler(handler)
+        lg.propagate = False
     try:
         yield
-    finally:
-        logger.removeHandler(handler)
-        logger.propagate = old_propagate
+    except BaseException:
+        # the run is ending (interrupt, failure): nbclient's cancelled tasks may still log while the
+        # exception unwinds, and the command reports it in one line, so they stay silent
+        for lg in loggers:
+            lg.removeHandler(handler)
+            lg.addHandler(logging.NullHandler())
+        handler.close()
+        raise
+    else:
+        for lg, propagate in zip(loggers, old):
+            lg.removeHandler(handler)
+            lg.propagate = propagate
         handler.close()
 
 
