@@ -14,6 +14,7 @@ parts:
   - caption: Beyond the paper
     chapters:
       - file: book/06_pointing_accuracy
+      - file: book/07_monte_carlo
   - caption: Reference
     chapters:
       - file: book/08_errata

@@ -390,6 +390,85 @@ def pointing_accuracy(*, sources, duration_s, slew_duration_s, seed, substeps, r
                  siso_R_diag=siso_R_diag, elevation_Q_diag=elevation_Q_diag, elevation_R_diag=elevation_R_diag)
 
 
+def _integer(name: str, value: Any, low: int, high: int, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        _fail(name, value, f"must be an integer from {low} to {high} ({what})")
+    return int(value)
+
+
+def monte_carlo(*, n_samples, seed, chunk_size, scheduler, n_workers, progress, distributions, back_emf_tied,
+                loop, t_final, dt, command_deg, flywheel_rpm, command_entry, drive, overshoot_limit_ratio,
+                voltage_limit_V, hold_samples, hold_duration_s, hold_seed, stress_samples, stress_distributions,
+                sobol_base_samples,
+                eq46_points_per_decade, loop_model, mimo_Q_diag, mimo_R_diag, siso_Q_diag, siso_R_diag,
+                elevation_Q_diag, elevation_R_diag, plant) -> None:
+    """``07_monte_carlo``: sample count, seed, chunks, scheduler, the spec, the scenario, weights, plant."""
+    from . import montecarlo, pointing, uncertainty
+    params = _plant(plant)
+    n = _integer("n_samples", n_samples, 2, 10**9, "the number of sampled plants")
+    _integer("seed", seed, 0, 2**63 - 1, "the seed of numpy's SeedSequence")
+    _integer("chunk_size", chunk_size, 1, 10**6, "samples per chunk, the unit of work of a Dask task")
+    try:
+        montecarlo.check_scheduler(scheduler)
+    except ValueError as exc:
+        raise ValueError(str(exc)) from None
+    _integer("n_workers", n_workers, 1, 1024, "processes of the LocalCluster")
+    for name, value in (("progress", progress), ("back_emf_tied", back_emf_tied)):
+        if not isinstance(value, bool):
+            _fail(name, value, "must be true or false")
+    try:
+        uncertainty.parse_spec(distributions, back_emf_tied=back_emf_tied, nominal=params)
+    except ValueError as exc:
+        raise ValueError(str(exc)) from None
+    if loop not in ("mimo", "siso"):
+        _fail("loop", loop, "must be 'mimo' (Fig. 6) or 'siso' (the decoupler-only loop, Fig. 8)")
+    dt = _positive("dt", dt, "the controller sample interval, s")
+    _multiple("t_final", _positive("t_final", t_final, "the length of the step runs, s"), dt, "the step runs")
+    if _number("command_deg", command_deg) == 0:
+        _fail("command_deg", command_deg, "must be a nonzero step, deg: the overshoot and the settling band "
+                                          "are relative to it")
+    _number("flywheel_rpm", flywheel_rpm)
+    if not isinstance(command_entry, str) or command_entry not in sm.COMMAND_ENTRIES:
+        _fail("command_entry", command_entry, "must be 'error' or 'integral'")
+    if not isinstance(drive, str) or drive not in sm.DRIVES:
+        _fail("drive", drive, "must be 'voltage' or 'current'")
+    if _positive("overshoot_limit_ratio", overshoot_limit_ratio, "times the nominal overshoot") < 1:
+        _fail("overshoot_limit_ratio", overshoot_limit_ratio, "must be >= 1: the nominal plant itself must "
+                                                              "meet the overshoot specification")
+    _positive("voltage_limit_V", voltage_limit_V, "the amplifier limit, V")
+    h = _integer("hold_samples", hold_samples, 0, n, "samples that also run the pointing hold; at most "
+                                                     "n_samples")
+    hd = _positive("hold_duration_s", hold_duration_s, "the length of the pointing hold, s")
+    if h and hd <= pointing.HOLD_WINDOW_S:
+        _fail("hold_duration_s", hold_duration_s, f"must be longer than the first {pointing.HOLD_WINDOW_S:g} s, "
+                                                  "which the hold statistics leave out")
+    _multiple("hold_duration_s", hd, dt, "the pointing hold")
+    _integer("hold_seed", hold_seed, 0, 2**63 - 1, "the seed of the hold's noise")
+    _integer("stress_samples", stress_samples, 0, 10**9, "samples of the stress test; 0: none")
+    if not isinstance(distributions, Mapping):
+        _fail("distributions", distributions, "must be a mapping of parameter name to distribution")
+    if not isinstance(stress_distributions, Mapping):
+        _fail("stress_distributions", stress_distributions, "must be a mapping of parameter name to distribution")
+    try:
+        uncertainty.parse_spec({**distributions, **stress_distributions}, back_emf_tied=back_emf_tied,
+                               nominal=params)
+    except ValueError as exc:
+        raise ValueError(f"stress_distributions (over distributions): {exc}") from None
+    if isinstance(sobol_base_samples, bool) or not isinstance(sobol_base_samples, (int, np.integer)) or \
+            not (sobol_base_samples == 0 or (sobol_base_samples >= 8 and
+                                             sobol_base_samples & (sobol_base_samples - 1) == 0)):
+        _fail("sobol_base_samples", sobol_base_samples, "must be 0 (no sensitivity analysis) or a power of 2 "
+                                                        ">= 8 (SALib's Sobol design needs powers of 2)")
+    _integer("eq46_points_per_decade", eq46_points_per_decade, 5, 1000,
+             "frequencies per decade of the Eq. (46) test")
+    try:
+        loops.check_loop_model(loop_model)
+    except ValueError as exc:
+        _fail("loop_model", loop_model, str(exc))
+    _all_weights(params, dt, mimo_Q_diag=mimo_Q_diag, mimo_R_diag=mimo_R_diag, siso_Q_diag=siso_Q_diag,
+                 siso_R_diag=siso_R_diag, elevation_Q_diag=elevation_Q_diag, elevation_R_diag=elevation_R_diag)
+
+
 _CHECKS: dict[str, Callable[..., None]] = {
     "00_summary": summary,
     "01_dynamics": dynamics,
@@ -397,6 +476,7 @@ _CHECKS: dict[str, Callable[..., None]] = {
     "03_lqr_synthesis": lqr_synthesis,
     "05_time_responses": time_responses,
     "06_pointing_accuracy": pointing_accuracy,
+    "07_monte_carlo": monte_carlo,
     "04_singular_values": singular_values,
     "08_errata": errata,
     "09_reproducing": reproducing,

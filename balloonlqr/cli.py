@@ -2,7 +2,8 @@
 
 ``balloonlqr run NOTEBOOK [-p NAME VALUE]... [-f params.yaml] [--out DIR]``
     Execute ``notebooks/NOTEBOOK`` with papermill and write
-    ``DIR/<stem>.ipynb`` and ``DIR/<stem>.json``.  Values are parsed as YAML
+    ``DIR/<stem>.ipynb`` and ``DIR/<stem>.json`` (and any ``DIR/<stem>_*`` file the
+    results name, such as the Monte Carlo chapter's samples table).  Values are parsed as YAML
     (numbers as YAML 1.2 spells them: ``1e-2`` is a float).  Unknown names,
     values of the wrong type or out of range, a ``-p NAME`` given twice, a
     notebook parameter set again inside ``plant``, and a DIR that cannot be
@@ -579,6 +580,8 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
         except OSError as exc:
             raise NotebookFailed(f"{path.name} ran, but --out {out_dir} cannot be created: "
                                  f"{exc.strerror or exc}") from None
+        for companion in sorted(tmp.glob(f"{stem}_*")):   # files the results JSON names, e.g. a samples table
+            _install(companion, out_dir / companion.name)
         _install(json_tmp, targets[1])
         _install(nb_tmp, targets[0])
     return targets[0], targets[1], float(seconds)
@@ -769,7 +772,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         values = parse_overrides(args.parameter, args.file)
         check_values(path, values)
         nb, js, seconds = execute(path, values, out, progress=not args.no_progress, perturb=args.perturb)
-        print(f"wrote {nb} and {js} ({seconds:.1f} s)")
+        extra = "".join(f", {p}" for p in sorted(Path(js).parent.glob(f"{path.stem}_*")))
+        print(f"wrote {nb}{extra} and {js} ({seconds:.1f} s)")
         return 0
     except KeyboardInterrupt:
         # nbclient's cell tasks die with the kernel; asyncio would report each at exit

@@ -218,13 +218,96 @@ def windup_figure(runs: dict, *, command_deg: float):
         axes[0].plot(r.t, command_deg - r.error_arcsec / 3600, lw=1, label=lab)
         axes[1].plot(r.t[:-1], r.u_unlimited[:, 0], lw=0.8, label=f"u_W unlimited, {lab}")
         axes[1].plot(r.t[:-1], r.u[:, 0], lw=0.8, ls="--", label=f"u_W applied, {lab}")
-    axes[0].axhline(command_deg, color="0.5", lw=0.8)
     axes[0].set_xlim(0, 200)
     axes[1].set_xlim(0, 60)
+    _azimuth_panels(fig, axes, command_deg, "flywheel amplifier (V)")
+    return fig
+
+
+def _azimuth_panels(fig, axes, command_deg: float, right_label: str) -> None:
+    """Finish a pair of time panels: the azimuth with its command on the left, ``right_label`` on the right."""
+    axes[0].axhline(command_deg, color="0.5", lw=0.8)
     axes[0].set_ylabel("azimuth ψ (deg)")
-    axes[1].set_ylabel("flywheel amplifier (V)")
+    axes[1].set_ylabel(right_label)
     for ax in axes:
         ax.set_xlabel("time (s)")
         ax.legend(fontsize=7)
+    fig.tight_layout()
+
+
+def ecdf_figure(panels: list):
+    """Empirical CDFs, one panel per metric: ``panels`` of (label, values, limit or None, log x)."""
+    n = len(panels)
+    cols = 3
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(10, 3.0 * rows), squeeze=False)
+    for ax, (label, values, limit, logx) in zip(axes.flat, panels):
+        v = np.sort(np.asarray(values, dtype=float)[np.isfinite(values)])
+        ax.step(v, np.arange(1, v.size + 1) / max(v.size, 1), where="post", lw=1)
+        if limit is not None:
+            ax.axvline(limit, color="C1", lw=0.8, ls="--", label="specification")
+            ax.legend(fontsize=7, loc="lower right")
+        if logx:
+            ax.set_xscale("log")
+        ax.set_xlabel(label, fontsize=8)
+        ax.set_ylabel("fraction of samples ≤ x", fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    return fig
+
+
+def certification_figure(variation, gap_db, stable, design_stable, *, k_mu: float, k_exact: float):
+    """The Eq. (46) margin of every sample against its largest friction / motor-constant change, with
+    the μ-certified and the exact boxes; samples marked by stability (sampled loop, design model)."""
+    fig, ax = plt.subplots(figsize=(10, 4))
+    variation, gap_db = np.asarray(variation, dtype=float), np.asarray(gap_db, dtype=float)
+    stable, design_stable = np.asarray(stable, dtype=bool), np.asarray(design_stable, dtype=bool)
+    both = stable & design_stable
+    ax.scatter(variation[both], gap_db[both], s=3, alpha=0.4, color="C0", label="stable")
+    for mask, color, label in ((~stable & design_stable, "C1", "unstable sampled loop, stable design model"),
+                               (~design_stable, "C3", "unstable design model")):
+        if mask.any():
+            ax.scatter(variation[mask], gap_db[mask], s=10, color=color, label=label)
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.axvline(k_mu, color="C2", lw=1, ls="--", label=f"μ-certified box ±{k_mu:.3f}")
+    ax.axvline(k_exact, color="C4", lw=1, ls=":", label=f"exact box ±{k_exact:.3f}")
+    ax.set_xlabel("largest |relative change| of the friction coefficients and motor constants")
+    ax.set_ylabel("Eq. (46) margin (dB); > 0 certifies")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def rerun_figure(t, curves: dict, rpm: dict, *, command_deg: float):
+    """A rerun of chosen samples: azimuth and flywheel speed against time (``curves``, ``rpm``: label -> array)."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for label, y in curves.items():
+        axes[0].plot(t, y, lw=1, label=label)
+    for label, y in rpm.items():
+        axes[1].plot(t, y, lw=1, label=label)
+    _azimuth_panels(fig, axes, command_deg, "flywheel speed (rpm)")
+    return fig
+
+
+def sobol_figure(sens: dict):
+    """Total Sobol indices per parameter, one panel per metric (``sens``: from montecarlo.sensitivity)."""
+    metrics = [(m, r) for m, r in sens["metrics"].items() if r is not None]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(10, 3.8), sharey=True, squeeze=False)
+    names = list(metrics[0][1]["indices"]) if metrics else []
+    y = np.arange(len(names))
+    for ax, (metric, res) in zip(axes[0], metrics):
+        st = [res["indices"][n]["ST"] for n in names]
+        ci = [res["indices"][n]["ST_conf"] for n in names]
+        s1 = [res["indices"][n]["S1"] for n in names]
+        ax.barh(y, st, xerr=ci, color="C0", alpha=0.7, label="S_T")
+        ax.plot(s1, y, "k|", ms=8, label="S_1")
+        ax.set_title(metric, fontsize=8)
+        ax.set_xlim(0, 1)
+        ax.grid(alpha=0.3, axis="x")
+    axes[0][0].set_yticks(y, names, fontsize=7)
+    axes[0][0].invert_yaxis()
+    axes[0][0].legend(fontsize=7)
     fig.tight_layout()
     return fig

@@ -29,7 +29,7 @@ def test_resolve_notebook(name):
 
 
 def test_resolve_unknown_notebook():
-    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, singular_values, time_responses, pointing_accuracy, errata, reproducing"):
+    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, singular_values, time_responses, pointing_accuracy, monte_carlo, errata, reproducing"):
         cli.resolve_notebook("nope")
 
 
@@ -96,7 +96,8 @@ def default_run(default_runs):
 
 def test_run_writes_notebook_and_json(default_run):
     files = sorted(p.name for p in default_run.iterdir())
-    assert files == sorted(f"{p.stem}{ext}" for p in cli.notebooks() for ext in (".ipynb", ".json"))
+    assert files == sorted([f"{p.stem}{ext}" for p in cli.notebooks() for ext in (".ipynb", ".json")]
+                           + ["07_monte_carlo_samples.parquet"])   # the table the Monte Carlo results name
     res = json.loads((default_run / f"{STEM}.json").read_text())
     for loop, shape in (("mimo", (2, 5)), ("siso", (1, 3)), ("elevation", (1, 3))):
         for key in ("K_continuous", "K_discrete_zoh", "K_discrete_lqrd"):

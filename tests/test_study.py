@@ -10,6 +10,7 @@ import pytest
 from balloonlqr import cli, paper, study
 from balloonlqr.params import BalloonParams
 from balloonlqr.pointing import SOURCES, PointingConfig
+from balloonlqr.uncertainty import STRESS_DISTRIBUTIONS
 
 REPO = Path(__file__).resolve().parents[1]
 W, C, RUN = study.WEIGHTS, study.CASES, study.RUN
@@ -30,12 +31,16 @@ HOME = {
     **{name: getattr(BalloonParams(), name) for name in BalloonParams.field_names()},
     **{f.name: getattr(PointingConfig(), f.name) for f in dataclasses.fields(PointingConfig)},
     "sources": list(SOURCES),
+    "distributions": {}, "stress_distributions": STRESS_DISTRIBUTIONS,
 }
 #: parameters that belong to one chapter only (run lengths, grids, switches, examples)
 OWN = {"plant", "mode", "back_emf_varies", "conservation_t_final", "friction_t_final", "omega_min", "omega_max",
        "n_omega", "loop_model", "example_mimo_R_diag", "map_friction", "map_motor_constant", "eq46_map_stride",
        "mu_points_per_decade", "mu_complex_fraction",
-       "duration_s", "slew_duration_s", "seed", "substeps", "reference_s"}
+       "duration_s", "slew_duration_s", "seed", "substeps", "reference_s",
+       "n_samples", "chunk_size", "scheduler", "n_workers", "progress", "back_emf_tied", "loop",
+       "overshoot_limit_ratio", "hold_samples", "hold_duration_s", "hold_seed", "stress_samples",
+       "sobol_base_samples", "eq46_points_per_decade"}
 
 PARAMS = [(p.stem, name, info["default"]) for p in cli.notebooks()
           for name, info in cli.notebook_parameters(p).items()]

@@ -1,0 +1,314 @@
+"""The Monte Carlo study: the uncertainty spec, the streaming engine, seeds and schedulers, the chapter's files."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from balloonlqr import mcengine, montecarlo as mc, pointing, simulate as sm, stability, study
+from balloonlqr import uncertainty as uq
+from balloonlqr.params import BalloonParams
+
+REPO = Path(__file__).resolve().parents[1]
+P = BalloonParams()
+WEIGHTS = {k: study.weights(k) for k in ("mimo", "siso", "elevation")}
+
+
+@pytest.fixture(scope="module")
+def design():
+    return mc.nominal_design(P, WEIGHTS, "mimo", 0.1, "motor")
+
+
+def _scenario(**kw):
+    return mc.Scenario(omega=mc.eq46_omega(10), **kw)
+
+
+# ----------------------------------------------------------------------------
+# The spec
+
+
+def test_default_spec_is_valid_and_k_bd_spans_the_measured_torsion_periods():
+    spec = uq.parse_spec()
+    assert spec.names == tuple(uq.DEFAULT_SPEC)
+    assert set(spec.names) == set(uq.REASONS)
+    assert not any(n.endswith("_E") or n.startswith("W_") or n == "g" for n in spec.names)
+    lo, hi = spec.distributions["k_BD"].support
+    periods = [pointing.torsion_period_locked(P.replace(k_BD=f * P.k_BD)) for f in (hi, lo)]
+    assert periods == pytest.approx(uq.TORSION_PERIOD_RANGE_S, rel=1e-3)
+
+
+@pytest.mark.parametrize("user, message", [
+    ({"K_X": {"dist": "uniform", "low": 0.9, "high": 1.1}}, "distributions: unknown parameter(s) 'K_X'"),
+    ({"I_G": {"dist": "gamma", "low": 0.9}}, "distributions.I_G.dist = 'gamma': must be one of uniform, "
+                                             "loguniform, normal, fixed"),
+    ({"I_G": {"dist": "uniform", "low": 0.9, "hi": 1.1}}, "unknown key(s) 'hi' for a uniform distribution"),
+    ({"I_G": {"dist": "uniform", "low": 0.9}}, "a uniform distribution needs high"),
+    ({"I_G": {"dist": "uniform", "low": 1.1, "high": 0.9}}, "high must exceed low"),
+    ({"K_D": {"dist": "normal", "sd": -0.1}}, "distributions.K_D.sd = -0.1: must be > 0 (a negative or zero "
+                                              "scale is not a distribution"),
+    ({"K_D": {"dist": "normal", "sd": 0.0}}, "distributions.K_D.sd = 0.0: must be > 0"),
+    ({"K_D": {"dist": "normal", "sd": 0.5}}, "its support reaches the factor -0.5, but K_D must be > 0"),
+    ({"I_G": {"dist": "uniform", "low": -0.1, "high": 1.0}}, "its support reaches the factor -0.1, but I_G "
+                                                             "must be > 0"),
+    ({"mu_D": {"dist": "uniform", "low": -0.5, "high": 2.0}}, "but mu_D must be >= 0"),
+    ({"I_G": {"dist": "loguniform", "low": 0.0, "high": 2.0}}, "distributions.I_G.low = 0.0: a log-uniform "
+                                                               "distribution needs low > 0"),
+    ({"mu_D": {"dist": "loguniform", "low": 0, "high": 2}}, "distributions.mu_D.low = 0: a log-uniform"),
+    ({"K_D": {"dist:normal": None}}, "distributions.K_D.dist = None: must be one of uniform, loguniform, "
+                                     "normal, fixed (the entry read was {'dist:normal': None}"),
+    ({"R_D": {"dist": "uniform", "low": 0.9, "high": math.inf}}, "distributions.R_D.high = inf: must be a "
+                                                                 "finite number"),
+    ({"R_D": "wide"}, "distributions.R_D = 'wide': must be a mapping"),
+    ({"Kb_D": {"dist": "uniform", "low": 0.9, "high": 1.1}}, "distributions.Kb_D: the back-emf constant "
+                                                             "follows K_D (back_emf_tied = true)"),
+    ({"I_BH": {"dist": "uniform", "low": 1.0, "high": 12.0}}, "the hopper is part of the gondola (I_BH < I_G)"),
+])
+def test_bad_distributions_are_refused(user, message):
+    with pytest.raises(ValueError) as exc:
+        uq.parse_spec(user)
+    assert message in str(exc.value)
+
+
+def test_user_entries_replace_the_defaults_and_null_fixes_a_parameter():
+    spec = uq.parse_spec({"I_G": None, "mu_E": {"dist": "uniform", "low": 0.5, "high": 1.5},
+                          "Kb_D": {"dist": "fixed"}}, back_emf_tied=False)
+    assert "I_G" not in spec.names and "mu_E" in spec.names and "Kb_D" not in spec.names
+    assert spec.distributions["K_D"] == uq.parse_spec().distributions["K_D"]
+    with pytest.raises(ValueError, match="back_emf_tied = 'yes': must be true or false"):
+        uq.parse_spec(back_emf_tied="yes")
+
+
+def test_factors_follow_each_distribution():
+    spec = uq.parse_spec({"I_G": {"dist": "uniform", "low": 0.8, "high": 1.2},
+                          "mu_D": {"dist": "loguniform", "low": 0.5, "high": 2.0},
+                          "K_D": {"dist": "normal", "sd": 0.1, "truncate": 2.0}})
+    i = {n: spec.names.index(n) for n in ("I_G", "mu_D", "K_D")}
+    u = np.full((3, len(spec.names)), 0.5)
+    u[0], u[2] = 0.0, 1.0 - 1e-15
+    F = uq.factors(spec, u)
+    assert F[:, i["I_G"]] == pytest.approx([0.8, 1.0, 1.2])
+    assert F[:, i["mu_D"]] == pytest.approx([0.5, 1.0, 2.0])            # the geometric middle
+    assert F[:, i["K_D"]] == pytest.approx([0.8, 1.0, 1.2], abs=1e-6)    # cut at ±2 sd
+    U = np.random.default_rng(0).random((20000, len(spec.names)))
+    k = uq.factors(spec, U)[:, i["K_D"]]
+    assert k.min() >= 0.8 and k.max() <= 1.2
+    assert np.std(k) == pytest.approx(0.1 * 0.8796, rel=0.03)          # sd of a normal cut at ±2 sd
+
+
+def test_tied_back_emf_follows_the_motor_constant():
+    spec = uq.parse_spec()
+    u = np.random.default_rng(1).random((4, len(spec.names)))
+    for p in uq.params_from_factors(spec, uq.factors(spec, u)):
+        assert p.Kb_D / P.Kb_D == pytest.approx(p.K_D / P.K_D, rel=1e-14)
+        assert p.Kb_W / P.Kb_W == pytest.approx(p.K_W / P.K_W, rel=1e-14)
+        assert p.Kb_E == P.Kb_E and p.g == P.g
+
+
+# ----------------------------------------------------------------------------
+# The engine
+
+
+def test_streamed_figures_equal_simulate_and_step_metrics(design):
+    rng = np.random.default_rng(7)
+    plants = [P.varied(friction=rng.uniform(-0.5, 2), motor_constant=rng.uniform(-0.3, 0.3))
+            .replace(k_BD=P.k_BD * rng.uniform(0.03, 0.06), I_G=P.I_G * rng.uniform(0.8, 1.2)) for _ in range(12)]
+    lp = sm.azimuth_loop("mimo", plants, design.K_discrete)
+    ours = mcengine.step_batch(lp, 300.0, 0.1)
+    ref = sm.step_metrics(sm.simulate(lp, 300.0, 0.1), 10.0)
+    for key in ("overshoot_deg", "undershoot_deg", "iae_deg_s", "final_flywheel_rpm", "min_flywheel_rpm",
+                "max_flywheel_rpm"):
+        assert ours[key] == pytest.approx([m[key] for m in ref], rel=1e-10, abs=1e-12), key
+    assert ours["final_error_deg"] == pytest.approx([m["final_error_deg"] for m in ref], abs=1e-12)
+    for key in ("settling_time_s", "settling_time_5pct_s", "settling_time_2pct_spread_s"):
+        assert list(ours[key]) == [m[key] for m in ref], key                   # on the sample grid: exact
+    assert ours["max_abs_voltage_W"] == pytest.approx([m["max_abs_voltage"]["u_W"] for m in ref], rel=1e-12)
+    assert ours["max_abs_voltage_D"] == pytest.approx([m["max_abs_voltage"]["u_D"] for m in ref], rel=1e-12)
+    assert np.all(np.isnan(ours["diverged_at_s"]))
+
+
+def test_growth_rate_separates_round_off_modes_from_instability(design):
+    weak = P.replace(K_W=0.1 * P.K_W, Kb_W=0.1 * P.Kb_W)
+    lp = sm.azimuth_loop("mimo", [P, weak], design.K_discrete)
+    g = mcengine.step_batch(lp, 300.0, 0.1)["growth_rate_per_s"]
+    assert abs(g[0]) < 1e-6 < mc.GROWTH_TOLERANCE_PER_S            # the nominal loop: round-off-sized rates
+    assert g[1] > 1e-3                                             # a 90 % weaker flywheel motor: unstable
+    lt = design.loop_transfer
+    assert mc.design_max_real(lt, [P])[0] == pytest.approx(
+        np.linalg.eigvals(lt.A - lt.B @ lt.K).real.max(), rel=1e-12)
+
+
+def test_the_neutral_modes_are_the_wheel_angle_and_the_balloon_turning_with_the_decoupler(design):
+    """No external torque: the balloon and decoupler body turning together is a double eigenvalue at 1."""
+    assert mc.neutral_modes(_scenario(), P, design) == [["q_B", "q_D"], ["q_B", "q_D"], ["q_W"]]
+
+
+def test_divergence_is_reported_not_raised(design):
+    weak = P.replace(K_W=0.05 * P.K_W, Kb_W=0.05 * P.Kb_W)           # grows at 2.6e-3 /s
+    lp = sm.azimuth_loop("mimo", [P, weak], design.K_discrete)
+    r = mcengine.step_batch(lp, 6000.0, 0.1, divergence_limit=1e5)    # the wheel turns 3.8e4 rad in 6000 s
+    assert np.isnan(r["diverged_at_s"][0]) and r["diverged_at_s"][1] > 0
+    assert np.isnan(r["overshoot_deg"][1]) and np.isfinite(r["overshoot_deg"][0])
+
+
+def test_eq46_per_sample_equals_the_robustness_chapters_test(design):
+    w = mc.eq46_omega(10)
+    pts = [(1.0, -0.5), (-0.5, 0.3)]
+    plants = [P.varied(friction=f, motor_constant=k) for f, k in pts]
+    assert mc.eq46_gaps(design.loop_transfer, plants, w) == pytest.approx(
+        stability.eq46_gaps(design.loop_transfer, P, pts, w), abs=1e-9)
+
+
+# ----------------------------------------------------------------------------
+# Seeds, chunks and schedulers
+
+
+def test_same_seed_same_table_and_chunks_draw_their_own_streams(design):
+    spec = uq.parse_spec()
+    a = mc.run_study(30, 5, spec, _scenario(), P, design, chunk_size=10)
+    b = mc.run_study(30, 5, spec, _scenario(), P, design, chunk_size=10)
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    seeds = mc.chunk_seeds(5, 3)
+    first = np.random.default_rng(seeds[1]).random((10, len(spec.names)))
+    assert a["I_G"].iloc[10:20].to_numpy() == pytest.approx(
+        P.I_G * uq.factors(spec, first)[:, spec.names.index("I_G")], rel=1e-15)
+    c = mc.run_study(30, 6, spec, _scenario(), P, design, chunk_size=10)
+    assert not np.allclose(a["I_G"], c["I_G"])
+
+
+def test_a_two_worker_local_cluster_gives_identical_results(design):
+    spec = uq.parse_spec()
+    sc = _scenario(hold_samples=3, n_samples=45, hold_duration_s=120.0)
+    here = mc.run_study(45, 11, spec, sc, P, design, chunk_size=15, scheduler="none")
+    there = mc.run_study(45, 11, spec, sc, P, design, chunk_size=15, scheduler="local", n_workers=2)
+    pd.testing.assert_frame_equal(here, there, check_exact=True)
+    assert here["hold_rms_arcsec"].notna().sum() == 3
+
+
+def test_the_holds_are_evenly_spread_and_exactly_as_many_as_asked():
+    for n, h in ((45, 3), (300, 200), (10000, 200), (7, 7), (10, 0)):
+        chosen = [g for g in range(n) if mc.holds(g, h, n)]
+        assert chosen == sorted({k * n // h for k in range(h)}), (n, h)
+
+
+@pytest.mark.parametrize("bad", ["dask", "", "http://x:1", "tcp://", "tcp://host", None, 3])
+def test_unknown_schedulers_are_refused(bad):
+    with pytest.raises(ValueError, match="must be 'none' \\(in-process\\), 'local'"):
+        mc.check_scheduler(bad)
+
+
+def test_summary_counts_the_table(design):
+    spec = uq.parse_spec({"K_W": {"dist": "uniform", "low": 0.05, "high": 1.9}})
+    sc = _scenario(overshoot_limit_deg=3.0)
+    t = mc.run_study(40, 2, spec, sc, P, design, chunk_size=20)
+    s = mc.summarise(t, sc, k_mu=0.8, k_exact=0.9)
+    assert 0 < s["stable_fraction"] < 1                       # the wide K_W spread reaches unstable plants
+    assert s["yield"]["stable"] == t["stable"].mean()
+    assert s["yield"]["overshoot"] == (t["overshoot_deg"] <= 3.0).mean()
+    assert s["yield"]["settled"] == t["settling_time_s"].notna().mean()
+    assert s["mu_box_fraction"] == (t["mu_variation"] < 0.8).mean()
+    assert "pointing" not in s["yield"]
+    lo, hi = s["yield_ci"]["stable"]
+    assert lo < s["yield"]["stable"] < hi
+    assert mc.binomial_ci(0, 200)[1] == pytest.approx(1 - 0.025 ** (1 / 200), rel=1e-9)
+    split = mc.settling_split(t, 10.0)
+    assert split["outside"][0] + split["inside"][0] == 40
+    assert split["outside"][0] == (t["undershoot_deg"] > 0.2).sum()
+    worst = mc.worst_samples(t, spec.names, 3)
+    assert all(not w["metrics"]["stable"] for w in worst[:1])
+
+
+def test_sobol_ranks_the_parameter_that_matters(design):
+    spec = uq.parse_spec({n: None for n in uq.DEFAULT_SPEC if n not in ("I_G", "L_D")})
+    s = mc.sensitivity(spec, _scenario(), P, design, base_samples=16, seed=1)
+    assert s["n_runs"] == 16 * 4
+    r = s["metrics"]["flywheel_range_rpm"]
+    assert r["ranking"][0] == "I_G" and r["indices"]["I_G"]["ST"] > 10 * abs(r["indices"]["L_D"]["ST"])
+    assert s == mc.sensitivity(spec, _scenario(), P, design, base_samples=16, seed=1)
+
+
+# ----------------------------------------------------------------------------
+# The chapter, through the command line
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "balloonlqr", *args], capture_output=True, text=True, cwd=REPO)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = {}
+    base = tmp_path_factory.mktemp("mc")
+    small = ["-p", "n_samples", "400", "-p", "seed", "3", "-p", "sobol_base_samples", "16",
+             "-p", "stress_samples", "100", "--no-progress"]
+    for name, extra in (("a", []), ("b", []), ("local", ["-p", "scheduler", "local"])):
+        r = run_cli("run", "monte_carlo", *small, *extra, "--out", str(base / name))
+        assert r.returncode == 0, r.stderr
+        out[name] = base / name
+    return out
+
+
+def test_the_same_run_twice_gives_identical_files(runs):
+    for f in ("07_monte_carlo.json", "07_monte_carlo_samples.parquet"):
+        assert (runs["a"] / f).read_bytes() == (runs["b"] / f).read_bytes(), f
+
+
+def test_a_local_cluster_gives_the_same_yields(runs):
+    a = json.loads((runs["a"] / "07_monte_carlo.json").read_text())
+    c = json.loads((runs["local"] / "07_monte_carlo.json").read_text())
+    assert a["yield"] == c["yield"] and a["stable_fraction"] == c["stable_fraction"]
+    assert {k: v for k, v in a.items() if k != "parameters"} == {k: v for k, v in c.items() if k != "parameters"}
+
+
+def test_the_samples_table_agrees_with_the_summary(runs):
+    res = json.loads((runs["a"] / "07_monte_carlo.json").read_text())
+    t = pd.read_parquet(runs["a"] / res["samples_file"])
+    assert res["samples_file"] == "07_monte_carlo_samples.parquet"
+    assert len(t) == res["n_samples"] == 400 and list(t["sample"]) == list(range(400))
+    assert set(res["distributions"]) | {"Kb_D", "Kb_W"} <= set(t.columns)
+    assert set(t.columns) & set(BalloonParams.field_names()) == set(res["distributions"]) | {"Kb_D", "Kb_W"}
+    assert t["stable"].dtype == bool
+    assert res["stable_fraction"] == t["stable"].mean() == res["yield"]["stable"]
+    assert res["eq46_certified_fraction"] == t["eq46_certified"].mean()
+    assert res["yield"]["overshoot"] == (t["overshoot_deg"] <= res["limits"]["overshoot_deg"]).mean()
+    vmax = t[["max_abs_voltage_D", "max_abs_voltage_W"]].max(axis=1)
+    assert res["yield"]["voltage"] == (vmax <= res["limits"]["voltage_V"]).mean()
+    held = t["hold_peak_arcsec"].notna()
+    assert res["yield_n"]["pointing"] == held.sum() == 200
+    assert res["yield"]["pointing"] == (t.loc[held, "hold_peak_arcsec"] <= 360.0).mean()
+    # the results file keeps 12 significant digits (balloonlqr.results)
+    assert res["worst"][0]["metrics"]["overshoot_deg"] == pytest.approx(t["overshoot_deg"].max(), rel=1e-11)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["-p", "distributions", "{K_D: {dist: normal, sd: -1}}"], "distributions.K_D.sd = -1: must be > 0"),
+    (["-p", "distributions", "{K_Q: {dist: uniform, low: 0.9, high: 1.1}}"],
+     "distributions: unknown parameter(s) 'K_Q'"),
+    (["-p", "scheduler", "dask"], "scheduler = 'dask': must be 'none' (in-process), 'local'"),
+    (["-p", "scheduler", "tcp://"], "scheduler = 'tcp://': must be 'none' (in-process), 'local'"),
+    (["-p", "n_samples", "0"], "n_samples = 0: must be an integer from 2 to 1000000000"),
+    (["-p", "sobol_base_samples", "100"], "sobol_base_samples = 100: must be 0 (no sensitivity analysis) or a "
+                                          "power of 2"),
+    (["-p", "hold_samples", "20000"], "hold_samples = 20000: must be an integer from 0 to 10000"),
+    (["-p", "stress_distributions", "{mu_D: {dist: uniform, low: -1, high: 2}}"],
+     "stress_distributions (over distributions): distributions.mu_D"),
+])
+def test_bad_monte_carlo_parameters_exit_2_and_write_nothing(tmp_path, args, message):
+    out = tmp_path / "out"
+    r = run_cli("run", "monte_carlo", *args, "--out", str(out), "--no-progress")
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_a_spec_file_is_read(tmp_path):
+    f = tmp_path / "spec.yaml"
+    f.write_text("distributions:\n  I_G: {dist: uniform, low: 0.9, high: -1.1}\n", encoding="utf-8")
+    out = tmp_path / "out"
+    r = run_cli("run", "monte_carlo", "-f", str(f), "--out", str(out), "--no-progress")
+    assert r.returncode == 2 and "distributions.I_G" in r.stderr and "high must exceed low" in r.stderr
+    assert not out.exists()
