@@ -445,8 +445,6 @@ def monte_carlo(*, n_samples, seed, chunk_size, scheduler, n_workers, progress, 
     _multiple("hold_duration_s", hd, dt, "the pointing hold")
     _integer("hold_seed", hold_seed, 0, 2**63 - 1, "the seed of the hold's noise")
     _integer("stress_samples", stress_samples, 0, 10**9, "samples of the stress test; 0: none")
-    if not isinstance(distributions, Mapping):
-        _fail("distributions", distributions, "must be a mapping of parameter name to distribution")
     if not isinstance(stress_distributions, Mapping):
         _fail("stress_distributions", stress_distributions, "must be a mapping of parameter name to distribution")
     try:

@@ -43,7 +43,7 @@ from typing import Any, Mapping, Sequence
 
 import yaml
 
-from . import bookpages, verify
+from . import bookpages, report, verify
 from .params import PERTURB_ENV, check_perturbation
 from .verify import ATOL, RTOL
 
@@ -161,7 +161,11 @@ def _describe(spec: Mapping[str, Mapping[str, Any]]) -> str:
     width = max((len(n) for n in spec), default=0)
     lines = []
     for name, info in spec.items():
-        line = f"  {name:<{width}} = {info['text']}"
+        d = info["default"]
+        if type(d) is float and float(report.sig(d)) != d:      # at most six significant digits shown
+            line = f"  {name:<{width}} ≈ {report.sig(d)}"
+        else:
+            line = f"  {name:<{width}} = {info['text']}"
         if info["help"]:
             line += f"  # {info['help']}"
         lines.append(line)

@@ -23,7 +23,7 @@ from numba import njit, prange
 from . import simulate as sm
 from .dynamics import QG, VW
 
-__all__ = ["METRICS", "step_batch"]
+__all__ = ["METRICS", "interval_map", "growth_rate", "step_batch"]
 
 #: The figures of :func:`step_batch`, per plant (settling times are NaN when not settled).
 METRICS = ("overshoot_deg", "undershoot_deg", "settling_time_s", "settling_time_5pct_s",
@@ -148,18 +148,26 @@ def _settling(last: np.ndarray, nsamples: int, dt: float) -> np.ndarray:
     return np.where(last >= nsamples, np.nan, t)
 
 
-def growth_rate(steps: dict, ns: int, dt: float, substeps: int) -> np.ndarray:
-    """Growth rate ``max ln|λ| / Δt`` (1/s) of the linearised loop's map over one sample interval, per plant.
+def interval_map(steps: dict, ns: int, substeps: int) -> np.ndarray:
+    """The linearised loop's map over one sample interval (``sin w ≈ w``), per plant, (N, ns-1, ns-1).
 
-    The map is the linear part of the engine's step matrices (``sin w ≈ w``):
-    the step that starts at the sample, then ``substeps - 1`` hold steps.  The
-    augmented state's constant 1 is left out; its eigenvalue is 1 exactly.
+    The linear part of the engine's step matrices: the step that starts at the
+    sample, then ``substeps - 1`` hold steps.  The augmented state's constant 1
+    is left out; its eigenvalue is 1 exactly.
     """
     M = steps["sample"][0][:, :ns, :ns]
     H = steps["hold"][0][:, :ns, :ns]
     for _ in range(substeps - 1):
         M = H @ M
-    lam = np.abs(np.linalg.eigvals(M[:, :-1, :-1])).max(axis=-1)
+    return M[:, :-1, :-1]
+
+
+def growth_rate(steps: dict, ns: int, dt: float, substeps: int) -> np.ndarray:
+    """Growth rate ``max ln|λ| / Δt`` (1/s) of the linearised loop's map over one sample interval, per plant.
+
+    The map is :func:`interval_map`.
+    """
+    lam = np.abs(np.linalg.eigvals(interval_map(steps, ns, substeps))).max(axis=-1)
     with np.errstate(divide="ignore"):
         return np.log(lam) / dt
 

@@ -57,7 +57,7 @@ __all__ = ["Scenario", "Design", "SPECIFICATIONS", "GROWTH_TOLERANCE_PER_S", "CO
            "yield_table", "certification_table", "worst_table", "sensitivity_table", "HOLD_STATISTICS",
            "statistical_spec", "hold_summary", "verdict_text", "with_factors", "chapter_results", "pass_columns",
            "metric_values", "design_max_real", "rerun", "stress_record", "neutral_modes", "settling_split",
-           "NEUTRAL_RATE_PER_S", "torsion_periods", "holds"]
+           "NEUTRAL_RATE_PER_S", "torsion_periods", "holds", "ecdf_panels", "settling_text"]
 
 #: Growth rate (1/s) below which a mode of the sampled loop counts as not growing.  The loop has
 #: neutral modes that no feedback reaches (:func:`neutral_modes`): the flywheel's angle, on which
@@ -587,16 +587,13 @@ def neutral_modes(scenario: Scenario, nominal: BalloonParams, design: Design) ->
     :data:`NEUTRAL_RATE_PER_S`, the states that make up most of its eigenvector (|component| > 0.5
     of the unit vector), sorted by name.
 
-    The eigenvalue map is that of :func:`balloonlqr.mcengine.growth_rate`.  Returned sorted, so
+    The map is :func:`balloonlqr.mcengine.interval_map`.  Returned sorted, so
     that the two computed halves of a split double eigenvalue appear as two equal entries.
     """
     lp = _loop(scenario, [nominal], design.K_discrete)
     aug = sm._augmented(lp, "sampled")
     steps = sm._step_matrices(lp, aug, scenario.dt, scenario.dt / scenario.substeps)
-    M = steps["sample"][0][0, :aug.ns, :aug.ns]
-    for _ in range(scenario.substeps - 1):
-        M = steps["hold"][0][0, :aug.ns, :aug.ns] @ M
-    lam, vec = np.linalg.eig(M[:-1, :-1])
+    lam, vec = np.linalg.eig(mcengine.interval_map(steps, aug.ns, scenario.substeps)[0])
     m = len(lp.inputs)
     n_int = aug.ns - 1 - len(lp.states) - m
     names = [*lp.states, *(f"held {u}" for u in lp.inputs), *(f"integrator {i + 1}" for i in range(n_int))]
@@ -607,6 +604,31 @@ def neutral_modes(scenario: Scenario, nominal: BalloonParams, design: Design) ->
         v = np.abs(vec[:, i]) / np.linalg.norm(vec[:, i])
         out.append(sorted(names[j] for j in np.nonzero(v > 0.5)[0]))
     return sorted(out)
+
+
+def ecdf_panels(table: pd.DataFrame, scenario: Scenario) -> list:
+    """The chapter's ECDF panels: (label, values, specification or None, log x) per metric."""
+    vmax = table[["max_abs_voltage_D", "max_abs_voltage_W"]].max(axis=1)
+    return [
+        ("overshoot (deg)", table["overshoot_deg"], scenario.overshoot_limit_deg, False),
+        ("2 % settling time (s)", table["settling_time_s"], None, False),
+        ("5 % settling time (s)", table["settling_time_5pct_s"], None, False),
+        ("peak amplifier voltage (V)", vmax, scenario.voltage_limit_V, False),
+        ("flywheel speed range, max − min (rpm)", table["max_flywheel_rpm"] - table["min_flywheel_rpm"], None,
+         False),
+        ("hold peak error (arcsec)", table["hold_peak_arcsec"], pointing.REQUIREMENT_ARCSEC, True),
+    ]
+
+
+def settling_text(table: pd.DataFrame, command_deg: float, nominal_undershoot_deg: float) -> str:
+    """The line under the ECDFs: the nominal undershoot against the 2 % band, and :func:`settling_split`."""
+    band = sm.SETTLING_BANDS[0] * abs(command_deg)
+    split = settling_split(table, command_deg)
+    parts = [f"{n} samples whose undershoot {where} the band settle at "
+             + (f"{lo:.1f}–{hi:.1f} s" if lo is not None else "no time (none settles)")
+             for where, (n, lo, hi) in (("leaves", split["outside"]), ("stays within", split["inside"]))]
+    return (f"the nominal plant's undershoot is {nominal_undershoot_deg:.4f}° against the 2 % band's "
+            f"{band:.4g}°; 2 % settling: " + "; ".join(parts))
 
 
 def torsion_periods(table: pd.DataFrame, nominal: BalloonParams) -> np.ndarray:
