@@ -28,7 +28,7 @@ html:
 sphinx:
   extra_extensions:
     - sphinx-mathjax-offline
-    - balloonlqr.sphinx_offline
+    - balloonlqr.book.sphinx_offline
   config:
     # No network at build or reading time: no intersphinx, MathJax bundled.
     intersphinx_mapping: {}

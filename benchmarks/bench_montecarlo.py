@@ -1,11 +1,11 @@
 """The Monte Carlo engine against what a user would otherwise write, on the same 10⁴ sampled plants.
 
 Every method runs the Fig. 6 step (the sampled MIMO loop, 300 s, on the
-nonlinear plant with motors) for the samples that ``balloonlqr.montecarlo``
+nonlinear plant with motors) for the samples that ``balloonlqr.studies.montecarlo``
 draws with seed 2026 from the default spec, and measures the step figures:
 
 * **montecarlo, in-process**: ``run_study(..., full=False)``: chunks of 500,
-  the compiled kernel of ``balloonlqr.mcengine`` streaming the figures, no
+  the compiled kernel of ``balloonlqr.sim.mcengine`` streaming the figures, no
   trajectory kept;
 * **montecarlo, LocalCluster**: the same on a 2-worker ``dask.distributed``
   LocalCluster (the time includes starting the cluster);
@@ -42,8 +42,10 @@ def _maxrss_mb():
 
 
 def child(method: str, n: int) -> dict:
-    from balloonlqr import mcengine, montecarlo as mc, simulate as sm, study, uncertainty as uq
-    from balloonlqr.params import BalloonParams
+    from balloonlqr.sim import mcengine, simulate as sm
+    from balloonlqr.studies import montecarlo as mc, uncertainty as uq
+    from balloonlqr.design import study
+    from balloonlqr.model.params import BalloonParams
     p = BalloonParams()
     weights = {k: study.weights(k) for k in ("mimo", "siso", "elevation")}
     design = mc.nominal_design(p, weights, "mimo", 0.1, "motor")

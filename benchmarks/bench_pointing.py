@@ -1,7 +1,7 @@
 """The pointing engine against a straightforward solve_ivp implementation with stick/slip events.
 
 Part 1, the speed target: one hour at 10 Hz of each mode with every error
-source on (``balloonlqr.pointing``, the compiled engine), against the target
+source on (``balloonlqr.studies.pointing``, the compiled engine), against the target
 of 2 s per mode-hour.
 
 Part 2, side by side at matched accuracy: the decoupler-only hold with
@@ -21,8 +21,9 @@ import time
 
 import numpy as np
 
-from balloonlqr import pointing as pt, study
-from balloonlqr.params import BalloonParams
+from balloonlqr.studies import pointing as pt
+from balloonlqr.design import study
+from balloonlqr.model.params import BalloonParams
 
 P = BalloonParams()
 G = pt.mode_gains(P, {loop: study.weights(loop) for loop in ("mimo", "siso", "elevation")}, 0.1)

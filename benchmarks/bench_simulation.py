@@ -17,8 +17,10 @@ import time
 import control as ct
 import numpy as np
 
-from balloonlqr import dynamics, models, simulate as sm, synthesis
-from balloonlqr.params import BalloonParams
+from balloonlqr.model import dynamics, design_models as models
+from balloonlqr.sim import simulate as sm
+from balloonlqr.design import synthesis
+from balloonlqr.model.params import BalloonParams
 
 T_FINAL, DT = 300.0, 0.1
 
@@ -60,7 +62,7 @@ def main():
     t_ct = time.perf_counter() - t
     dev = np.max(np.abs(ours.x[0, :, 2] - psi_ct))
     print(f"Fig. 6 loop, {T_FINAL:.0f} s at a {DT} s ZOH controller, nonlinear plant with motors")
-    print(f"  balloonlqr.simulate (best of 5):            {t_ours:8.3f} s")
+    print(f"  balloonlqr.sim.simulate (best of 5):            {t_ours:8.3f} s")
     print(f"  control.input_output_response per interval: {t_ct:8.3f} s")
     print(f"  speed ratio: {t_ct / t_ours:.0f}x; max |Δψ| between them: {dev:.1e} rad")
 

@@ -12,8 +12,8 @@ import time
 import control as ct
 import numpy as np
 
-from balloonlqr import loops, robustness as rb
-from balloonlqr.params import BalloonParams
+from balloonlqr.design import loops, robustness as rb
+from balloonlqr.model.params import BalloonParams
 
 
 def best_of(f, repeat=7):
@@ -37,7 +37,7 @@ def main(n=10_000):
     sv_theirs = np.asarray(theirs().magnitude)[:, 0, :].T
     diff = np.max(np.abs(sv_ours - sv_theirs) / sv_theirs)
     print(f"7-state MIMO loop, {n} frequencies from 1e-3 to 1e3 rad/s (best of 7)")
-    print(f"  balloonlqr.robustness: {t_ours * 1e3:8.2f} ms")
+    print(f"  balloonlqr.design.robustness: {t_ours * 1e3:8.2f} ms")
     print(f"  control.singular_values_response: {t_theirs * 1e3:8.2f} ms")
     print(f"  speed ratio: {t_theirs / t_ours:.1f}x; max relative difference of the singular values: {diff:.1e}")
 

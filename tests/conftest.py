@@ -2,8 +2,9 @@
 
 import pytest
 
-from balloonlqr import models, paper, synthesis
-from balloonlqr.params import BalloonParams
+from balloonlqr.model import design_models as models, paper
+from balloonlqr.design import synthesis
+from balloonlqr.model.params import BalloonParams
 
 
 @pytest.fixture(scope="session")

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from balloonlqr import bookpages
+from balloonlqr.book import bookpages
 
 BOOK = Path(__file__).resolve().parents[1] / "book"
 

@@ -4,8 +4,11 @@ import copy
 
 import pytest
 
-from balloonlqr import claims, dynamics, models, simulate as sm, study, synthesis
-from balloonlqr.params import BalloonParams
+from balloonlqr.studies import claims
+from balloonlqr.model import dynamics, design_models as models
+from balloonlqr.sim import simulate as sm
+from balloonlqr.design import study, synthesis
+from balloonlqr.model.params import BalloonParams
 
 P = BalloonParams()
 RUN = study.RUN

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from balloonlqr import cli
+from balloonlqr.cli import main as cli
 
 REPO = Path(__file__).resolve().parents[1]
 STEM = "03_lqr_synthesis"
@@ -448,7 +448,7 @@ def test_sigkill_leaves_no_out_dir(tmp_path):
 @pytest.mark.parametrize("path", cli.notebooks(), ids=lambda p: p.stem)
 def test_every_notebook_parameter_is_checked(path):
     """The check of each chapter takes exactly its parameters, and accepts the defaults."""
-    from balloonlqr import checks
+    from balloonlqr.chapters import checks
 
     spec = cli.notebook_parameters(path)
     assert checks.parameter_names(path.stem) == tuple(spec)
@@ -457,8 +457,9 @@ def test_every_notebook_parameter_is_checked(path):
 
 def test_singular_values_stability_results(default_runs):
     """The stability keys of the results, against eigenvalues computed here from the design models."""
-    from balloonlqr import loops, models, robustness as rb, study
-    from balloonlqr.params import BalloonParams
+    from balloonlqr.design import loops, robustness as rb, study
+    from balloonlqr.model import design_models as models
+    from balloonlqr.model.params import BalloonParams
 
     res = json.loads((default_runs / "04_singular_values.json").read_text())
     p = BalloonParams()

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from balloonlqr import dynamics, models
-from balloonlqr.params import BalloonParams
+from balloonlqr.model import dynamics, design_models as models
+from balloonlqr.model.params import BalloonParams
 
 P = BalloonParams()
 RNG = np.random.default_rng(7)

@@ -4,8 +4,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from balloonlqr import loops, robustness as rb
-from balloonlqr.params import BalloonParams
+from balloonlqr.design import loops, robustness as rb
+from balloonlqr.model.params import BalloonParams
 
 MIMO = ([1, 0, 50, 1000, 0], [1, 10])
 SISO = ([2, 20, 0], [1])

@@ -2,8 +2,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from balloonlqr import models, paper
-from balloonlqr.params import BalloonParams
+from balloonlqr.model import design_models as models, paper
+from balloonlqr.model.params import BalloonParams
 
 
 @pytest.mark.parametrize("loop, n_motor, n_free, inputs", [

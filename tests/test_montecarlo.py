@@ -10,9 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from balloonlqr import mcengine, montecarlo as mc, pointing, simulate as sm, stability, study
-from balloonlqr import uncertainty as uq
-from balloonlqr.params import BalloonParams
+from balloonlqr.sim import mcengine, simulate as sm
+from balloonlqr.studies import montecarlo as mc, pointing
+from balloonlqr.design import stability, study
+from balloonlqr.studies import uncertainty as uq
+from balloonlqr.model.params import BalloonParams
 
 REPO = Path(__file__).resolve().parents[1]
 P = BalloonParams()
@@ -280,7 +282,7 @@ def test_the_samples_table_agrees_with_the_summary(runs):
     held = t["hold_peak_arcsec"].notna()
     assert res["yield_n"]["pointing"] == held.sum() == 200
     assert res["yield"]["pointing"] == (t.loc[held, "hold_peak_arcsec"] <= 360.0).mean()
-    # the results file keeps 12 significant digits (balloonlqr.results)
+    # the results file keeps 12 significant digits (balloonlqr.book.results)
     assert res["worst"][0]["metrics"]["overshoot_deg"] == pytest.approx(t["overshoot_deg"].max(), rel=1e-11)
 
 

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from balloonlqr.params import BalloonParams, parameter_table
+from balloonlqr.model.params import BalloonParams, parameter_table
 
 
 def test_table1_values(nominal):

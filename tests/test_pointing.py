@@ -8,8 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from balloonlqr import pointing as pt, simulate as sm, study, verify
-from balloonlqr.params import BalloonParams
+from balloonlqr.studies import pointing as pt
+from balloonlqr.sim import simulate as sm
+from balloonlqr.design import study
+from balloonlqr.book import verify
+from balloonlqr.model.params import BalloonParams
 
 REPO = Path(__file__).resolve().parents[1]
 P = BalloonParams()
@@ -113,7 +116,7 @@ def test_balloon_rotation_is_isolated_and_the_wheel_stays_bounded():
 
 
 def dynamics_VB():
-    from balloonlqr.dynamics import VB
+    from balloonlqr.model.dynamics import VB
     return VB
 
 
@@ -175,7 +178,7 @@ def test_the_chapter_refuses_bad_parameters(tmp_path, args, message):
 
 def test_the_engine_is_called_with_its_arguments_in_order():
     import inspect
-    from balloonlqr import sdengine
+    from balloonlqr.sim import sdengine
     names = list(inspect.signature(sdengine.run_kernel.py_func).parameters)
     assert tuple(names[:len(pt._KERNEL_ARGS)]) == pt._KERNEL_ARGS
     assert names[len(pt._KERNEL_ARGS):] == ["out_err", "out_x", "out_u", "out_uc", "out_sat", "out_events"]
@@ -199,7 +202,7 @@ def test_a_fresh_breakaway_slips_the_way_the_torque_pushes():
 
 
 def test_the_stribeck_curve_falls_from_breakaway_to_kinetic():
-    from balloonlqr import friction
+    from balloonlqr.model import friction
     assert friction.kinetic(0.0, 0.5, 0.75, 1e-3) == 0.75
     assert friction.kinetic(1.0, 0.5, 0.75, 1e-3) == 0.5
     assert friction.stribeck(0.0, 0.5, 0.75, 1e-3) == 0.0

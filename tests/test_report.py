@@ -1,11 +1,11 @@
-"""balloonlqr.report: the precision policy's formatters."""
+"""balloonlqr.book.report: the precision policy's formatters."""
 
 import math
 
 import numpy as np
 import pytest
 
-from balloonlqr import report
+from balloonlqr.book import report
 
 
 @pytest.mark.parametrize("x, digits, text", [

@@ -1,4 +1,4 @@
-"""The results JSON encoding of balloonlqr.results, rule by rule (see the module docstring)."""
+"""The results JSON encoding of balloonlqr.book.results, rule by rule (see the module docstring)."""
 
 import json
 import math
@@ -8,7 +8,7 @@ import stat
 import numpy as np
 import pytest
 
-from balloonlqr import results
+from balloonlqr.book import results
 
 
 def test_infinities_are_strings():

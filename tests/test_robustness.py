@@ -2,8 +2,9 @@ import control as ct
 import numpy as np
 import pytest
 
-from balloonlqr import loops, models, robustness as rb
-from balloonlqr.params import BalloonParams
+from balloonlqr.design import loops, robustness as rb
+from balloonlqr.model import design_models as models
+from balloonlqr.model.params import BalloonParams
 
 MIMO = ([1, 0, 50, 1000, 0], [1, 10])
 SISO = ([2, 20, 0], [1])

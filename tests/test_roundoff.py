@@ -24,7 +24,8 @@ from pathlib import Path
 
 import pytest
 
-from balloonlqr import cli, verify
+from balloonlqr.cli import main as cli
+from balloonlqr.book import verify
 
 REPO = Path(__file__).resolve().parents[1]
 BOOK = REPO / "book"

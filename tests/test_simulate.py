@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from balloonlqr import dynamics, models, simulate as sm, synthesis
-from balloonlqr.params import BalloonParams
+from balloonlqr.model import dynamics, design_models as models
+from balloonlqr.sim import simulate as sm
+from balloonlqr.design import synthesis
+from balloonlqr.model.params import BalloonParams
 
 P = BalloonParams()
 
@@ -181,7 +183,7 @@ def test_stiff_limit_approaches_design_model(gains, loop):
 
 
 def test_assumed_defaults_follow_their_derivation():
-    from balloonlqr.params import assumed_parameter_derivation
+    from balloonlqr.model.params import assumed_parameter_derivation
     for row in assumed_parameter_derivation():
         assert getattr(P, row["name"]) == pytest.approx(row["value"], rel=1e-12)
 
@@ -190,7 +192,7 @@ def test_a_run_that_never_settles_saves_null(tmp_path):
     """Settling time of a run too short to settle: None, written as JSON null, shown as "did not settle"."""
     import json
 
-    from balloonlqr import report, results
+    from balloonlqr.book import report, results
 
     d = synthesis.design(models.design_model("mimo", BalloonParams(), motor=False), [1, 0, 50, 1000, 0], [1, 10], 0.1)
     res = sm.simulate(sm.azimuth_loop("mimo", BalloonParams(), d.K_discrete_zoh), 5.0, 0.1)

@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
-from balloonlqr import checks, loops, models, robustness as rb, stability as st, study
-from balloonlqr.params import BalloonParams
+from balloonlqr.chapters import checks
+from balloonlqr.design import loops, robustness as rb, stability as st, study
+from balloonlqr.model import design_models as models
+from balloonlqr.model.params import BalloonParams
 
 P = BalloonParams()
 W = rb.frequency_grid(1e-4, 1e3, 351)

@@ -7,10 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from balloonlqr import cli, paper, study
-from balloonlqr.params import BalloonParams
-from balloonlqr.pointing import SOURCES, PointingConfig
-from balloonlqr.uncertainty import STRESS_DISTRIBUTIONS
+from balloonlqr.cli import main as cli
+from balloonlqr.model import paper
+from balloonlqr.design import study
+from balloonlqr.model.params import BalloonParams
+from balloonlqr.studies.pointing import SOURCES, PointingConfig
+from balloonlqr.studies.uncertainty import STRESS_DISTRIBUTIONS
 
 REPO = Path(__file__).resolve().parents[1]
 W, C, RUN = study.WEIGHTS, study.CASES, study.RUN

@@ -4,8 +4,10 @@ import pytest
 import scipy.integrate as si
 import scipy.linalg as sla
 
-from balloonlqr import claims, models, paper, synthesis
-from balloonlqr.params import BalloonParams
+from balloonlqr.studies import claims
+from balloonlqr.model import design_models as models, paper
+from balloonlqr.design import synthesis
+from balloonlqr.model.params import BalloonParams
 
 
 # --- Table 2 -------------------------------------------------------------------------
@@ -220,7 +222,7 @@ def test_dlqr_accepts_roundoff_asymmetry():
 
 
 def test_unweighted_integrator_and_ill_conditioned_R_are_named():
-    from balloonlqr.params import BalloonParams
+    from balloonlqr.model.params import BalloonParams
 
     m = models.design_model("mimo", BalloonParams(), motor=False)
     with pytest.raises(ValueError, match=r"Q leaves the mode of A at λ = 0 unweighted \(\(A, Q\) is not detectable\)"):

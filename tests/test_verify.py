@@ -1,8 +1,8 @@
-"""balloonlqr.verify: results compared by tolerance, displayed outputs compared exactly."""
+"""balloonlqr.book.verify: results compared by tolerance, displayed outputs compared exactly."""
 
 import pytest
 
-from balloonlqr import verify
+from balloonlqr.book import verify
 
 
 def test_numbers_within_tolerance_agree():

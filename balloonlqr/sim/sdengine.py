@@ -2,7 +2,7 @@
 
 One run is a plant with bearings that can stick, a sampled controller and
 its sensors, stepped over ``nsamples`` controller intervals of ``n_sub``
-substeps each.  Everything physical is set up by :mod:`balloonlqr.pointing`;
+substeps each.  Everything physical is set up by :mod:`balloonlqr.studies.pointing`;
 this module only steps it.  The method:
 
 * The plant is ``ẋ = A x + B_in w``, where ``w = [u, τ, r, d]`` holds the

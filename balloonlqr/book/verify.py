@@ -1,6 +1,6 @@
 """Did a run reproduce the book?  Results compared by tolerance, never by bytes.
 
-The results JSON that a chapter writes (see :mod:`balloonlqr.results`) holds
+The results JSON that a chapter writes (see :mod:`balloonlqr.book.results`) holds
 floating-point numbers whose last bits depend on the CPU, the BLAS kernels
 chosen at run time and the order of operations.  Two runs of the same commit
 on different machines therefore agree to a tolerance, not byte for byte.
@@ -35,7 +35,7 @@ where they disagree:
 
 What the book *shows* is held to a stricter rule: every displayed digit must
 be one that round-off cannot move (the precision policy of
-:mod:`balloonlqr.report`).  :func:`displayed_outputs` extracts the text that
+:mod:`balloonlqr.book.report`).  :func:`displayed_outputs` extracts the text that
 nbval compares from an executed notebook, and :func:`compare_displayed` lists
 the outputs of two executions that differ; the round-off check of the test
 suite requires none for a run whose inputs were changed by 1e-12.

@@ -97,7 +97,7 @@ def write_build_record(book_dir: Path, stems: list[str], timings: dict, executed
     executed : set of str
         The stems that this build executed (the others were up to date).
     env : dict
-        :func:`balloonlqr.cli.environment_record`.
+        :func:`balloonlqr.cli.main.environment_record`.
     """
     lines = ["| notebook | execution time in this build |", "|---|---|"]
     for stem in stems:

@@ -3,8 +3,8 @@
 The paper keeps only viscous bearing friction (Eqs. (3), (4), (21)) and names
 the transition from static to kinetic friction as the nonlinearity that
 "will ultimately limit" the backup mode (Sec. II).  This module describes
-that friction; :mod:`balloonlqr.sdengine` and
-:func:`balloonlqr.pointing.simulate_events` step it.
+that friction; :mod:`balloonlqr.sim.sdengine` and
+:func:`balloonlqr.studies.pointing.simulate_events` step it.
 
 The model: hybrid stick/slip (Karnopp's idea, with an exact stuck state)
 --------------------------------------------------------------------------
@@ -26,7 +26,7 @@ Why this model rather than the alternatives:
 * Karnopp's model holds a stuck bearing with a velocity dead band, which
   needs a small band and small steps to be accurate at transitions.
 * The state machine holds exactly (the stuck relative rate is held at 0 by
-  the constraint, see :mod:`balloonlqr.sdengine`) and has no tuning
+  the constraint, see :mod:`balloonlqr.sim.sdengine`) and has no tuning
   parameter besides the physical T_C, T_S and v_S.
 """
 

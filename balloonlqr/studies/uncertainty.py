@@ -34,8 +34,8 @@ from typing import Any, Mapping
 import numpy as np
 from scipy import stats
 
-from .params import BalloonParams
-from .report import sig
+from ..model.params import BalloonParams
+from ..book.report import sig
 
 __all__ = ["KINDS", "Distribution", "Spec", "DEFAULT_SPEC", "STRESS_DISTRIBUTIONS", "REASONS", "TORSION_PERIOD_RANGE_S",
            "default_spec", "parse_spec", "factors", "params_from_factors", "spec_rows"]

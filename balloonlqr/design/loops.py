@@ -4,7 +4,7 @@ Each loop of Eqs. (38)-(40) (MIMO, decoupler-only, elevation) is built in one
 of three ways, :data:`LOOP_MODELS`, as a :class:`LoopTransfer`: the plant
 ``(A, B)`` and the LQR gain K whose loop transfer matrix, broken at the plant
 input, is ``L(s) = K (sI - A)⁻¹ B``.  :func:`analyse` applies the
-Sec. IV analysis of :mod:`balloonlqr.robustness` to it (Eqs. (44)-(46),
+Sec. IV analysis of :mod:`balloonlqr.design.robustness` to it (Eqs. (44)-(46),
 (51), the margins of Lehtomaki et al.), :func:`disk_margins` the modern disk
 margins, and :func:`summary` gives the results-JSON scalars.
 """
@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from . import models, robustness as rb, synthesis
+from ..model import design_models as models
+from . import robustness as rb, synthesis
 
 __all__ = [
     "LOOP_MODELS",
@@ -128,8 +129,8 @@ def analyse(lp: LoopTransfer, omega, perturbed_params=None) -> dict:
     dict
         ``omega``, ``sv_return_difference``, ``sv_inverse_return_difference``,
         ``min_sv``, ``omega_at_min``, ``margins``
-        (:class:`~balloonlqr.robustness.Margins`) and, with ``perturbed_params``,
-        ``sv_error`` and ``test`` (:class:`~balloonlqr.robustness.RobustnessTest`).
+        (:class:`~balloonlqr.design.robustness.Margins`) and, with ``perturbed_params``,
+        ``sv_error`` and ``test`` (:class:`~balloonlqr.design.robustness.RobustnessTest`).
     """
     w = rb.check_omega(omega)
     L = rb.loop_response(lp.A, lp.B, lp.K, w)
@@ -158,7 +159,7 @@ def disk_margins(lp: LoopTransfer, omega, skew: float = 0.0) -> dict:
     """Disk margins of the loop broken at the plant input, via :func:`control.disk_margins`.
 
     A less conservative, modern companion to
-    :func:`~balloonlqr.robustness.lehtomaki_margins`: the disk of
+    :func:`~balloonlqr.design.robustness.lehtomaki_margins`: the disk of
     simultaneous gain and phase changes, in every loop at once, that the loop
     tolerates.  ``skew = 0`` is the balanced disk; ``skew = +1``
     uses the sensitivity and, for one loop, equals the σ-based margins.

@@ -1,12 +1,12 @@
 """Pointing accuracy with the nonlinearities the paper leaves out (its Sec. VI question).
 
 The sampled LQR controllers of Figs. 3-5 (the discrete gains of Table 2,
-mechanized as in :mod:`balloonlqr.simulate`) fly the nonlinear plant of
+mechanized as in :mod:`balloonlqr.sim.simulate`) fly the nonlinear plant of
 Sec. II with every error source of :data:`SOURCES` that is switched on:
 
 ``stiction``
     dry friction with a Stribeck curve in the decoupler, flywheel and
-    elevation bearings (:mod:`balloonlqr.friction`);
+    elevation bearings (:mod:`balloonlqr.model.friction`);
 ``saturation``
     amplifier voltage limits and current limits, with back-calculation
     anti-windup of the integrators (switchable);
@@ -52,11 +52,12 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
-from . import dynamics, simulate as sm
-from .dynamics import ID, IE, IW, PHI, PHID, QB, QD, QG, UD, UW, VB, VD, VG, VW
-from .friction import Bearing, kinetic, stribeck
-from .params import BalloonParams
-from .sdengine import run_kernel
+from ..model import dynamics
+from ..sim import simulate as sm
+from ..model.dynamics import ID, IE, IW, PHI, PHID, QB, QD, QG, UD, UW, VB, VD, VG, VW
+from ..model.friction import Bearing, kinetic, stribeck
+from ..model.params import BalloonParams
+from ..sim.sdengine import run_kernel
 
 __all__ = [
     "SOURCES",
@@ -374,7 +375,7 @@ def setup(mode: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
         The MIMO loop's flywheel speed, commanded and initial (the failed
         flywheel of ``decoupler_only`` starts at rest, as in Fig. 8).
     command_entry : {"error", "integral"}
-        As in :func:`balloonlqr.simulate.azimuth_loop`.
+        As in :func:`balloonlqr.sim.simulate.azimuth_loop`.
     noise_scale : float
         Factor on every sensor's noise (for the noise-level study).
     friction_feedforward : float
@@ -545,7 +546,7 @@ def setup(mode: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
                  arrays, u0, wind, (a_T, w_T), lp.states, lp.inputs, meas)
 
 
-#: The inputs of :func:`balloonlqr.sdengine.run_kernel`, in its order (the keys of ``Setup.arrays``).
+#: The inputs of :func:`balloonlqr.sim.sdengine.run_kernel`, in its order (the keys of ``Setup.arrays``).
 _KERNEL_ARGS = ("Phi", "Gam", "Lx", "Lw", "Pimp", "Sv", "Tc", "Ts", "vs", "stiction", "stuck0", "x0", "ctrl", "u0",
                 "Ki", "Kp", "Kaw", "Ce", "ce", "Cp", "cp", "p0", "Cm", "noise", "qstep", "vmax", "imax", "Rw", "emf",
                 "sat_on", "aw_on", "delay_on", "ffrow", "ffV", "ff_band", "spring_k", "Stw", "Twd", "dsub", "n_sub",
@@ -553,11 +554,11 @@ _KERNEL_ARGS = ("Phi", "Gam", "Lx", "Lw", "Pimp", "Sv", "Tc", "Ts", "vs", "stict
 
 
 def run(s: Setup) -> Run:
-    """Step a :class:`Setup` with the compiled engine (:func:`balloonlqr.sdengine.run_kernel`).
+    """Step a :class:`Setup` with the compiled engine (:func:`balloonlqr.sim.sdengine.run_kernel`).
 
     Raises
     ------
-    balloonlqr.simulate.SimulationError
+    balloonlqr.sim.simulate.SimulationError
         If the state diverges.
     """
     a = s.arrays
@@ -909,7 +910,7 @@ def noise_density(cfg: PointingConfig, dt: float = 0.1) -> dict:
 
 def mode_gains(params: BalloonParams, weights: dict, dt: float) -> dict:
     """The discrete (ZOH) design gain of each mode, from ``weights`` (loop -> (Q_diag, R_diag))."""
-    from . import synthesis
+    from ..design import synthesis
     d = synthesis.design_loops(params, weights, dt)
     return {mode: d[_LOOP[mode]].K_discrete_zoh for mode in MODES}
 
@@ -952,7 +953,7 @@ def show_arcsec(value, sources, *, headline: bool = True) -> str:
     A chaotic one shows its decade when ``headline`` (the chapter's headline
     values lie well inside their decades), else :data:`CHAOTIC_MARK`.
     """
-    from . import report
+    from ..book import report
     if value is None:
         return "n/a"
     if value < ROUND_OFF_ARCSEC:
@@ -1102,7 +1103,7 @@ def verdict_text(verdict: dict, modes: dict, improvements: dict, sources, budget
     best = {m: rank_improvements(improvements, m)[0] for m in az}
     lines.append("")
     if set(sources) >= {"stiction", "flight_train_torsion"} and budget is not None:
-        from . import report
+        from ..book import report
         drops = []
         for m in az:
             b = budget[m]
@@ -1191,7 +1192,7 @@ def _bounded(obj):
 def chapter_results(*, modes, budget, sources, slew, windup, noise_levels, improvements, check, spread,
                     params, notebook_parameters) -> dict:
     """The pointing chapter's results file: the keys the chapter documents, round-off-sized values as bounds."""
-    from . import report
+    from ..book import report
     out = {
         "modes": {mode: {k: v for k, v in m.items() if k != "stick_events"}
                   | {"stick_slip": {b: bool(k) for b, k in m["stick_events"].items()}} for mode, m in modes.items()},
@@ -1259,7 +1260,7 @@ def budget_table(budget: dict, sources) -> tuple[list, list, list]:
 
 def slew_table(windup: dict, slew: dict, sources) -> tuple[list, list]:
     """Headers and rows of the slews: saturation alone with anti-windup on and off, then every source."""
-    from . import report
+    from ..book import report
     rows = [[f"mimo, saturation only, anti-windup {k}", report.sig(v["overshoot_deg"], 3),
              report.settling(v["time_to_0p1_deg_s"], unit=" s"), report.sig(v["saturated_fraction"], 3)]
             for k, v in windup.items()]

@@ -10,14 +10,14 @@ Encoding rules, the same for every chapter:
 * ``null`` (Python ``None``) marks a quantity that does not exist, and only
   that: a ``settling_time_s`` of a step response that never entered its ±2 %
   band within the run ("did not settle", see
-  :func:`balloonlqr.simulate.step_metrics`).  It is never a stand-in for NaN;
+  :func:`balloonlqr.sim.simulate.step_metrics`).  It is never a stand-in for NaN;
 * floats are rounded to 12 significant digits and ``-0.0`` is written as
   ``0.0``.  Round-off on another machine can still move the last of those
-  digits, so results are compared by tolerance (:mod:`balloonlqr.verify`,
+  digits, so results are compared by tolerance (:mod:`balloonlqr.book.verify`,
   ``balloonlqr verify``), never by bytes;
 * quantities that are themselves round-off (drifts, residuals, condition
   numbers beyond 1/ε) are recorded as the bounds the book shows, strings
-  such as ``"< 1e-12"`` or ``"> 1/eps"`` (see :mod:`balloonlqr.report`);
+  such as ``"< 1e-12"`` or ``"> 1/eps"`` (see :mod:`balloonlqr.book.report`);
 * files are written with ordinary permissions (0644 under the usual umask);
 * keys keep their insertion order; the file ends with a newline.
 """

@@ -22,8 +22,10 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import loops, models, robustness as rb, simulate as sm, stability, synthesis
-from .params import BalloonParams
+from ..design import loops, robustness as rb, stability, synthesis
+from ..model import design_models as models
+from ..sim import simulate as sm
+from ..model.params import BalloonParams
 
 __all__ = [
     "check_notebook",
@@ -261,7 +263,7 @@ def singular_values(*, omega_min, omega_max, n_omega, loop_model, friction_varia
                     plant) -> None:
     """``04_singular_values``: grid, loop model, variations, weights, stability maps, μ, plant.
 
-    ``n_omega`` must give at least :data:`balloonlqr.robustness.MIN_POINTS_PER_DECADE`
+    ``n_omega`` must give at least :data:`balloonlqr.design.robustness.MIN_POINTS_PER_DECADE`
     points per decade, or the grid misses the minimum of σ(I + L).
     """
     params = _plant(plant)
@@ -337,7 +339,7 @@ def pointing_accuracy(*, sources, duration_s, slew_duration_s, seed, substeps, r
                       torsion_period_s, feedforward_deadband_deg_s, mimo_Q_diag, mimo_R_diag, siso_Q_diag, siso_R_diag, elevation_Q_diag,
                       elevation_R_diag, plant) -> None:
     """``06_pointing_accuracy``: the sources, run lengths, seed, every source's magnitude, weights, plant."""
-    from . import pointing
+    from ..studies import pointing
     params = _plant(plant)
     if not isinstance(sources, (list, tuple)):
         _fail("sources", sources, f"must be a list of source names (any of {', '.join(pointing.SOURCES)}), "
@@ -403,7 +405,7 @@ def monte_carlo(*, n_samples, seed, chunk_size, scheduler, n_workers, progress, 
                 eq46_points_per_decade, loop_model, mimo_Q_diag, mimo_R_diag, siso_Q_diag, siso_R_diag,
                 elevation_Q_diag, elevation_R_diag, plant) -> None:
     """``07_monte_carlo``: sample count, seed, chunks, scheduler, the spec, the scenario, weights, plant."""
-    from . import montecarlo, pointing, uncertainty
+    from ..studies import montecarlo, pointing, uncertainty
     params = _plant(plant)
     n = _integer("n_samples", n_samples, 2, 10**9, "the number of sampled plants")
     _integer("seed", seed, 0, 2**63 - 1, "the seed of numpy's SeedSequence")

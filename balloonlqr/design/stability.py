@@ -2,7 +2,7 @@
 
 Sec. V of the paper judges robustness to the motor parameters by the test of
 Eq. (46), a sufficient condition only.  This module computes what the test
-approximates, for a loop of :mod:`balloonlqr.loops` whose gain ``K`` stays the
+approximates, for a loop of :mod:`balloonlqr.design.loops` whose gain ``K`` stays the
 nominal one while the plant's friction coefficients and motor constants are
 varied by relative amounts ``(δ_f, δ_k)``:
 
@@ -45,9 +45,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import models, robustness as rb
+from ..model import design_models as models
+from . import robustness as rb
 from .loops import LoopTransfer
-from .params import MOTORS, BalloonParams
+from ..model.params import MOTORS, BalloonParams
 
 __all__ = [
     "PARAMETERS",
@@ -136,7 +137,7 @@ def parametric_loop(lp: LoopTransfer, params: BalloonParams) -> ParametricLoop:
     Parameters
     ----------
     lp : LoopTransfer
-        From :func:`balloonlqr.loops.build_loop`, built with ``params``.
+        From :func:`balloonlqr.design.loops.build_loop`, built with ``params``.
     params : BalloonParams
         The nominal plant.
 
@@ -220,10 +221,10 @@ def _error_model_gap(lp: LoopTransfer, params: BalloonParams, points, omega, sv_
 
     ``L_p`` is computed as ``G_p⁻¹ G_p* - I`` (Eqs. (48)-(49)), with both loop
     responses from the Hessenberg solve of
-    :func:`~balloonlqr.robustness.loop_response`: the same matrix as Eq. (51)
+    :func:`~balloonlqr.design.robustness.loop_response`: the same matrix as Eq. (51)
     (``tests/test_robustness.py`` checks the two against each other), ten
     times faster than the dense solves of
-    :func:`~balloonlqr.robustness.multiplicative_error`.
+    :func:`~balloonlqr.design.robustness.multiplicative_error`.
     """
     motor = lp.loop_model != "design"
     G = rb.loop_response(lp.A, lp.B, lp.K, omega)

@@ -16,7 +16,7 @@ Frequency responses are computed for the whole grid at once: one batched
 linear solve and one batched SVD, no Python loop over frequencies.
 
 This module is the linear algebra only, on plain matrices ``A, B, K``; which
-loops are analysed, with which model and gain, is :mod:`balloonlqr.loops`.
+loops are analysed, with which model and gain, is :mod:`balloonlqr.design.loops`.
 """
 
 from __future__ import annotations

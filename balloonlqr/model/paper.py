@@ -1,7 +1,7 @@
 """The paper's printed numbers, transcribed: Table 2, the Sec. V claims, the errata.
 
 This module holds data only; judging the computation against it is
-:mod:`balloonlqr.claims`'s job.
+:mod:`balloonlqr.studies.claims`'s job.
 
 Values are transcribed from Table 2 and Sec. V of White & Etter as decoded in
 ``shared/paper/README.md`` (the OCR reordered the first gain row of Table 2).

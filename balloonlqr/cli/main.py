@@ -17,7 +17,7 @@
     List the notebooks and their parameters with defaults.
 ``balloonlqr verify [DIR] [--rtol R] [--atol A] [--perturb D]``
     Compare every ``DIR/<stem>.json`` with ``book/<stem>.json`` by tolerance
-    (see :mod:`balloonlqr.verify`); without DIR, execute every notebook into
+    (see :mod:`balloonlqr.book.verify`); without DIR, execute every notebook into
     a temporary folder first.  Exit status 0 when everything agrees, 1 when
     anything differs (each differing key is listed), 2 for a usage error.
 """
@@ -43,9 +43,9 @@ from typing import Any, Mapping, Sequence
 
 import yaml
 
-from . import bookpages, report, verify
-from .params import PERTURB_ENV, check_perturbation
-from .verify import ATOL, RTOL
+from ..book import bookpages, report, verify
+from ..model.params import PERTURB_ENV, check_perturbation
+from ..book.verify import ATOL, RTOL
 
 __all__ = [
     "REPO",
@@ -69,7 +69,7 @@ __all__ = [
     "main",
 ]
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 NOTEBOOK_DIR = REPO / "notebooks"
 BOOK_DIR = REPO / "book"
 BUILD_DIR = REPO / "_build"
@@ -306,7 +306,7 @@ def check_values(path: Path, values: Mapping[str, Any]) -> None:
     """Everything that can be checked before the kernel starts.
 
     Names and types (:func:`check_parameters`), then the values themselves
-    with the notebook's defaults filled in (:func:`balloonlqr.checks.check_notebook`):
+    with the notebook's defaults filled in (:func:`balloonlqr.chapters.checks.check_notebook`):
     ranges, Table 1 fields inside ``plant``, conflicts between a notebook
     parameter and the same field in ``plant``, and whether the designs exist.
 
@@ -315,7 +315,7 @@ def check_values(path: Path, values: Mapping[str, Any]) -> None:
     UsageError
         Naming the notebook parameter and its value.
     """
-    from . import checks  # scipy and python-control: not loaded for `list`, `verify DIR` or --help
+    from ..chapters import checks  # scipy and python-control: not loaded for `list`, `verify DIR` or --help
 
     check_parameters(path, values)
     full = {name: info["default"] for name, info in notebook_parameters(path).items()}
@@ -529,7 +529,7 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
 
     With ``perturb`` = δ ≠ 0, every default plant value is changed by a
     relative ±δ in the kernel (the round-off check, see
-    :mod:`balloonlqr.params`), and the notebook's metadata records δ.
+    :mod:`balloonlqr.model.params`), and the notebook's metadata records δ.
     """
     import nbformat
     import papermill as pm

@@ -1,14 +1,14 @@
 """The Monte Carlo engine: many Fig. 6 step runs, their figures of merit streamed, no trajectories kept.
 
-:func:`balloonlqr.simulate.simulate` keeps every sample of every state
+:func:`balloonlqr.sim.simulate.simulate` keeps every sample of every state
 (12 states × 3001 samples × 8 bytes per plant, 2.9 GB for 10⁴ plants) and
 then measures them.  Here the same step matrices (the Lawson RK4 step of
-:func:`balloonlqr.simulate._step_matrices`, exact for the linear part) are
+:func:`balloonlqr.sim.simulate._step_matrices`, exact for the linear part) are
 stepped by a compiled kernel (numba, one thread per plant), which updates
-the figures of :func:`balloonlqr.simulate.step_metrics` at every sample as it
+the figures of :func:`balloonlqr.sim.simulate.step_metrics` at every sample as it
 goes: memory is a few kilobytes per plant, whatever the run's length.
 
-The kernel does the arithmetic of :func:`balloonlqr.simulate._step_through`
+The kernel does the arithmetic of :func:`balloonlqr.sim.simulate._step_through`
 in the same order per plant, so its figures equal those of ``simulate`` +
 ``step_metrics`` to round-off (``tests/test_montecarlo.py`` checks it).
 """
@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import simulate as sm
-from .dynamics import QG, VW
+from ..model.dynamics import QG, VW
 
 __all__ = ["METRICS", "interval_map", "growth_rate", "step_batch"]
 
@@ -179,9 +179,9 @@ def step_batch(lp: sm.ClosedLoop, t_final: float, dt: float, *, substeps: int = 
     Parameters
     ----------
     lp : ClosedLoop
-        An azimuth loop (:func:`balloonlqr.simulate.azimuth_loop`), any number of plants.
+        An azimuth loop (:func:`balloonlqr.sim.simulate.azimuth_loop`), any number of plants.
     t_final, dt, substeps, divergence_limit
-        As for :func:`balloonlqr.simulate.simulate`.
+        As for :func:`balloonlqr.sim.simulate.simulate`.
 
     Returns
     -------

@@ -2,13 +2,13 @@
 
 The controller is designed once, on the nominal plant (Table 2's weights);
 the plants it flies are drawn from the distributions of
-:mod:`balloonlqr.uncertainty`.  For every sample:
+:mod:`balloonlqr.studies.uncertainty`.  For every sample:
 
 * **the Fig. 6 step** (sampled controller, nonlinear plant with motors),
-  measured on the fly by :func:`balloonlqr.mcengine.step_batch`;
+  measured on the fly by :func:`balloonlqr.sim.mcengine.step_batch`;
 * **linearised stability** of that sampled loop: the growth rate
   ``max ln|λ| / Δt`` of its one-interval map (``stable`` below
-  :data:`GROWTH_TOLERANCE_PER_S`, see :func:`balloonlqr.mcengine.growth_rate`),
+  :data:`GROWTH_TOLERANCE_PER_S`, see :func:`balloonlqr.sim.mcengine.growth_rate`),
   and of the robustness chapter's continuous loop ``A* − B* K`` (its
   ``loop_model``, with that loop's continuous LQR gain: ``design_stable``),
   which is what Eq. (46) and μ speak about;
@@ -45,9 +45,13 @@ from scipy import stats
 
 from tqdm import tqdm
 
-from . import loops, mcengine, models, pointing, report, robustness as rb, simulate as sm, stability, synthesis
-from .loops import LoopTransfer
-from .params import BalloonParams
+from ..design import loops, robustness as rb, stability, synthesis
+from ..sim import mcengine, simulate as sm
+from ..model import design_models as models
+from . import pointing
+from ..book import report
+from ..design.loops import LoopTransfer
+from ..model.params import BalloonParams
 from .uncertainty import Spec, factors, params_from_factors
 
 __all__ = ["Scenario", "Design", "SPECIFICATIONS", "GROWTH_TOLERANCE_PER_S", "CONFIDENCE", "SENSITIVITY_METRICS",
@@ -257,7 +261,7 @@ def run_chunk(task: ChunkTask) -> dict:
     dict
         ``sample`` (global index), one column per varied parameter and per
         back-emf constant that follows one (the values, in the parameter's
-        units), the step figures of :data:`balloonlqr.mcengine.METRICS`,
+        units), the step figures of :data:`balloonlqr.sim.mcengine.METRICS`,
         ``growth_rate_per_s`` and ``stable``; with ``task.full`` also
         ``design_max_real``, ``design_stable``, ``eq46_gap_db``,
         ``eq46_certified``, ``mu_variation``, ``hold_rms_arcsec`` and
@@ -339,7 +343,7 @@ def run_study(n_samples: int, seed: int, spec: Spec, scenario: Scenario, nominal
     n_samples, seed : int
         How many plants, and the seed of their SeedSequence.
     spec : Spec
-        From :func:`balloonlqr.uncertainty.parse_spec`.
+        From :func:`balloonlqr.studies.uncertainty.parse_spec`.
     scenario : Scenario
     nominal : BalloonParams
         The nominal plant the factors multiply.
@@ -546,7 +550,7 @@ def nominal_step(scenario: Scenario, nominal: BalloonParams, design: Design) -> 
 def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10) -> dict:
     """The μ-certified box and the exact box, for independent friction and motor-constant changes.
 
-    ``k_mu = 1/μ_peak`` (:func:`balloonlqr.stability.mu_peak`, SLICOT AB13MD)
+    ``k_mu = 1/μ_peak`` (:func:`balloonlqr.design.stability.mu_peak`, SLICOT AB13MD)
     and ``k_exact_independent`` of the robustness chapter: every motor's
     friction and motor constant varies on its own within ``±k``.
     """
@@ -560,7 +564,7 @@ def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10
 
 
 def rerun(scenario: Scenario, design: Design, plants) -> sm.SimResult:
-    """The step of ``plants`` again with :func:`balloonlqr.simulate.simulate`, trajectories kept (for a figure)."""
+    """The step of ``plants`` again with :func:`balloonlqr.sim.simulate.simulate`, trajectories kept (for a figure)."""
     return sm.simulate(_loop(scenario, list(plants), design.K_discrete), scenario.t_final, scenario.dt,
                        substeps=scenario.substeps)
 
@@ -587,7 +591,7 @@ def neutral_modes(scenario: Scenario, nominal: BalloonParams, design: Design) ->
     :data:`NEUTRAL_RATE_PER_S`, the states that make up most of its eigenvector (|component| > 0.5
     of the unit vector), sorted by name.
 
-    The map is :func:`balloonlqr.mcengine.interval_map`.  Returned sorted, so
+    The map is :func:`balloonlqr.sim.mcengine.interval_map`.  Returned sorted, so
     that the two computed halves of a split double eigenvalue appear as two equal entries.
     """
     lp = _loop(scenario, [nominal], design.K_discrete)
@@ -633,7 +637,7 @@ def settling_text(table: pd.DataFrame, command_deg: float, nominal_undershoot_de
 
 def torsion_periods(table: pd.DataFrame, nominal: BalloonParams) -> np.ndarray:
     """Each sample's locked-decoupler torsion period, ``2π √((I_D + I_G) / (g k_BD))``, s (see
-    :func:`balloonlqr.pointing.torsion_period_locked`); parameters not in the table are nominal."""
+    :func:`balloonlqr.studies.pointing.torsion_period_locked`); parameters not in the table are nominal."""
     col = {n: (table[n].to_numpy() if n in table else np.full(len(table), getattr(nominal, n)))
            for n in ("I_D", "I_G", "k_BD")}
     return 2 * np.pi * np.sqrt((col["I_D"] + col["I_G"]) / (nominal.g * col["k_BD"]))

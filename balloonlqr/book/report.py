@@ -35,7 +35,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .paper import printed_decimals
+from ..model.paper import printed_decimals
 
 __all__ = [
     "MAX_SIGNIFICANT", "EPS", "round_sig", "sig", "below", "accuracy_floor", "condition_number",
@@ -176,7 +176,7 @@ def signed_pct(x, decimals: int = 0) -> str:
 def settling(ts, digits: int = 1, unit: str = "") -> str:
     """A settling time in seconds followed by ``unit``, or "did not settle" for ``None``.
 
-    ``None`` is what :func:`balloonlqr.simulate.step_metrics` gives for a run
+    ``None`` is what :func:`balloonlqr.sim.simulate.step_metrics` gives for a run
     that never entered its settling band.
     """
     return "did not settle" if ts is None else num(ts, digits) + unit
@@ -250,7 +250,7 @@ def latex_matrix(M, digits: int = 5) -> str:
 
 def gain_comparison_table(rows, row_labels: Sequence[str], col_labels: Sequence[str],
                           digits: int = 4) -> str:
-    """Markdown table of :func:`balloonlqr.claims.compare_gains` rows."""
+    """Markdown table of :func:`balloonlqr.studies.claims.compare_gains` rows."""
     return markdown_table(
         ["control", "state", "paper (printed G)", "computed, −K", "relative error", "tolerance", "within"],
         (
@@ -263,7 +263,7 @@ def gain_comparison_table(rows, row_labels: Sequence[str], col_labels: Sequence[
 
 
 def eigenvalue_comparison_table(rows, digits: int = 5) -> str:
-    """Markdown table of :func:`balloonlqr.claims.compare_eigenvalues` rows."""
+    """Markdown table of :func:`balloonlqr.studies.claims.compare_eigenvalues` rows."""
     return markdown_table(
         ["paper", "computed", "distance", "tolerance", "within"],
         (
@@ -277,7 +277,7 @@ def eigenvalue_comparison_table(rows, digits: int = 5) -> str:
 
 
 def claims_table(rows) -> str:
-    """Markdown table of :func:`balloonlqr.claims.summary` rows; verdicts other than "matched" in bold."""
+    """Markdown table of :func:`balloonlqr.studies.claims.summary` rows; verdicts other than "matched" in bold."""
     return markdown_table(
         ["Sec.", "claim", "paper", "this study", "verdict"],
         ([r["section"], r["claim"], r["paper"], r["ours"],
@@ -287,7 +287,7 @@ def claims_table(rows) -> str:
 def show(markdown: str, source: str | None = None) -> None:
     """Display Markdown in a notebook (its text is what nbval compares).
 
-    With ``source`` (see :func:`balloonlqr.plotting.provenance`), a caption line naming the
+    With ``source`` (see :func:`balloonlqr.book.plotting.provenance`), a caption line naming the
     notebook and parameters that produced the table follows it.
     """
     from IPython.display import Markdown, display

@@ -2,7 +2,7 @@
 
 Convention: the control law is ``v = -K x`` (Eq. (43) with ``G = K``).  The
 paper's Table 2 prints the gains with the opposite sign; see
-:mod:`balloonlqr.paper`.
+:mod:`balloonlqr.model.paper`.
 
 Continuous gains come from :func:`control.lqr`; discrete gains from
 :func:`control.dlqr`, either on the zero-order-hold plant with the same
@@ -20,7 +20,7 @@ import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from .models import design_model, pbh_test
+from ..model.design_models import design_model, pbh_test
 
 __all__ = [
     "padded_lqr",
@@ -548,7 +548,7 @@ def design(model: ct.StateSpace, Q, R, dt: float) -> LQRDesign:
 
 
 def design_loops(params, weights, dt: float, *, motor: bool = False) -> dict[str, LQRDesign]:
-    """:func:`design` for several loops of :func:`balloonlqr.models.design_model`.
+    """:func:`design` for several loops of :func:`balloonlqr.model.design_models.design_model`.
 
     Parameters
     ----------

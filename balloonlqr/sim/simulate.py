@@ -64,9 +64,9 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
-from . import dynamics, models
-from .dynamics import ID, IE, IW, PHI, PHID, QG, UD, UW, VG, VW
-from .params import BalloonParams
+from ..model import dynamics, design_models as models
+from ..model.dynamics import ID, IE, IW, PHI, PHID, QG, UD, UW, VG, VW
+from ..model.params import BalloonParams
 
 __all__ = [
     "COMMAND_ENTRIES",
@@ -266,7 +266,7 @@ def azimuth_loop(loop: str, params, K, *, command_deg: float = 10.0, flywheel_rp
         in the chapter) and its amplifier output is held at zero (volts, or
         amperes with ``drive="current"``).
     relative_emf : bool
-        See :func:`balloonlqr.dynamics.azimuth_rhs` (no effect with ``drive="current"``).
+        See :func:`balloonlqr.model.dynamics.azimuth_rhs` (no effect with ``drive="current"``).
     command_entry : {"error", "integral"}
         ``"error"``: the gain on ``Ė_ψ`` acts on ``E_ψ - E_ψ(0⁻)``, so the
         step kicks the output; ``"integral"``: it acts on ``-(ψ - ψ(0))``
@@ -780,8 +780,8 @@ def simulate_reference(lp: ClosedLoop, params: BalloonParams, t_final: float, dt
     """The sampled loop (one plant) integrated by ``scipy.integrate.solve_ivp``, interval by interval.
 
     A slow, independent reference for checking :func:`simulate`: it calls the
-    nonlinear right-hand side :func:`balloonlqr.dynamics.azimuth_rhs` (or
-    :func:`~balloonlqr.dynamics.elevation_rhs`) directly, with the controller
+    nonlinear right-hand side :func:`balloonlqr.model.dynamics.azimuth_rhs` (or
+    :func:`~balloonlqr.model.dynamics.elevation_rhs`) directly, with the controller
     of :func:`reference_controller` applied at the samples: the voltages are
     set from x and ξ, then ξ advances by ``Δt ξ̇`` (rectangle rule).  With
     ``lp.drive == "current"`` the amplifier outputs are the motor torques'
@@ -903,7 +903,7 @@ def step_metrics(res: SimResult, command_deg: float) -> list[dict]:
 
     A run whose last sample is still outside a band never settled within
     its length: its settling time is ``None`` (``null`` in the results
-    JSON, "did not settle" in the tables, see :func:`balloonlqr.report.settling`),
+    JSON, "did not settle" in the tables, see :func:`balloonlqr.book.report.settling`),
     and so is the spread if any of its three times is.
 
     Raises

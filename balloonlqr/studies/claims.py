@@ -1,6 +1,6 @@
 """The paper's quantitative claims judged against this study: tolerances, comparisons, verdicts.
 
-:mod:`balloonlqr.paper` holds what the paper prints; this module decides whether the
+:mod:`balloonlqr.model.paper` holds what the paper prints; this module decides whether the
 computation matches it, by criteria stated here in advance:
 
 * continuous Table 2 gains within :data:`CONTINUOUS_GAIN_RTOL` (0.5 %) of the printed value;
@@ -20,9 +20,12 @@ import math
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from . import dynamics, loops, models, report, robustness as rb, simulate as sm, study, synthesis
-from .paper import RECONSTRUCTED_PLANT, SEC5, TABLE2, PRINTED_SIGN, printed_decimals, table2_eigenvalues, table2_gain
-from .params import BalloonParams
+from ..model import dynamics, design_models as models
+from ..design import loops, robustness as rb, study, synthesis
+from ..book import report
+from ..sim import simulate as sm
+from ..model.paper import RECONSTRUCTED_PLANT, SEC5, TABLE2, PRINTED_SIGN, printed_decimals, table2_eigenvalues, table2_gain
+from ..model.params import BalloonParams
 
 __all__ = [
     "CONTINUOUS_GAIN_RTOL", "EIGENVALUE_ATOL", "MOTOR_GAIN_RATIO_MAX",
@@ -224,7 +227,7 @@ def sensitivity_runs(params: BalloonParams, gains: dict, *, friction: float, mot
     dict
         ``{drive: {name: (mimo_metrics, siso_metrics)}}`` for both drives and the names
         ``"nominal"`` and :data:`SHARED_PERTURBATIONS` (``"mimo_P"``: friction and motor
-        constants changed together), each a :func:`balloonlqr.simulate.step_metrics` dict.
+        constants changed together), each a :func:`balloonlqr.sim.simulate.step_metrics` dict.
     """
     plants = {"nominal": params, "friction": params.varied(friction=friction),
               "motor_constant": params.varied(motor_constant=motor_constant),
@@ -257,14 +260,14 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
 
     Settling times are not used to decide: the 2 % settling time jumps where a
     late excursion grazes the band (``settling_time_2pct_spread_s`` of
-    :func:`balloonlqr.simulate.step_metrics`), so every comparison of speed is
+    :func:`balloonlqr.sim.simulate.step_metrics`), so every comparison of speed is
     made on the integral of the absolute error (IAE), which changes
     continuously, next to the overshoot.
 
     Parameters
     ----------
     mimo, siso : dict
-        ``{"nominal": m, "P": m, "M": m}`` of :func:`balloonlqr.simulate.step_metrics` dicts.
+        ``{"nominal": m, "P": m, "M": m}`` of :func:`balloonlqr.sim.simulate.step_metrics` dicts.
     sensitivity : dict
         From :func:`sensitivity_runs`.
     flywheel_rpm : float
@@ -273,7 +276,7 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
         The chapter's drive: its claims are judged on it; the other drive is shown as context.
     damping : dict
         ``{"W": r, "D": r}``: the back-emf damping ``K K_b/R`` of each motor over its
-        bearing friction (:func:`balloonlqr.dynamics.back_emf_damping`).
+        bearing friction (:func:`balloonlqr.model.dynamics.back_emf_damping`).
     changes : dict
         The relative changes behind ``sensitivity``: ``friction``, ``motor_constant``,
         ``decoupler_constant``.
@@ -357,7 +360,7 @@ def motor_dynamics_cost(params: BalloonParams, K_table2, *, command_deg: float, 
     -------
     dict
         ``{command_entry: {"omitted": m, "kept": m, "overshoot_change": r, "iae_change": r}}``
-        with :func:`balloonlqr.simulate.step_metrics` dicts and the relative changes of
+        with :func:`balloonlqr.sim.simulate.step_metrics` dicts and the relative changes of
         omitted over kept.
     """
     Q, R = study.weights("mimo")
@@ -557,7 +560,7 @@ def summary(params: BalloonParams) -> list[dict]:
     """Every quantitative claim of Secs. III-VI with the paper's value, this study's and a verdict.
 
     Designs, simulations and singular values are computed on ``params`` with the setup of
-    :mod:`balloonlqr.study`.  A verdict is ``"matched"`` (within the stated tolerance or the
+    :mod:`balloonlqr.design.study`.  A verdict is ``"matched"`` (within the stated tolerance or the
     paper's rounding), ``"differs"`` (with by how much) or ``"not checkable"``.
 
     Returns

@@ -7,12 +7,12 @@ there); ``tests/test_study.py`` checks that every such default equals the value 
   weights are Table 2's; the paper gives none for elevation, so those are *chosen here*
   (the Table 2 chapter justifies them).
 * :data:`CASES`: the off-nominal parameter sets of Sec. V, as relative variations
-  (:meth:`balloonlqr.params.BalloonParams.varied`): P and M for the MIMO loop; for the
+  (:meth:`balloonlqr.model.params.BalloonParams.varied`): P and M for the MIMO loop; for the
   decoupler-only loop, P lowers the decoupler motor constant alone.
 * :data:`RUN`: the sample interval, the step command, the flywheel speed, the lengths of
   the runs of Figs. 6–8, and the two controller choices the text leaves open, where the
   command enters (``command_entry``) and what the amplifiers deliver (``drive``; see
-  :mod:`balloonlqr.simulate` and the time-response chapter).
+  :mod:`balloonlqr.sim.simulate` and the time-response chapter).
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from .params import BalloonParams
-from .paper import SEC5, TABLE2
+from ..model.params import BalloonParams
+from ..model.paper import SEC5, TABLE2
 
 __all__ = ["LoopWeights", "Variation", "WEIGHTS", "CASES", "RUN", "weights", "case_params", "cases"]
 

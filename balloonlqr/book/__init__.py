@@ -1,0 +1,1 @@
+"""Presentation: the precision policy, plotting, results files, verify and the book pages."""

@@ -1,0 +1,40 @@
+"""One module per chapter: its ``Params``, its tables, its verdict texts and its results record.
+
+A notebook imports its chapter module and little else.  :data:`MODULES` maps each notebook
+stem to its module; :func:`params_class` imports one on demand (the CLI stays light for
+``--help``).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__all__ = ["MODULES", "chapter", "params_class"]
+
+#: notebook stem -> chapter module (in ``balloonlqr.chapters``)
+MODULES = {
+    "00_summary": "summary",
+    "01_dynamics": "dynamics",
+    "02_state_spaces": "state_spaces",
+    "03_lqr_synthesis": "lqr_synthesis",
+    "04_singular_values": "singular_values",
+    "05_time_responses": "time_responses",
+    "06_pointing_accuracy": "pointing_accuracy",
+    "07_monte_carlo": "monte_carlo",
+    "08_errata": "errata",
+    "09_reproducing": "reproducing",
+}
+
+
+def chapter(stem: str):
+    """The chapter module of notebook ``stem`` (e.g. ``"03_lqr_synthesis"``)."""
+    try:
+        name = MODULES[stem]
+    except KeyError:
+        raise KeyError(f"no chapter {stem!r}; the chapters are {', '.join(MODULES)}") from None
+    return importlib.import_module(f"{__name__}.{name}")
+
+
+def params_class(stem: str):
+    """The ``Params`` dataclass of notebook ``stem``."""
+    return chapter(stem).Params

@@ -1,0 +1,307 @@
+"""The one home of a chapter's parameters: a frozen dataclass per chapter.
+
+Every chapter module defines ``Params``, a subclass of :class:`ChapterParams`
+whose fields are declared with :func:`param`.  Each field carries its default
+(the only place the default is written), its unit, a one-line meaning and,
+where the value can be wrong, its validator: the domain code's own check,
+called with ``(name, value)``, raising :class:`ValueError` with a message that
+starts ``name = value:``.  Everything else is derived from the dataclass:
+
+* the notebook's parameters cell (:meth:`ChapterParams.cell_source`; a test
+  compares it with the notebook);
+* ``balloonlqr list`` and the CLI's type check (:meth:`ChapterParams.describe`,
+  :meth:`ChapterParams.check_types`);
+* the check before execution (:meth:`ChapterParams.from_values`: types, then
+  every field's validator, then :meth:`ChapterParams.validate` for the rules
+  that join several fields);
+* the results file's ``parameters.notebook`` record (:meth:`ChapterParams.record`).
+
+In a notebook the cell after the parameters cell reads
+``P = Params.from_namespace(globals())``.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import numbers
+import typing
+from dataclasses import dataclass
+from typing import Any, Callable, ClassVar, Mapping
+
+from ..model.params import BalloonParams
+
+__all__ = ["ChapterParams", "ParameterError", "param", "type_name", "check_type", "check_plant", "plant_params"]
+
+
+class ParameterError(ValueError):
+    """A chapter parameter refused: the message starts ``name = value:``."""
+
+
+def param(default: Any, help: str, *, unit: str = "", check: Callable[[str, Any], Any] | None = None,
+          choices: tuple | None = None):
+    """A chapter parameter: its default, meaning, unit and validator.
+
+    Parameters
+    ----------
+    default : object
+        The default value (lists and mappings are copied for every instance).
+    help : str
+        One line: what the parameter is, as the parameters cell and ``balloonlqr list`` show it.
+    unit : str, optional
+        Its unit, e.g. ``"s"``, ``"deg"``, ``"lbm ft^2"``; empty for a pure number.
+    check : callable, optional
+        ``check(name, value)`` raises :class:`ValueError` naming ``name = value`` when the value
+        cannot work.  Use the domain code's own check.
+    choices : tuple, optional
+        The allowed values of a string parameter.
+    """
+    meta = {"help": help, "unit": unit, "check": check, "choices": choices}
+    if isinstance(default, (list, dict)):
+        frozen = copy.deepcopy(default)
+        return dataclasses.field(default_factory=lambda: copy.deepcopy(frozen), metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def type_name(tp) -> str:
+    """A readable name of a field's annotated type ("float", "list of numbers", ...)."""
+    origin = typing.get_origin(tp)
+    if origin is list:
+        (arg,) = typing.get_args(tp) or (Any,)
+        return {float: "list of numbers", int: "list of integers", str: "list of names"}.get(arg, "list")
+    if origin is dict or tp is dict:
+        return "mapping"
+    return {bool: "bool", int: "integer", float: "number", str: "string"}.get(tp, getattr(tp, "__name__", str(tp)))
+
+
+def check_type(name: str, tp, value):
+    """``value`` as a value of type ``tp``, or :class:`ParameterError` naming ``name``.
+
+    An integral float is accepted for an integer (``1e4`` is 10000), an integer for a float;
+    booleans are never numbers.
+    """
+    def bad():
+        return ParameterError(f"{name} = {value!r}: must be a {type_name(tp)}, got a {_kind(value)}")
+
+    origin = typing.get_origin(tp)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise bad()
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not _is_number(value):
+            raise bad()
+        if isinstance(value, float):
+            if not (math.isfinite(value) and value == int(value)):
+                raise bad()
+            return int(value)
+        return int(value)
+    if tp is float:
+        if not _is_number(value):
+            raise bad()
+        return float(value) if isinstance(value, float) else value
+    if tp is str:
+        if not isinstance(value, str):
+            raise bad()
+        return value
+    if origin is list:
+        if not isinstance(value, (list, tuple)):
+            raise bad()
+        (arg,) = typing.get_args(tp) or (Any,)
+        if arg is float and not all(_is_number(v) for v in value):
+            raise bad()
+        if arg is str and not all(isinstance(v, str) for v in value):
+            raise bad()
+        return list(value)
+    if origin is dict or tp is dict:
+        if not isinstance(value, Mapping):
+            raise bad()
+        return dict(value)
+    return value
+
+
+def _kind(x) -> str:
+    if isinstance(x, bool):
+        return "bool"
+    if isinstance(x, int):
+        return "integer"
+    if isinstance(x, float):
+        return "number"
+    if isinstance(x, str):
+        return "string"
+    if isinstance(x, Mapping):
+        return "mapping"
+    if isinstance(x, (list, tuple)):
+        return "list"
+    return type(x).__name__
+
+
+@dataclass(frozen=True)
+class ChapterParams:
+    """Base of every chapter's ``Params``.  Subclasses set :attr:`stem` and declare fields with :func:`param`."""
+
+    #: The chapter's notebook stem, e.g. ``"03_lqr_synthesis"``.
+    stem: ClassVar[str] = ""
+
+    # -- derived descriptions -------------------------------------------------------------
+
+    @classmethod
+    def fields_info(cls) -> dict[str, dict]:
+        """``{name: {"default", "type", "help", "unit", "check", "choices"}}`` in declaration order."""
+        hints = typing.get_type_hints(cls)
+        out = {}
+        for f in dataclasses.fields(cls):
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            out[f.name] = {"default": default, "type": hints[f.name], **f.metadata}
+        return out
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The parameter names, in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def comment(cls, name: str) -> str:
+        """The one-line comment of a parameter: its meaning, then its unit in brackets."""
+        info = cls.fields_info()[name]
+        return info["help"] + (f" [{info['unit']}]" if info["unit"] else "")
+
+    @classmethod
+    def cell_source(cls) -> str:
+        """The source of the notebook's parameters cell, derived from the defaults."""
+        short = cls.stem.split("_", 1)[1]
+        lines = [f"# Parameters of this chapter. `balloonlqr run {short} -p NAME VALUE` overrides them."]
+        for name, info in cls.fields_info().items():
+            lines.append(f"{name} = {info['default']!r}  # {cls.comment(name)}")
+        return "\n".join(lines)
+
+    # -- checks ---------------------------------------------------------------------------
+
+    @classmethod
+    def check_types(cls, values: Mapping[str, Any]) -> dict[str, Any]:
+        """Unknown names and wrong types refused; the values converted (``1e4`` to 10000 for an integer).
+
+        Raises
+        ------
+        ParameterError
+            Naming every unknown parameter, or the first value of the wrong type.
+        """
+        info = cls.fields_info()
+        unknown = [n for n in values if n not in info]
+        if unknown:
+            raise ParameterError(", ".join(f"unknown parameter {n!r}" for n in unknown))
+        out = {}
+        for name, value in values.items():
+            value = check_type(name, info[name]["type"], value)
+            choices = info[name]["choices"]
+            if choices is not None and value not in choices:
+                raise ParameterError(f"{name} = {value!r}: must be one of {', '.join(map(repr, choices))}")
+            out[name] = value
+        return out
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any] = ()) -> "ChapterParams":
+        """The parameters with ``values`` over the defaults, every check applied.
+
+        Raises
+        ------
+        ParameterError
+            ``name = value: why`` for the first value found wrong.
+        """
+        converted = cls.check_types(dict(values))
+        info = cls.fields_info()
+        for name, value in converted.items():
+            check = info[name]["check"]
+            if check is not None:
+                try:
+                    check(name, value)
+                except ParameterError:
+                    raise
+                except ValueError as exc:
+                    raise ParameterError(str(exc)) from None
+        self = cls(**converted)
+        try:
+            self.validate()
+        except ParameterError:
+            raise
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
+        return self
+
+    @classmethod
+    def from_namespace(cls, namespace: Mapping[str, Any]) -> "ChapterParams":
+        """The parameters as a notebook holds them (``globals()``), every check applied."""
+        return cls.from_values({n: namespace[n] for n in cls.names() if n in namespace})
+
+    def validate(self) -> None:
+        """Rules that join several fields (override); raise :class:`ValueError` naming the parameter."""
+
+    # -- records --------------------------------------------------------------------------
+
+    def record(self) -> dict[str, Any]:
+        """The values by name, as the results file's ``parameters.notebook`` holds them."""
+        return {n: copy.deepcopy(getattr(self, n)) for n in self.names()}
+
+    def changed(self) -> dict[str, Any]:
+        """The values that differ from the defaults."""
+        defaults = type(self)()
+        return {n: getattr(self, n) for n in self.names() if getattr(self, n) != getattr(defaults, n)}
+
+    @classmethod
+    def describe(cls) -> str:
+        """The parameters with their defaults, one a line, as ``balloonlqr list`` prints them."""
+        info = cls.fields_info()
+        width = max((len(n) for n in info), default=0)
+        return "\n".join(f"  {n:<{width}} = {i['default']!r}  # {cls.comment(n)}" for n, i in info.items())
+
+
+# -- the plant: Table 1 overrides, shared by every chapter --------------------------------
+
+
+def check_plant(name: str, plant: Any) -> None:
+    """``plant`` must map Table 1 field names to finite numbers (the validator of every ``plant`` field)."""
+    if not isinstance(plant, Mapping):
+        raise ParameterError(f"{name} = {plant!r}: must be a mapping of Table 1 field name to value, "
+                             "e.g. {g: 32.2}")
+    fields = BalloonParams.field_names()
+    unknown = [k for k in plant if k not in fields]
+    if unknown:
+        raise ParameterError(f"{name} = {dict(plant)!r}: unknown Table 1 field(s) "
+                             f"{', '.join(map(repr, unknown))}; the fields are: {', '.join(fields)}")
+    for key, value in plant.items():
+        if not _is_number(value) or not math.isfinite(value):
+            raise ParameterError(f"{name}['{key}'] = {value!r}: must be a finite number")
+
+
+def plant_params(P: ChapterParams, own: tuple[str, ...] = ()):
+    """The :class:`~balloonlqr.model.params.BalloonParams` of a chapter: its own Table 1 fields, then ``plant``.
+
+    ``own`` names the chapter's parameters that are Table 1 fields (``I_B``, ``k_BD``, ...); the
+    same field given again inside ``plant`` is refused.
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter (or the ``plant`` entry) whose value Table 1 refuses.
+    """
+    plant = dict(P.plant)
+    mine = {k: getattr(P, k) for k in own}
+    for key in plant:
+        if key in mine:
+            raise ParameterError(
+                f"plant['{key}'] = {plant[key]!r} conflicts with the notebook parameter {key} = "
+                f"{mine[key]!r}: give {key} once, as the parameter {key} (-p {key} VALUE), not also "
+                "inside plant")
+    try:
+        return BalloonParams.from_overrides({**mine, **plant})
+    except ValueError as exc:
+        text = str(exc)
+        for key in mine:
+            if f"BalloonParams.{key} " in text:
+                raise ParameterError(f"{key} = {mine[key]!r}: {text}") from None
+        raise ParameterError(f"plant = {plant!r}: {text}") from None

@@ -1,0 +1,1 @@
+"""Controller design: LQR synthesis, loop transfers, robustness (Eqs. (44)-(51)) and stability certificates."""

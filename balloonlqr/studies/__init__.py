@@ -1,0 +1,1 @@
+"""Studies built on the model, design and simulation rooms: claims, pointing, Monte Carlo."""
