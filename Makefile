@@ -1,6 +1,6 @@
 # balloonlqr: the two commands of the README, and the environment they share.
 #   make book   set up .venv from environment.lock, execute the notebooks, build the HTML book
-#   make test   set up .venv, run the unit tests and nbval on the executed notebooks
+#   make test   set up .venv, run nbval on the executed notebooks, the unit tests and the doctests
 #   make browser-test   after make book: read every page offline in headless Chromium
 PYTHON ?= python3.11
 VENV   := .venv
@@ -25,16 +25,36 @@ $(STAMP): environment.lock pyproject.toml
 book: $(STAMP)
 	$(BIN)/balloonlqr book
 
-# nbval executes each notebook with its folder as the working directory, and the notebooks
-# write their results JSON there: run it on a copy in _build/nbval, so that book/ (tracked)
-# is left as it was. The last step checks that the tests changed nothing that git tracks.
-NBVAL_DIR := _build/nbval
+# make test runs each chapter twice, on both cores, and every test reuses those two executions:
+#   1. nbval on a copy of book/ in _build/nbval (nbval executes each committed notebook with that
+#      folder as its working directory and compares every output; the notebooks leave their fresh
+#      <stem>.json there), and beside it the round-off check's perturbed execution of every chapter
+#      (balloonlqr verify --perturb 1e-12 --out _build/perturbed; its log in _build/perturbed.log);
+#   2. pytest tests, told where the two executions are (BALLOONLQR_TEST_FRESH, _PERTURBED: see
+#      tests/conftest.py; without them, pytest tests executes the chapters itself), and beside it
+#      the docstring examples of model/, design/ and sim/ (pytest --doctest-modules).
+# Every step runs even when an earlier one failed, and make test fails if any did.  The timeouts
+# given to nbval only guard against a hang (1 h).  The last step checks that the tests changed
+# nothing that git tracks (book/ stays as it was).
+NBVAL_DIR     := _build/nbval
+PERTURBED_DIR := _build/perturbed
+HANG_GUARD_S  := 3600
+# The unit tests run as two pytest processes, one per core: these files (with the doctests), and the rest.
+TESTS_A       := tests/test_simulate.py tests/test_montecarlo.py tests/test_stability.py tests/test_claims.py
 
 test: $(STAMP)
 	@{ git status --porcelain --untracked-files=all; git diff; } 2>/dev/null | sha256sum > $(VENV)/.status-before
-	$(BIN)/python -m pytest tests
-	rm -rf $(NBVAL_DIR) && mkdir -p $(NBVAL_DIR) && cp book/*.ipynb $(NBVAL_DIR)/
-	$(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider $(NBVAL_DIR)
+	rm -rf $(NBVAL_DIR) $(PERTURBED_DIR) && mkdir -p $(NBVAL_DIR) && cp book/*.ipynb $(NBVAL_DIR)/
+	@rc=0; \
+	$(BIN)/balloonlqr verify --perturb 1e-12 --out $(PERTURBED_DIR) > _build/perturbed.log 2>&1 & perturbed=$$!; \
+	$(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider \
+	    --nbval-cell-timeout $(HANG_GUARD_S) --nbval-kernel-startup-timeout $(HANG_GUARD_S) $(NBVAL_DIR) || rc=1; \
+	wait $$perturbed; prc=$$?; tail -n 3 _build/perturbed.log; test $$prc -le 1 || rc=1; \
+	export BALLOONLQR_TEST_FRESH=$(NBVAL_DIR) BALLOONLQR_TEST_PERTURBED=$(PERTURBED_DIR); \
+	{ r=0; $(BIN)/python -m pytest --doctest-modules -p no:cacheprovider balloonlqr/model balloonlqr/design \
+	    balloonlqr/sim || r=1; $(BIN)/python -m pytest $(TESTS_A) || r=1; exit $$r; } > _build/tests-a.log 2>&1 & first=$$!; \
+	$(BIN)/python -m pytest tests $(foreach f,$(TESTS_A),--ignore=$(f)) || rc=1; \
+	wait $$first || rc=1; cat _build/tests-a.log; exit $$rc
 	@{ git status --porcelain --untracked-files=all; git diff; } 2>/dev/null | sha256sum > $(VENV)/.status-after
 	@cmp -s $(VENV)/.status-before $(VENV)/.status-after || { echo "error: make test changed files in the tree:"; \
 	    git status --short; exit 1; }

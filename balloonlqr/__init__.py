@@ -1,20 +1,18 @@
 """balloonlqr: a reproducible study of White & Etter's LQR balloon pointing control system.
 
-Modules
--------
-params      Table 1 and the assumed parameter values.
-models      Design state spaces, Eqs. (38)-(40), and the PBH controllability test.
-synthesis   Continuous LQR, discrete LQR on the ZOH plant, and lqrd (Van Loan).
-dynamics    The nonlinear five-body azimuth model and the elevation axis, Eqs. (1)-(31).
-simulate    The mechanized controllers of Figs. 3-5 on the nonlinear plant.
-robustness  Singular values, margins and the error model of Sec. IV, Eqs. (44)-(51).
-loops       The loops of the singular-value chapter (loop models) and their analysis.
-paper       The paper's printed numbers, for comparisons.
-report      Fixed-precision tables for the notebooks.
-results     The results JSON written by every notebook.
-plotting    The figure style.
-verify      Results compared by tolerance; displayed outputs compared exactly.
-cli         The ``balloonlqr`` command.
+Rooms (the data flows one way, model → design → sim → studies → chapters, with the cli on top;
+``book`` is the presentation toolbox the chapters and the cli use)
+----------------------------------------------------------------------------------------------
+model      Table 1, the equations of motion (Eqs. (1)-(31)), friction, torsion, the design
+           models (Eqs. (38)-(40)) and the paper's printed numbers.
+design     LQR synthesis (continuous, ZOH dlqr, lqrd), the loop models, robustness
+           (Eqs. (44)-(51)), stability maps and μ.
+sim        One simulation core: loop builders, discretisation, the plain engine, the metrics,
+           the compiled streaming and stick/slip engines, the solve_ivp references.
+studies    Claims judged, the overshoot budget, pointing accuracy, the Monte Carlo study.
+chapters   One module per chapter: its Params, tables, figures, verdict texts, results record.
+book       Precision policy, plotting, results files, verify, book pages.
+cli        The ``balloonlqr`` command.
 """
 
 __version__ = "0.1.0"

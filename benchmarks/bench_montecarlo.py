@@ -9,7 +9,7 @@ draws with seed 2026 from the default spec, and measures the step figures:
   trajectory kept;
 * **montecarlo, LocalCluster**: the same on a 2-worker ``dask.distributed``
   LocalCluster (the time includes starting the cluster);
-* **batched simulate, chunks of 500**: today's ``simulate`` (which keeps every
+* **batched simulate, chunks of 500**: ``balloonlqr.sim.engine.simulate`` (which keeps every
   trajectory), then ``step_metrics``, 500 plants per call, on all samples;
 * **batched simulate, one call**: the same on the first ``--once-n`` samples in
   one call (its cost per plant grows with the batch: 16 ms at 500 plants, 58 ms
@@ -34,6 +34,11 @@ import time
 
 import numpy as np
 
+from balloonlqr.design import study
+from balloonlqr.model.params import BalloonParams
+from balloonlqr.sim import engine, mcengine, metrics
+from balloonlqr.studies import montecarlo as mc, uncertainty as uq
+
 N_DEFAULT, ONCE_N, LOOP_N, SEED = 10000, 2000, 300, 2026
 
 
@@ -42,16 +47,12 @@ def _maxrss_mb():
 
 
 def child(method: str, n: int) -> dict:
-    from balloonlqr.sim import mcengine, simulate as sm
-    from balloonlqr.studies import montecarlo as mc, uncertainty as uq
-    from balloonlqr.design import study
-    from balloonlqr.model.params import BalloonParams
     p = BalloonParams()
     weights = {k: study.weights(k) for k in ("mimo", "siso", "elevation")}
     design = mc.nominal_design(p, weights, "mimo", 0.1, "motor")
     spec = uq.parse_spec()
     sc = mc.Scenario()
-    mcengine.step_batch(mc._loop(sc, [p], design.K_discrete), 1.0, 0.1)   # load the compiled kernel
+    mcengine.step_batch(mc.azimuth_loop(sc, [p], design.K_discrete), 1.0, 0.1)   # load the compiled kernel
     base = _maxrss_mb()
     t0 = time.perf_counter()
     if method in ("mc", "mc_local"):
@@ -61,7 +62,7 @@ def child(method: str, n: int) -> dict:
     else:
         # the same samples as run_study draws, chunk by chunk
         parts = []
-        for task in mc._tasks(max(n, 500), 500, SEED, spec=spec, scenario=sc, nominal=p, design=design):
+        for task in mc.chunk_tasks(max(n, 500), 500, SEED, spec=spec, scenario=sc, nominal=p, design=design):
             u = np.random.default_rng(task.seed).random((task.n, len(spec.names)))
             parts += uq.params_from_factors(spec, uq.factors(spec, u), p)
         parts = parts[:n]
@@ -69,13 +70,14 @@ def child(method: str, n: int) -> dict:
             size = 500 if method == "simulate_chunks" else n
             over = []
             for i in range(0, n, size):
-                res = sm.simulate(mc._loop(sc, parts[i:i + size], design.K_discrete), sc.t_final, sc.dt)
-                over += [m["overshoot_deg"] for m in sm.step_metrics(res, sc.command_deg)]
+                res = engine.simulate(mc.azimuth_loop(sc, parts[i:i + size], design.K_discrete), sc.t_final,
+                                      sc.dt)
+                over += [m["overshoot_deg"] for m in metrics.step_metrics(res, sc.command_deg)]
                 del res
             over = np.array(over)
         else:
-            over = np.array([sm.step_metrics(sm.simulate(mc._loop(sc, [q], design.K_discrete), sc.t_final, sc.dt),
-                                             sc.command_deg)[0]["overshoot_deg"] for q in parts])
+            one = [engine.simulate(mc.azimuth_loop(sc, [q], design.K_discrete), sc.t_final, sc.dt) for q in parts]
+            over = np.array([metrics.step_metrics(r, sc.command_deg)[0]["overshoot_deg"] for r in one])
     seconds = time.perf_counter() - t0
     return {"seconds": seconds, "n": n, "maxrss_mb": _maxrss_mb(), "base_mb": base, "overshoot": over.tolist()}
 

@@ -1,14 +1,16 @@
 """The pointing engine against a straightforward solve_ivp implementation with stick/slip events.
 
-Part 1, the speed target: one hour at 10 Hz of each mode with every error
-source on (``balloonlqr.studies.pointing``, the compiled engine), against the target
-of 2 s per mode-hour.
+Part 1, the speed target: one hour at 10 Hz of each loop with every error
+source on (``balloonlqr.studies.pointing``, stepped by the compiled engine of
+``balloonlqr.sim.stickslip``), against the target of 2 s per loop-hour.
 
 Part 2, side by side at matched accuracy: the decoupler-only hold with
 stiction, flight-train torsion and balloon rotation (stick-slip throughout),
 30 s.  (Over longer windows the stick-slip trajectories of any two methods
 diverge, as chaotic ones do: at 60 s the engine and the fine reference differ
-by about 0.5 % of the error, so accuracy is compared over 30 s.)  The fine reference is ``pointing.simulate_events`` (solve_ivp, Radau,
+by about 0.5 % of the error, so accuracy is compared over 30 s.)  The fine
+reference is ``pointing.reference_run``
+(``balloonlqr.sim.stickslip_reference.simulate_events``: solve_ivp, Radau,
 every stick/slip transition an event, rtol 1e-10).  The engine runs at its
 default 40 substeps per sample; solve_ivp runs at the loosest rtol of
 1e-3 ... 1e-9 whose largest azimuth error against the fine reference is no
@@ -26,7 +28,7 @@ from balloonlqr.design import study
 from balloonlqr.model.params import BalloonParams
 
 P = BalloonParams()
-G = pt.mode_gains(P, {loop: study.weights(loop) for loop in ("mimo", "siso", "elevation")}, 0.1)
+G = pt.loop_gains(P, {loop: study.weights(loop) for loop in ("mimo", "siso", "elevation")}, 0.1)
 
 
 def best_of(fn, n=3):
@@ -41,11 +43,11 @@ def best_of(fn, n=3):
 def main():
     pt.run(pt.setup("elevation", P, G["elevation"], duration_s=60.0))    # compile (or load) the engine
     print("Part 1: one hour at 10 Hz, every error source on (best of 3)")
-    for mode in pt.MODES:
-        s = pt.setup(mode, P, G[mode], duration_s=3600.0, seed=1)
+    for loop in pt.LOOPS:
+        s = pt.setup(loop, P, G[loop], duration_s=3600.0, seed=1)
         _, t_run = best_of(lambda: pt.run(s))
-        _, t_setup = best_of(lambda: pt.setup(mode, P, G[mode], duration_s=3600.0, seed=1))
-        print(f"  {mode:15s} setup {t_setup:6.3f} s + run {t_run:6.3f} s   (target 2 s: "
+        _, t_setup = best_of(lambda: pt.setup(loop, P, G[loop], duration_s=3600.0, seed=1))
+        print(f"  {loop:15s} setup {t_setup:6.3f} s + run {t_run:6.3f} s   (target 2 s: "
               f"{2.0 / (t_setup + t_run):.0f}x under it)")
 
     T = 30.0
@@ -53,7 +55,7 @@ def main():
     s = pt.setup("decoupler_only", P, G["decoupler_only"], sources=src, duration_s=T)
     print(f"\nPart 2: decoupler-only hold, {' + '.join(src)}, {T:.0f} s")
     t = time.perf_counter()
-    fine = pt.simulate_events(s, rtol=1e-10, atol=1e-13)
+    fine = pt.reference_run(s, rtol=1e-10, atol=1e-13)
     print(f"  fine reference, solve_ivp Radau rtol 1e-10 with events: {time.perf_counter() - t:7.2f} s "
           f"({int(fine.stick_events.sum())} sticks)")
     eng, t_eng = best_of(lambda: pt.run(s))
@@ -62,7 +64,7 @@ def main():
           f"max |Δψ| {err_eng:.2g}″")
     for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
         t = time.perf_counter()
-        r = pt.simulate_events(s, rtol=rtol, atol=rtol * 1e-3)
+        r = pt.reference_run(s, rtol=rtol, atol=rtol * 1e-3)
         t_ivp = time.perf_counter() - t
         err = np.abs(r.error_arcsec - fine.error_arcsec).max()
         print(f"  solve_ivp Radau with events, rtol {rtol:.0e}:            {t_ivp:7.2f} s, max |Δψ| {err:.2g}″")

@@ -12,7 +12,7 @@ import time
 import control as ct
 import numpy as np
 
-from balloonlqr.design import loops, robustness as rb
+from balloonlqr.design import loops, robustness as rb, study
 from balloonlqr.model.params import BalloonParams
 
 
@@ -27,10 +27,10 @@ def best_of(f, repeat=7):
 
 
 def main(n=10_000):
-    lp = loops.build_loop("mimo", "motor", BalloonParams(), [1, 0, 50, 1000, 0], [1, 10])
+    transfer = loops.build_loop("mimo", "motor", BalloonParams(), *study.weights("mimo"))
     w = np.logspace(-3, 3, n)
-    ours = lambda: rb.return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))
-    sys_rd = ct.ss(lp.A, lp.B, lp.K, np.eye(2))  # frequency response I + K(sI - A)^-1 B
+    ours = lambda: rb.return_difference_sv(rb.loop_response(transfer.A, transfer.B, transfer.K, w))
+    sys_rd = ct.ss(transfer.A, transfer.B, transfer.K, np.eye(2))  # frequency response I + K(sI - A)^-1 B
     theirs = lambda: ct.singular_values_response(sys_rd, w)
     t_ours, t_theirs = best_of(ours), best_of(theirs)
     sv_ours = ours()

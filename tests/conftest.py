@@ -1,10 +1,38 @@
-"""Shared fixtures: the paper's weights and the nominal designs."""
+"""Shared fixtures: the paper's weights, the nominal designs, and the two executions of every chapter.
+
+The suite executes each chapter at most twice (issue 17, Sec. 6): once with its defaults
+(:func:`fresh_runs`) and once with every default plant value moved by a relative ±1e-12
+(:func:`perturbed_runs`, the round-off check).  Every test that needs an executed chapter uses
+these two folders.
+
+Under ``make test`` neither is executed here: ``make test`` first runs ``pytest --nbval`` on a
+copy of ``book/`` in ``_build/nbval`` (nbval executes every committed notebook, which writes its
+fresh ``<stem>.json`` there), and beside it, on the other core,
+``balloonlqr verify --perturb 1e-12 --out _build/perturbed``; then it runs ``pytest tests`` with
+``BALLOONLQR_TEST_FRESH=_build/nbval`` and ``BALLOONLQR_TEST_PERTURBED=_build/perturbed``, and the
+fixtures use those folders.  Without the variables (``pytest tests`` by hand), the first test
+that needs a folder starts both executions at once, as two ``balloonlqr verify --out``
+processes, one per core.  No wall-clock limit decides the outcome.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
-from balloonlqr.model import design_models as models, paper
+from balloonlqr.cli.common import REPO, notebooks
 from balloonlqr.design import synthesis
+from balloonlqr.model import design_models as models, paper
 from balloonlqr.model.params import BalloonParams
+
+#: The round-off check's relative perturbation of every default plant value.
+PERTURBATION = 1e-12
+#: Environment variables naming folders that already hold the two executions (set by ``make test``).
+FRESH_ENV, PERTURBED_ENV = "BALLOONLQR_TEST_FRESH", "BALLOONLQR_TEST_PERTURBED"
+STEMS = [p.stem for p in notebooks()]
 
 
 @pytest.fixture(scope="session")
@@ -21,3 +49,61 @@ def table2_designs(nominal):
         )
         for loop, t in paper.TABLE2.items()
     }
+
+
+class _Execution:
+    """Every chapter executed into one folder: given by the environment, or started here."""
+
+    def __init__(self, variable: str, base: Path, perturb: float):
+        given = os.environ.get(variable)
+        self.process = None
+        if given:
+            self.folder, self.log = Path(given), None
+            return
+        self.folder, self.log = base / "runs", base / "verify.log"
+        extra = ["--perturb", repr(perturb)] if perturb else []
+        with open(self.log, "w", encoding="utf-8") as log:
+            self.process = subprocess.Popen([sys.executable, "-m", "balloonlqr", "verify", "--out",
+                                             str(self.folder), *extra], cwd=REPO, stdout=log,
+                                            stderr=subprocess.STDOUT)
+
+    def wait(self) -> Path:
+        """The folder, once the execution has ended.
+
+        A chapter that failed leaves no ``<stem>.json``: the tests that read it fail, the others
+        run.  Only a folder without any results fails every test that needs it, with the log.
+        """
+        if self.process is not None:
+            self.process.wait()     # verify's exit status 1 (differences) is for the tests to explain
+        if not any((self.folder / f"{s}.json").exists() for s in STEMS):
+            log = self.log.read_text(encoding="utf-8")[-5000:] if self.log else \
+                "(see the log of the run that made the folder; under make test: _build/*.log, nbval's output)"
+            pytest.fail(f"no chapter's results in {self.folder}\n{log}", pytrace=False)
+        return self.folder
+
+    def stop(self) -> None:
+        """Interrupt an execution that no test waited for (as Ctrl-C: its kernel is stopped too)."""
+        if self.process is not None and self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            self.process.wait()
+
+
+@pytest.fixture(scope="session")
+def _executions(tmp_path_factory):
+    runs = {"fresh": _Execution(FRESH_ENV, tmp_path_factory.mktemp("fresh"), 0.0),
+            "perturbed": _Execution(PERTURBED_ENV, tmp_path_factory.mktemp("perturbed"), PERTURBATION)}
+    yield runs
+    for run in runs.values():
+        run.stop()
+
+
+@pytest.fixture(scope="session")
+def fresh_runs(_executions) -> Path:
+    """A folder with every chapter's fresh ``<stem>.json``, executed with its defaults."""
+    return _executions["fresh"].wait()
+
+
+@pytest.fixture(scope="session")
+def perturbed_runs(_executions) -> Path:
+    """A folder with every chapter executed with ``--perturb`` :data:`PERTURBATION` (notebook and JSON)."""
+    return _executions["perturbed"].wait()

@@ -36,3 +36,9 @@ def test_write_at_a_glance(tmp_path):
     text = page.read_text(encoding="utf-8")
     assert "```{figure} _generated/fig6.png" in text and "```{figure} _generated/fig9.png" in text
     assert (tmp_path / "_generated" / "fig6.png").stat().st_size > 10000
+
+
+def test_environment_record_names_the_packages_and_the_lock():
+    env = bookpages.environment_record()
+    assert list(env["versions"]) == list(bookpages.PACKAGES)
+    assert env["python"].startswith("3.") and len(env["environment_lock_sha256"]) == 64

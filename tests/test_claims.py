@@ -4,15 +4,20 @@ import copy
 
 import pytest
 
-from balloonlqr.studies import claims
-from balloonlqr.model import dynamics, design_models as models
-from balloonlqr.sim import simulate as sm
+from balloonlqr.chapters import summary as summary_chapter, time_responses as tr
 from balloonlqr.design import study, synthesis
+from balloonlqr.model import dynamics, design_models as models
 from balloonlqr.model.params import BalloonParams
+from balloonlqr.sim import closed_loop as cl, metrics
+from balloonlqr.sim.engine import simulate
+from balloonlqr.studies import claims
 
 P = BalloonParams()
 RUN = study.RUN
-CHANGES = {"friction": 1.0, "motor_constant": -0.5, "decoupler_constant": -0.2}
+D = tr.Params()
+CHANGES = {"friction": D.P_friction, "motor_constant": D.P_motor_constant,
+           "decoupler_constant": D.P_siso_decoupler_constant}
+STEP = dict(command_deg=RUN["command_deg"], flywheel_rpm=RUN["flywheel_rpm"], t_final=RUN["t_final"], dt=RUN["dt"])
 
 
 @pytest.fixture(scope="module")
@@ -23,37 +28,39 @@ def gains():
 
 @pytest.fixture(scope="module")
 def sens(gains):
-    return claims.sensitivity_runs(P, gains, **CHANGES, command_deg=10.0, flywheel_rpm=60.0, t_final=300.0,
-                                   siso_t_final=400.0, dt=0.1)
+    return claims.sensitivity_runs(P, gains, **CHANGES, **STEP, siso_t_final=RUN["siso_t_final"])
 
 
 @pytest.fixture(scope="module")
 def cases(gains):
     out = {}
-    for loop, T, rpm in (("mimo", 300.0, 60.0), ("siso", 400.0, 0.0)):
+    for loop in ("mimo", "siso"):
         cs = study.cases(P, loop)
-        res = sm.simulate(sm.azimuth_loop(loop, list(cs.values()), gains[loop], flywheel_rpm=rpm), T, 0.1)
-        out[loop] = dict(zip(cs, sm.step_metrics(res, 10.0)))
+        res = simulate(cl.azimuth_loop(loop, list(cs.values()), gains[loop], flywheel_rpm=D.loop_rpm(loop)),
+                       D.run_length(loop), RUN["dt"])
+        out[loop] = dict(zip(cs, metrics.step_metrics(res, RUN["command_deg"])))
     return out
 
 
 def _claims(cases, sens, drive="voltage"):
+    """The judged claims with the chapter's evidence texts, by claim."""
     d = dynamics.back_emf_damping(P)
-    return {c["claim"]: c for c in claims.sec5_response_claims(
-        cases["mimo"], cases["siso"], sens, flywheel_rpm=60.0, drive=drive,
-        damping={"W": d["W"] / P.mu_W, "D": d["D"] / P.mu_D}, changes=CHANGES)}
+    figures = claims.sec5_figures(cases["mimo"], cases["siso"], sens, drive)
+    evidence = tr.sec5_evidence(figures, CHANGES, {"W": d["W"] / P.mu_W, "D": d["D"] / P.mu_D})
+    return {c["claim"]: {**c, "evidence": evidence[c["claim"]]}
+            for c in claims.sec5_response_claims(figures, flywheel_rpm=RUN["flywheel_rpm"])}
 
 
 def test_sensitivity_runs_apply_the_same_perturbation_to_both_loops(gains, sens):
-    assert set(sens) == set(sm.DRIVES)
+    assert set(sens) == set(cl.DRIVES)
     assert list(sens["voltage"]) == ["nominal", *claims.SHARED_PERTURBATIONS]
     # the decoupler-only P case run on its own equals the shared K_D −20 % run of the decoupler-only loop
-    lp = sm.azimuth_loop("siso", study.case_params(P, "siso", "P"), gains["siso"], flywheel_rpm=0.0)
-    one = sm.step_metrics(sm.simulate(lp, 400.0, 0.1), 10.0)[0]
+    lp = cl.azimuth_loop("siso", study.case_params(P, "siso", "P"), gains["siso"], flywheel_rpm=0.0)
+    one = metrics.step_metrics(simulate(lp, RUN["siso_t_final"], RUN["dt"]), RUN["command_deg"])[0]
     assert sens["voltage"]["decoupler_constant"][1]["iae_deg_s"] == pytest.approx(one["iae_deg_s"], rel=1e-12)
     # and the MIMO P case is the shared friction-and-motor-constant run of the MIMO loop
-    lp = sm.azimuth_loop("mimo", study.case_params(P, "mimo", "P"), gains["mimo"])
-    one = sm.step_metrics(sm.simulate(lp, 300.0, 0.1), 10.0)[0]
+    lp = cl.azimuth_loop("mimo", study.case_params(P, "mimo", "P"), gains["mimo"])
+    one = metrics.step_metrics(simulate(lp, RUN["t_final"], RUN["dt"]), RUN["command_deg"])[0]
     assert sens["voltage"]["mimo_P"][0]["iae_deg_s"] == pytest.approx(one["iae_deg_s"], rel=1e-12)
 
 
@@ -85,16 +92,15 @@ def test_the_claims_can_fail(cases, sens):
 
 def test_motor_dynamics_cost_and_fig7_overspeed(gains):
     cost = claims.motor_dynamics_cost(P, synthesis.design(models.design_model("mimo", P, motor=False),
-                                                          *study.weights("mimo"), 0.1).K_continuous,
-                                      command_deg=10.0, flywheel_rpm=60.0, t_final=300.0, dt=0.1)
+                                                          *study.weights("mimo"), RUN["dt"]).K_continuous, **STEP)
     assert cost["error"]["overshoot_change"] == pytest.approx(0.265, abs=0.002)     # the 26 % of issue 9
     assert cost["error"]["iae_change"] == pytest.approx(0.054, abs=0.002)
-    over = claims.fig7_overspeed(P, gains["mimo"], command_deg=10.0, flywheel_rpm=60.0, t_final=300.0, dt=0.1)
+    over = claims.fig7_overspeed(P, gains["mimo"], **STEP)
     assert over["error"]["nominal"][1] > 65.0 > over["integral"]["nominal"][1] > 60.0
 
 
 def test_summary_verdicts_that_issue_9_changed():
-    rows = {r["claim"]: r for r in claims.summary(P)}
+    rows = {r["claim"]: r for r in summary_chapter.claim_rows(P)}
     motor = rows["removing the motor dynamics costs little or no performance"]
     assert motor["verdict"].startswith("differs") and "+27 %" in motor["ours"]
     fig7 = rows["Fig. 7 speed axis labels 65.0 and 70.1 rpm"]

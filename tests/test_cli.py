@@ -1,4 +1,9 @@
-"""The balloonlqr command: parameter parsing, refusal of bad input, atomic outputs."""
+"""The balloonlqr command: YAML values, refusal of bad input before execution, atomic outputs.
+
+The refusals are checked in-process, through :func:`balloonlqr.cli.params_io.check_values`
+(which the command calls before the kernel starts); three smoke tests run the command as a
+subprocess, and the interrupt tests send signals to one.
+"""
 
 import json
 import os
@@ -6,187 +11,382 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
+import nbformat
 import numpy as np
 import pytest
 
-from balloonlqr.cli import main as cli
+from balloonlqr import chapters
+from balloonlqr.chapters.base import ChapterParams, ParameterError, param
+from balloonlqr.cli import build, main as cli, params_io, runner
+from balloonlqr.cli.common import NotebookFailed, UsageError, notebooks, resolve_notebook
+from balloonlqr.design import loops, robustness as rb, study
+from balloonlqr.model import design_models as models
+from balloonlqr.model.params import BalloonParams
 
 REPO = Path(__file__).resolve().parents[1]
 STEM = "03_lqr_synthesis"
+#: A guard against a hung subprocess, never a verdict (issue 17, Sec. 6).
+HANG_GUARD_S = 3600
+#: The chapter that the interrupt tests stop while it runs (one of the longer ones).
+INTERRUPTED = "04_singular_values"
 
 
 def run_cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "balloonlqr", *args], capture_output=True,
-                          text=True, cwd=cwd or REPO, timeout=600)
+                          text=True, cwd=cwd or REPO)
 
 
-@pytest.mark.parametrize("name", ["lqr_synthesis", "03_lqr_synthesis", "03_lqr_synthesis.ipynb",
-                                  "notebooks/03_lqr_synthesis.ipynb"])
-def test_resolve_notebook(name):
-    assert cli.resolve_notebook(name) == REPO / "notebooks" / f"{STEM}.ipynb"
+def check(notebook, *args, files=()):
+    """What ``balloonlqr run NOTEBOOK -p ...`` checks before the kernel starts."""
+    pairs = [args[i:i + 2] for i in range(0, len(args), 2)]
+    return params_io.check_values(resolve_notebook(notebook), params_io.parse_overrides(pairs, files))
 
 
-def test_resolve_unknown_notebook():
-    with pytest.raises(cli.UsageError, match="no notebook named 'nope'; the notebooks are: summary, dynamics, state_spaces, lqr_synthesis, singular_values, time_responses, pointing_accuracy, monte_carlo, errata, reproducing"):
-        cli.resolve_notebook("nope")
+# ----------------------------------------------------------------------------
+# Smoke tests: the command itself, as a subprocess (exactly three)
 
 
-def test_values_are_yaml(tmp_path):
-    f = tmp_path / "p.yaml"
-    f.write_text("dt: 0.2\nmimo_R_diag: [1, 5]\n")
-    vals = cli.parse_overrides([["mimo_R_diag", "[1, 3]"], ["plant", "{g: 32.2}"], ["dt", "0.05"]], [str(f)])
-    assert vals == {"dt": 0.05, "mimo_R_diag": [1, 3], "plant": {"g": 32.2}}
-    with pytest.raises(cli.UsageError, match="must hold a mapping"):
-        f.write_text("- 1\n- 2\n")
-        cli.parse_overrides([], [str(f)])
-
-
-def test_parameters_declared():
-    spec = cli.notebook_parameters(cli.resolve_notebook("lqr_synthesis"))
-    assert spec["mimo_Q_diag"]["default"] == [1, 0, 50, 1000, 0]
-    assert spec["mimo_R_diag"]["default"] == [1, 10]
-    assert spec["siso_Q_diag"]["default"] == [2, 20, 0]
-    assert spec["siso_R_diag"]["default"] == [1]
-    assert spec["dt"]["default"] == 0.1
-    assert {"elevation_Q_diag", "elevation_R_diag", "plant"} <= set(spec)
-
-
-@pytest.mark.parametrize("args, message", [
-    (["-p", "no_such_name", "1"], "unknown parameter 'no_such_name'"),
-    (["-p", "dt", "fast"], "parameter 'dt' must be a float, got 'fast' (str)"),
-    (["-p", "mimo_R_diag", "3"], "parameter 'mimo_R_diag' must be a list of numbers, got 3 (int)"),
-    (["-p", "mimo_R_diag", "[1, x]"], "must be a list of numbers, got [1, 'x']"),
-    (["-p", "plant", "[1]"], "parameter 'plant' must be a mapping"),
-    (["-p", "dt", "[1"], "value of -p dt is not valid YAML"),
-])
-def test_bad_parameters_exit_2_and_write_nothing(tmp_path, args, message):
-    out = tmp_path / "out"
-    r = run_cli("run", "lqr_synthesis", *args, "--out", str(out))
-    assert r.returncode == 2, r.stderr
-    assert message in r.stderr
-    if "YAML" not in message:
-        assert "The parameters of 03_lqr_synthesis are:" in r.stderr
-        assert "mimo_Q_diag" in r.stderr and "= [1, 0, 50, 1000, 0]" in r.stderr
-    assert not out.exists()
-
-
-def test_list():
+def test_smoke_list():
     r = run_cli("list")
-    assert r.returncode == 0
-    assert "lqr_synthesis  (notebooks/03_lqr_synthesis.ipynb)" in r.stdout
-    assert "mimo_R_diag      = [1, 10]  # MIMO control weights" in r.stdout
+    assert r.returncode == 0, r.stderr
+    assert "summary  (notebooks/00_summary.ipynb)" in r.stdout
+    assert chapters.params_class("00_summary").describe() in r.stdout
 
 
-@pytest.fixture(scope="module")
-def default_runs(tmp_path_factory):
-    """Every notebook executed once with its defaults, into one directory."""
-    out = tmp_path_factory.mktemp("default")
-    for path in cli.notebooks():
-        r = run_cli("run", path.stem, "--out", str(out), "--no-progress")
-        assert r.returncode == 0, r.stderr
-    return out
-
-
-@pytest.fixture(scope="module")
-def default_run(default_runs):
-    return default_runs
-
-
-def test_run_writes_notebook_and_json(default_run):
-    files = sorted(p.name for p in default_run.iterdir())
-    assert files == sorted([f"{p.stem}{ext}" for p in cli.notebooks() for ext in (".ipynb", ".json")]
-                           + ["07_monte_carlo_samples.parquet"])   # the table the Monte Carlo results name
-    res = json.loads((default_run / f"{STEM}.json").read_text())
-    for loop, shape in (("mimo", (2, 5)), ("siso", (1, 3)), ("elevation", (1, 3))):
-        for key in ("K_continuous", "K_discrete_zoh", "K_discrete_lqrd"):
-            assert np.array(res[loop][key]).shape == shape, (loop, key)
-        assert res[loop]["dt"] == 0.1
-        ev = np.array(res[loop]["closed_loop_eigenvalues"])
-        assert ev.shape == (shape[1], 2)  # [re, im] pairs
-        assert np.array(res[loop]["open_loop_eigenvalues"]).shape == (shape[1], 2)
-    assert res["parameters"]["plant"]["g"] == 32.174
-    assert res["parameters"]["notebook"]["mimo_R_diag"] == [1, 10]
-    nb = json.loads((default_run / f"{STEM}.ipynb").read_text())
+def test_smoke_run_writes_notebook_and_json(tmp_path):
+    out = tmp_path / "out"
+    r = run_cli("run", "summary", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"wrote {out / '00_summary.ipynb'} and {out / '00_summary.json'} (")
+    assert sorted(p.name for p in out.iterdir()) == ["00_summary.ipynb", "00_summary.json"]
+    for p in out.iterdir():
+        assert p.stat().st_mode & 0o777 == 0o644, p.name
+    res = json.loads((out / "00_summary.json").read_text())
+    assert res["parameters"]["notebook"] == chapters.params_class("00_summary")().record()
+    nb = json.loads((out / "00_summary.ipynb").read_text())
+    meta = nb["metadata"]["balloonlqr"]
+    assert meta["parameters"] == {} and meta["source"] == "notebooks/00_summary.ipynb" and "perturbation" not in meta
     text = json.dumps(nb)
     for key in ('"start_time"', '"end_time"', '"duration"', '"iopub.execute_input"'):
         assert key not in text
 
 
-def test_committed_results_are_what_the_code_produces(default_runs):
-    """A fresh run reproduces the committed book/ results, by verify's tolerances (not by bytes)."""
-    r = run_cli("verify", str(default_runs))
-    assert r.returncode == 0, r.stdout + r.stderr
-    n = len(cli.notebooks())
-    assert f"reproduced: {n} results files of {default_runs} agree with book/ (|a - b| <= 1e-09 + 1e-06 |b|)" in r.stdout
+def test_smoke_refusal_exits_2_and_writes_nothing(tmp_path):
+    out = tmp_path / "out"
+    r = run_cli("run", "lqr_synthesis", "-p", "dt", "fast", "--out", str(out))
+    assert r.returncode == 2
+    assert r.stderr.startswith("balloonlqr: error: 03_lqr_synthesis.ipynb: dt = 'fast': must be a number, got a string")
+    assert "The parameters of 03_lqr_synthesis are:" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
 
 
-def test_results_files_are_ordinary_files(default_runs):
-    for path in default_runs.iterdir():
-        assert path.stat().st_mode & 0o777 == 0o644, path.name
+# ----------------------------------------------------------------------------
+# Notebooks by name
+
+
+@pytest.mark.parametrize("name", ["lqr_synthesis", "03_lqr_synthesis", "03_lqr_synthesis.ipynb",
+                                  "notebooks/03_lqr_synthesis.ipynb"])
+def test_resolve_notebook(name):
+    assert resolve_notebook(name) == REPO / "notebooks" / f"{STEM}.ipynb"
+
+
+def test_resolve_unknown_notebook():
+    names = ", ".join(p.stem.split("_", 1)[1] for p in notebooks())
+    with pytest.raises(UsageError, match=f"no notebook named 'nope'; the notebooks are: {names}$"):
+        resolve_notebook("nope")
+
+
+def test_every_notebook_is_a_chapter():
+    assert [p.stem for p in notebooks()] == list(chapters.MODULES)
+
+
+def test_list_is_derived_from_each_chapters_params():
+    text = params_io.list_text()
+    for path in notebooks():
+        assert f"{path.stem.split('_', 1)[1]}  (notebooks/{path.name})\n" in text
+        assert params_io.chapter_params(path).describe() in text
+
+
+# ----------------------------------------------------------------------------
+# YAML 1.2, core schema
+
+
+@dataclass(frozen=True)
+class Demo(ChapterParams):
+    """A chapter's parameters of every type, for the YAML and type rules."""
+
+    stem: ClassVar[str] = "99_demo"
+    renamed: ClassVar[dict] = {"mode": "sampling"}
+    count: int = param(3, "a count")
+    length: float = param(0.5, "a length", unit="s")
+    switch: bool = param(False, "a switch")
+    name: str = param("a", "a choice", choices=("a", "b"))
+    weights: list[float] = param([1.0], "weights")
+    table: dict = param({}, "a mapping")
+
+
+@pytest.mark.parametrize("text, value", [
+    ("010", 10), ("0o10", 8), ("0x1f", 31), ("-3", -3), ("1e4", 1e4), ("1e-2", 0.01), ("1E1", 10.0),
+    (".5e3", 500.0), ("1.", 1.0), ("-.inf", -np.inf), ("true", True), ("False", False), ("~", None),
+    ("null", None), ("", None), ("yes", "yes"), ("no", "no"), ("on", "on"), ("5:00", "5:00"),
+    ("1_000", "1_000"), ("2026-01-01", "2026-01-01"), ("'1e6'", "1e6"), ("[1, 1E1]", [1, 10.0]),
+    ("{g: 32.2}", {"g": 32.2}),
+])
+def test_values_are_yaml_1_2_core_schema(text, value):
+    got = params_io.load_yaml(text, "the value")
+    assert got == value and type(got) is type(value)
+
+
+def test_a_yaml_1_1_directive_does_not_bring_back_octal_or_sexagesimal():
+    assert params_io.load_yaml("%YAML 1.1\n---\n[010, 5:00, yes]\n", "x") == [10, "5:00", "yes"]
+
+
+@pytest.mark.parametrize("field, text, message", [
+    ("length", "5:00", "length = '5:00': must be a number, got a string"),
+    ("count", "1_000", "count = '1_000': must be an integer, got a string"),
+    ("count", "1.5", "count = 1.5: must be an integer, got a number"),
+    ("count", "true", "count = True: must be an integer, got a bool"),
+    ("switch", "yes", "switch = 'yes': must be a boolean (true or false), got a string"),
+    ("switch", "", "switch = None: must be a boolean (true or false), got null"),
+    ("weights", "[1, x]", "weights = [1, 'x']: must be a list of numbers, got a list"),
+    ("weights", "3", "weights = 3: must be a list of numbers, got an integer"),
+    ("table", "[1]", "table = [1]: must be a mapping, got a list"),
+    ("name", "c", "name = 'c': must be one of 'a', 'b'"),
+    ("nope", "1", "unknown parameter 'nope'"),
+    ("mode", "1", "unknown parameter 'mode' (renamed: it is now 'sampling')"),
+])
+def test_a_value_of_the_wrong_type_is_refused_naming_the_parameter(field, text, message):
+    with pytest.raises(ParameterError) as exc:
+        Demo.check_types({field: params_io.load_yaml(text, "x")})
+    assert str(exc.value) == message
+
+
+def test_an_integral_float_is_an_integer():
+    assert Demo.check_types({"count": params_io.load_yaml("1e4", "x")}) == {"count": 10000}
+    assert type(Demo.from_values({"count": 1e4}).count) is int
+
+
+def test_files_then_pairs(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("dt: 0.2\nmimo_R_diag: [1, 5]\n")
+    vals = params_io.parse_overrides([["mimo_R_diag", "[1, 3]"], ["plant", "{g: 32.2}"], ["dt", "0.05"]], [str(f)])
+    assert vals == {"dt": 0.05, "mimo_R_diag": [1, 3], "plant": {"g": 32.2}}
+    f.write_text("- 1\n- 2\n")
+    with pytest.raises(UsageError, match="must hold a mapping"):
+        params_io.parse_overrides([], [str(f)])
+
+
+@pytest.mark.parametrize("content, message", [
+    ("dt: 0.1\ndt: 0.2\n", "is not valid YAML: the key 'dt' is given twice (line 2, column 1)"),
+    ("plant: {g: 1, g: 2}\n", "is not valid YAML: the key 'g' is given twice"),
+    ("dt: [1\n", "is not valid YAML"),
+    ("x: !!python/object:os.system ls\n", "is not valid YAML"),
+])
+def test_bad_parameter_files(tmp_path, content, message):
+    f = tmp_path / "p.yaml"
+    f.write_text(content)
+    with pytest.raises(UsageError, match=f"^parameter file {f} ") as exc:
+        params_io.parse_overrides([], [str(f)])
+    assert message in str(exc.value)
+
+
+def test_non_utf8_parameter_file(tmp_path):
+    f = tmp_path / "utf16.yaml"
+    f.write_bytes("dt: 0.1  # Δt\n".encode("utf-16"))
+    with pytest.raises(UsageError, match=f"parameter file {f} is not UTF-8 text"):
+        params_io.parse_overrides([], [str(f)])
+
+
+def test_a_parameter_given_twice():
+    with pytest.raises(UsageError, match=r"^-p dt is given twice \('0.1' and '0.2'\); give each parameter once$"):
+        params_io.parse_overrides([["dt", "0.1"], ["dt", "0.2"]])
+    with pytest.raises(UsageError, match="^value of -p dt is not valid YAML"):
+        params_io.parse_overrides([["dt", "[1"]])
+
+
+# ----------------------------------------------------------------------------
+# Refusals before execution, in-process: one message naming the parameter
+
+
+@pytest.mark.parametrize("args, message", [
+    (["no_such_name", "1"], "unknown parameter 'no_such_name'"),
+    (["dt", "fast"], "dt = 'fast': must be a number, got a string"),
+    (["mimo_R_diag", "3"], "mimo_R_diag = 3: must be a list of numbers, got an integer"),
+    (["mimo_R_diag", "[1, x]"], "mimo_R_diag = [1, 'x']: must be a list of numbers"),
+    (["plant", "[1]"], "plant = [1]: must be a mapping"),
+])
+def test_a_wrong_name_or_type_lists_the_parameters(args, message):
+    with pytest.raises(UsageError) as exc:
+        check("lqr_synthesis", *args)
+    text = str(exc.value)
+    assert text.startswith(f"{STEM}.ipynb: {message}")
+    P = params_io.chapter_params(resolve_notebook(STEM))
+    assert text.endswith(f"\nThe parameters of {STEM} are:\n{P.describe()}")
+
+
+@pytest.mark.parametrize("notebook, args, messages", [
+    ("time_responses", ["siso_t_final", "-400"],
+     ["siso_t_final = -400: must be > 0 (the length of the decoupler-only runs, s)"]),
+    ("dynamics", ["conservation_t_final", "-1000"], ["conservation_t_final = -1000: must be > 0"]),
+    ("lqr_synthesis", ["siso_R_diag", "[0]"],
+     ["siso_R_diag = [0]: control weights must be > 0 (R must be positive definite)"]),
+    ("lqr_synthesis", ["mimo_R_diag", "[0, 1]"], ["mimo_R_diag = [0, 1]: control weights must be > 0"]),
+    ("lqr_synthesis", ["elevation_R_diag", "[0]"], ["elevation_R_diag = [0]: control weights must be > 0"]),
+    ("lqr_synthesis", ["mimo_R_diag", "[1]"],
+     ["mimo_R_diag = [1]: must have 2 entries, one per control of the MIMO loop [di_W, di_D], got 1"]),
+    ("lqr_synthesis", ["dt", "1.0e+6"],
+     ["dt = 1000000.0: the MIMO design model sampled every 1e+06 s (zero-order hold) is not controllable",
+      "so no discrete gain exists"]),
+    ("lqr_synthesis", ["mimo_Q_diag", "[0,0,0,0,0]"],
+     ["mimo_Q_diag = [0, 0, 0, 0, 0]: on [E_thetadot, thetaddot, E_psi, E_psidot, psiddot]: Q leaves "
+      "the mode of A at λ = 0 unweighted ((A, Q) is not detectable)"]),
+    ("lqr_synthesis", ["mimo_R_diag", "[1, 1.0e+300]"],
+     ["mimo_R_diag = [1, 1e+300]: the ratio of the largest to the smallest control weight, 1e+300, "
+      "exceeds 1e+12"]),
+    ("lqr_synthesis", ["mimo_Q_diag", "[1, 2]"],
+     ["mimo_Q_diag = [1, 2]: must have 5 entries, one per state of the MIMO loop"]),
+    ("lqr_synthesis", ["plant", "{K_D: -1}"],
+     ["BalloonParams.K_D (decoupler motor constant) must be finite and > 0, got -1.0"]),
+    ("lqr_synthesis", ["plant", "{bogus: 1}"],
+     ["plant = {'bogus': 1}: unknown Table 1 field(s) 'bogus'; the fields are: W_gondola"]),
+    ("time_responses", ["command_deg", "0"], ["command_deg = 0: must be a nonzero step, deg"]),
+    ("time_responses", ["command_entry", "setpoint"], ["command_entry = 'setpoint': must be"]),
+    ("time_responses", ["drive", "torque"], ["drive = 'torque': must be"]),
+    ("time_responses", ["t_final", "0.1", "siso_t_final", "0.1"],
+     ["t_final = 0.1: the nominal MIMO step has not settled", "use a longer run (the paper's: 300 s)"]),
+    ("singular_values", ["n_omega", "2"],
+     ["n_omega = 2: too coarse a grid: at least 351 frequencies are needed from 0.0001 to 1000 rad/s "
+      "(50 per decade over 7 decades)"]),
+    ("singular_values", ["mu_complex_fraction", "2"], ["mu_complex_fraction = 2: must be in [0, 1]"]),
+    ("singular_values", ["map_motor_constant", "[-1, 2, 61]"],
+     ["map_motor_constant = [-1, 2, 61]: start must be > -1"]),
+    ("singular_values", ["loop_model", "rigid"],
+     ["loop_model must be one of ('design', 'motor', 'design_gains_on_motor'), got 'rigid'"]),
+    ("singular_values", ["omega_min", "0"], ["omega_min must be a finite frequency > 0 rad/s, got 0"]),
+    ("dynamics", ["I_B", "1e6", "plant", "{I_B: 5e7}"],
+     ["plant['I_B'] = 50000000.0 conflicts with the notebook parameter I_B = 1000000.0"]),
+])
+def test_bad_values_are_refused_before_execution(notebook, args, messages):
+    with pytest.raises(UsageError) as exc:
+        check(notebook, *args)
+    for m in messages:
+        assert m in str(exc.value)
+
+
+def test_distinct_messages_for_each_weight():
+    """The zero control weights are told apart by the parameter they name."""
+    texts = set()
+    for name in ("siso_R_diag", "elevation_R_diag"):
+        with pytest.raises(UsageError, match=name) as exc:
+            check("lqr_synthesis", name, "[0]")
+        texts.add(str(exc.value))
+    assert len(texts) == 2
+
+
+def test_conflict_between_file_and_plant(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("I_B: 1e6\n")
+    with pytest.raises(UsageError, match=r"plant\['I_B'\] = 50000000.0 conflicts with the notebook parameter "
+                                         r"I_B = 1000000.0"):
+        check("time_responses", "plant", "{I_B: 5e7}", files=[str(f)])
+
+
+@pytest.mark.parametrize("path", notebooks(), ids=lambda p: p.stem)
+def test_the_defaults_pass_every_check(path):
+    assert params_io.check_values(path, {}) == {}
+
+
+def test_values_reach_the_notebook_converted():
+    assert check("lqr_synthesis", "dt", "1e-1", "mimo_R_diag", "[1, 3]") == {"dt": 0.1, "mimo_R_diag": [1, 3]}
+
+
+@pytest.mark.parametrize("kind", ["file", "under_file", "proc", "empty"])
+def test_bad_out_dir(tmp_path, monkeypatch, capsys, kind):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    out, message = {
+        "file": (str(a_file), f"--out {a_file}: exists and is not a directory"),
+        "under_file": (str(a_file / "sub"), f"--out {a_file / 'sub'}: cannot be a directory, because {a_file} is a file"),
+        "proc": ("/proc/x", "--out /proc/x: cannot create a directory there (in /proc)"),
+        "empty": ("", "--out '' is empty; name an output directory"),
+    }[kind]
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "lqr_synthesis", "--out", out]) == 2
+    assert message in capsys.readouterr().err
+    assert a_file.read_text() == "x"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing written, not even in cwd
+    assert not Path("/proc/x").exists()
+
+
+# ----------------------------------------------------------------------------
+# verify
 
 
 @pytest.mark.parametrize("args, message", [
     (["/no/such/dir"], "verify: DIR '/no/such/dir' is not a directory"),
     (["tests"], "verify: tests holds no results JSON (<stem>.json)"),
     (["book", "--perturb", "1e-12"], "verify: --perturb applies only without DIR"),
-    (["book", "--rtol", "-1"], "argument --rtol: must be a finite number >= 0, got '-1'"),
+    (["book", "--out", "x"], "verify: --out applies only without DIR"),
 ])
-def test_verify_usage_errors_exit_2(args, message):
-    r = run_cli("verify", *args)
-    assert r.returncode == 2
-    assert message in r.stderr
-    assert "Traceback" not in r.stderr
+def test_verify_usage_errors_exit_2(monkeypatch, capsys, args, message):
+    monkeypatch.chdir(REPO)
+    assert cli.main(["verify", *args]) == 2
+    assert message in capsys.readouterr().err
 
 
-def test_verify_lists_each_difference(tmp_path):
-    res = json.loads((REPO / "book" / "05_time_responses.json").read_text())
-    res["mimo"]["nominal"]["overshoot_deg"] += 1e-3
-    res["mode"] = "continuous"
-    del res["siso"]["P"]
-    (tmp_path / "05_time_responses.json").write_text(json.dumps(res))
+@pytest.mark.parametrize("option, message", [
+    ("--rtol", "argument --rtol: must be a finite number >= 0, got '-1'"),
+    ("--perturb", "argument --perturb: must be a finite number with |value| < 0.001, got '-1'"),
+])
+def test_verify_bad_numbers_exit_2(capsys, option, message):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["verify", option, "-1"])
+    assert exc.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_verify_lists_each_difference(tmp_path, capsys):
+    res = json.loads((REPO / "book" / "03_lqr_synthesis.json").read_text())
+    res["mimo"]["K_continuous"][0][0] += 1e-3
+    res["mimo"]["dt"] = "fast"
+    del res["siso"]
+    (tmp_path / "03_lqr_synthesis.json").write_text(json.dumps(res))
     (tmp_path / "99_nothing.json").write_text("{}")
-    r = run_cli("verify", str(tmp_path))
-    assert r.returncode == 1
-    out = r.stdout
+    assert cli.main(["verify", str(tmp_path)]) == 1
+    out = capsys.readouterr().out
     assert "NOT reproduced: 4 values of" in out
-    assert "05_time_responses.mimo.nominal.overshoot_deg: book " in out
-    assert "05_time_responses.mode: book continuous" not in out and "05_time_responses.mode: book sampled, this run continuous (exact)" in out
-    assert "05_time_responses.siso.P: book {" in out and "this run (missing) (exact)" in out
+    assert "03_lqr_synthesis.mimo.K_continuous[0][0]: book " in out
+    assert "03_lqr_synthesis.mimo.dt: book 0.1, this run fast (exact)" in out
+    assert "03_lqr_synthesis.siso: book {" in out and "this run (missing) (exact)" in out
     assert "99_nothing: book (no such chapter in the book), this run 99_nothing.json (exact)" in out
 
 
-def test_singular_values_for_another_variation(tmp_path, default_runs):
-    out = tmp_path / "z"
-    r = run_cli("run", "singular_values", "-p", "friction_variation", "0.5", "-p", "motor_constant_variation",
-                "-0.3", "--out", str(out), "--no-progress")
-    assert r.returncode == 0, r.stderr
-    new = json.loads((out / "04_singular_values.json").read_text())
-    old = json.loads((default_runs / "04_singular_values.json").read_text())
-    assert new["variation"] == {"friction": 0.5, "motor_constant": -0.3}
-    assert new["robustness_test_passed"] is True
-    assert new["min_gap_db"] != old["min_gap_db"]
-    assert new["min_sv_return_difference_db"] == old["min_sv_return_difference_db"]  # nominal loop unchanged
+def test_the_input_hash_covers_every_module_of_every_subpackage(tmp_path, monkeypatch):
+    (tmp_path / "balloonlqr" / "sim").mkdir(parents=True)
+    module = tmp_path / "balloonlqr" / "sim" / "engine.py"
+    module.write_text("x = 1\n")
+    notebook = tmp_path / "00_x.ipynb"
+    notebook.write_text("{}")
+    monkeypatch.setattr(build, "REPO", tmp_path)
+    before = build.input_hash(notebook, {})
+    assert build.input_hash(notebook, {}) == before
+    assert build.input_hash(notebook, {"dt": 0.2}) != before
+    module.write_text("x = 2\n")
+    assert build.input_hash(notebook, {}) != before
 
 
-def test_singular_values_rejects_bad_loop_model(tmp_path):
-    out = tmp_path / "w"
-    r = run_cli("run", "singular_values", "-p", "loop_model", "rigid", "--out", str(out), "--no-progress")
-    assert r.returncode == 2  # decided before the kernel starts
-    assert "loop_model must be one of ('design', 'motor', 'design_gains_on_motor'), got 'rigid'" in r.stderr
-    assert not out.exists()
-    r = run_cli("run", "singular_values", "-p", "omega_min", "0", "--out", str(out), "--no-progress")
-    assert r.returncode == 2 and "omega_min must be a finite frequency > 0 rad/s, got 0" in r.stderr
-    assert not out.exists()
+# ----------------------------------------------------------------------------
+# Execution: parameters reach the kernel; a failure leaves the output folder as it was
 
 
-def test_run_with_new_weights(tmp_path, default_run):
+def test_run_with_new_weights(tmp_path, fresh_runs, capsys):
     out = tmp_path / "x"
-    r = run_cli("run", "lqr_synthesis", "-p", "mimo_R_diag", "[1, 3]", "--out", str(out), "--no-progress")
-    assert r.returncode == 0, r.stderr
+    assert cli.main(["run", "lqr_synthesis", "-p", "mimo_R_diag", "[1, 3]", "--out", str(out), "--no-progress"]) == 0
     new = json.loads((out / f"{STEM}.json").read_text())
-    old = json.loads((default_run / f"{STEM}.json").read_text())
+    old = json.loads((fresh_runs / f"{STEM}.json").read_text())
     assert new["parameters"]["notebook"]["mimo_R_diag"] == [1, 3]
     Kn, Ko = np.array(new["mimo"]["K_continuous"]), np.array(old["mimo"]["K_continuous"])
     assert np.max(np.abs(Kn - Ko) / np.abs(Ko)) > 0.05
@@ -197,193 +397,35 @@ def test_run_with_new_weights(tmp_path, default_run):
     assert len(injected) == 1 and "mimo_R_diag = [1, 3]" in "".join(injected[0]["source"])
 
 
-def test_failing_notebook_keeps_previous_output(tmp_path, default_run, monkeypatch, capsys):
+def test_a_bad_value_reaching_the_notebook_fails_in_its_params_cell(tmp_path, monkeypatch, capsys):
+    """As with papermill directly: the chapter's ``Params.from_namespace`` refuses the value."""
     out = tmp_path / "keep"
     out.mkdir()
-    for name in (f"{STEM}.ipynb", f"{STEM}.json"):
-        (out / name).write_bytes((default_run / name).read_bytes())
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
-    r = run_cli("run", "lqr_synthesis", "-p", "mimo_Q_diag", "[1, 2]", "--out", str(out), "--no-progress")
-    assert r.returncode == 2  # refused before the kernel starts
-    assert "mimo_Q_diag = [1, 2]: must have 5 entries, one per state of the MIMO loop" in r.stderr
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    # the same value reaching the notebook (as with papermill directly) fails in its setup cell
-    monkeypatch.setattr(cli, "check_values", lambda path, values: None)
-    assert cli.main(["run", "lqr_synthesis", "-p", "mimo_Q_diag", "[1, 2]", "--out", str(out),
-                     "--no-progress"]) == 1
+    (out / "00_summary.json").write_text("earlier")
+    monkeypatch.setattr(params_io, "check_values", lambda path, values: dict(values))
+    assert cli.main(["run", "summary", "-p", "plant", "{bogus: 1}", "--out", str(out), "--no-progress"]) == 1
     err = capsys.readouterr().err
-    assert "failed with ValueError: mimo_Q_diag = [1, 2]: must have 5 entries" in err
-    assert "cell 3" in err and "check_notebook" in err  # cell 3: papermill injects the parameters cell
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert "failed with ParameterError: plant = {'bogus': 1}: unknown Table 1 field(s) 'bogus'" in err
+    cells = nbformat.read(resolve_notebook("summary"), as_version=4).cells
+    index = next(i for i, c in enumerate(cells) if "Params.from_namespace(globals())" in c.source)
+    assert f"cell {index + 1} (" in err  # + 1: papermill's injected cell comes before it
+    assert [p.name for p in out.iterdir()] == ["00_summary.json"] and (out / "00_summary.json").read_text() == "earlier"
 
 
-def test_plant_overrides_are_validated(tmp_path):
-    out = tmp_path / "bad"
-    r = run_cli("run", "lqr_synthesis", "-p", "plant", "{K_D: -1}", "--out", str(out), "--no-progress")
-    assert r.returncode == 2
-    assert "BalloonParams.K_D (decoupler motor constant) must be finite and > 0, got -1.0" in r.stderr
-    assert not out.exists()
-
-
-def test_time_responses_for_a_20_degree_step(tmp_path, default_runs):
-    out = tmp_path / "y"
-    r = run_cli("run", "time_responses", "-p", "command_deg", "20", "--out", str(out), "--no-progress")
-    assert r.returncode == 0, r.stderr
-    new = json.loads((out / "05_time_responses.json").read_text())
-    old = json.loads((default_runs / "05_time_responses.json").read_text())
-    assert new["parameters"]["notebook"]["command_deg"] == 20
-    assert abs(new["mimo"]["nominal"]["final_error_deg"]) < 1e-2
-    # a linear loop would double every angle; the sine springs make it nearly so
-    assert new["mimo"]["nominal"]["overshoot_deg"] == pytest.approx(2 * old["mimo"]["nominal"]["overshoot_deg"], rel=0.02)
-    for loop in ("mimo", "siso"):
-        assert set(new[loop]) == {"nominal", "P", "M"}
-        for case in new[loop].values():
-            assert {"overshoot_deg", "settling_time_s", "final_error_deg", "max_abs_voltage"} <= set(case)
-    assert {"min_flywheel_rpm", "max_flywheel_rpm", "final_flywheel_rpm"} <= set(new["mimo"]["P"])
-
-
-@pytest.mark.parametrize("entry", ["integral", "error"])
-def test_time_responses_for_each_command_entry(tmp_path, default_runs, entry):
-    """-p command_entry runs both structures; the results record it, the budget and the robust metrics."""
-    out = tmp_path / entry
-    r = run_cli("run", "time_responses", "-p", "command_entry", entry, "--out", str(out), "--no-progress")
-    assert r.returncode == 0, r.stderr
-    new = json.loads((out / "05_time_responses.json").read_text())
-    assert new["command_entry"] == new["parameters"]["notebook"]["command_entry"] == entry
-    assert new["drive"] == new["parameters"]["notebook"]["drive"] == "voltage"
-    other = "error" if entry == "integral" else "integral"
-    assert new["other_command_entry"]["command_entry"] == other
-    steps = [row["step"] for row in new["overshoot_budget"]["mimo"]]
-    assert steps == ["design model", "command entry", "motor drive", "sampling", "nonlinear plant"]
-    assert (new["overshoot_budget"]["mimo"][1]["change_deg"] == 0.0) == (entry == "integral")
-    for key in ("iae_deg_s", "settling_time_5pct_s", "settling_time_2pct_spread_s", "undershoot_deg"):
-        assert key in new["mimo"]["nominal"]
-    default = json.loads((default_runs / "05_time_responses.json").read_text())
-    same = new if entry == "error" else new["other_command_entry"]
-    assert same["mimo"]["nominal"]["overshoot_deg"] == pytest.approx(default["mimo"]["nominal"]["overshoot_deg"],
-                                                                     rel=1e-12)
-    if entry == "integral":                                  # no kick: near the design model's 0.2 deg
-        assert new["mimo"]["nominal"]["overshoot_deg"] < 1.0
+def test_a_failing_cell_is_named_and_nothing_is_written(tmp_path):
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 1"),
+                                         nbformat.v4.new_code_cell("raise ValueError('no design')")])
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    path = tmp_path / "98_failing.ipynb"
+    nbformat.write(nb, path)
+    with pytest.raises(NotebookFailed, match=r"98_failing.ipynb: cell 1 \(execution count 2\) failed with "
+                                             r"ValueError: no design\nThe failing cell:\nraise ValueError"):
+        runner.execute(path, {}, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
 
 
 # ----------------------------------------------------------------------------
-# Bad input: one clear message, exit status 2 before the kernel starts, nothing written
-
-
-def assert_refused(r, out, *messages):
-    assert r.returncode == 2, r.stderr
-    for m in messages:
-        assert m in r.stderr, r.stderr
-    assert "Traceback" not in r.stderr
-    assert not out.exists()
-
-
-@pytest.mark.parametrize("notebook, args, messages", [
-    ("time_responses", ["-p", "siso_t_final", "-400"],
-     ["siso_t_final = -400: must be > 0 (the length of the decoupler-only runs, s)"]),
-    ("dynamics", ["-p", "conservation_t_final", "-1000"],
-     ["conservation_t_final = -1000: must be > 0 (the length of the frictionless run, s)"]),
-    ("lqr_synthesis", ["-p", "siso_R_diag", "[0]"],
-     ["siso_R_diag = [0]: control weights must be > 0 (R must be positive definite)"]),
-    ("lqr_synthesis", ["-p", "mimo_R_diag", "[0, 1]"],
-     ["mimo_R_diag = [0, 1]: control weights must be > 0"]),
-    ("lqr_synthesis", ["-p", "elevation_R_diag", "[0]"],
-     ["elevation_R_diag = [0]: control weights must be > 0"]),
-    ("lqr_synthesis", ["-p", "mimo_R_diag", "[1]"],
-     ["mimo_R_diag = [1]: must have 2 entries, one per control of the MIMO loop [di_W, di_D], got 1"]),
-    ("lqr_synthesis", ["-p", "dt", "1.0e+6"],
-     ["dt = 1000000.0: the MIMO design model sampled every 1e+06 s (zero-order hold) is not controllable",
-      "so no discrete gain exists"]),
-    ("lqr_synthesis", ["-p", "mimo_Q_diag", "[0,0,0,0,0]"],
-     ["mimo_Q_diag = [0, 0, 0, 0, 0]: on [E_thetadot, thetaddot, E_psi, E_psidot, psiddot]: Q leaves "
-      "the mode of A at λ = 0 unweighted ((A, Q) is not detectable)"]),
-    ("lqr_synthesis", ["-p", "mimo_R_diag", "[1, 1.0e+300]"],
-     ["mimo_R_diag = [1, 1e+300]: the ratio of the largest to the smallest control weight, 1e+300, "
-      "exceeds 1e+12"]),
-    ("time_responses", ["-p", "command_deg", "0"],
-     ["command_deg = 0: must be a nonzero step, deg"]),
-    ("time_responses", ["-p", "command_entry", "setpoint"],
-     ["command_entry = 'setpoint': must be 'error' (the step enters the proportional term too) or "
-      "'integral' (through the integrators only, I-PD)"]),
-    ("time_responses", ["-p", "drive", "torque"],
-     ["drive = 'torque': must be 'voltage' (the gains drive motor voltages) or 'current'"]),
-    ("time_responses", ["-p", "t_final", "0.1", "-p", "siso_t_final", "0.1"],
-     ["t_final = 0.1: the nominal MIMO step has not settled", "use a longer run (the paper's: 300 s)"]),
-    ("lqr_synthesis", ["-p", "plant", "{bogus: 1}"],
-     ["plant = {'bogus': 1}: unknown Table 1 field(s) 'bogus'; the fields are: W_gondola"]),
-    ("singular_values", ["-p", "n_omega", "2"],
-     ["n_omega = 2: too coarse a grid: at least 351 frequencies are needed from 0.0001 to 1000 rad/s "
-      "(50 per decade over 7 decades)"]),
-    ("singular_values", ["-p", "mu_complex_fraction", "2"],
-     ["mu_complex_fraction = 2: must be in [0, 1] (0: purely real blocks"]),
-    ("singular_values", ["-p", "map_motor_constant", "[-1, 2, 61]"],
-     ["map_motor_constant = [-1, 2, 61]: start must be > -1"]),
-    ("dynamics", ["-p", "I_B", "1e6", "-p", "plant", "{I_B: 5e7}"],
-     ["plant['I_B'] = 50000000.0 conflicts with the notebook parameter I_B = 1000000.0"]),
-    ("lqr_synthesis", ["-p", "dt", "0.1", "-p", "dt", "0.2"],
-     ["-p dt is given twice ('0.1' and '0.2'); give each parameter once"]),
-])
-def test_bad_values_are_refused_before_execution(tmp_path, notebook, args, messages):
-    out = tmp_path / "out"
-    assert_refused(run_cli("run", notebook, *args, "--out", str(out), "--no-progress"), out, *messages)
-
-
-def test_distinct_messages_for_each_weight(tmp_path):
-    """The three zero control weights are told apart by the parameter they name."""
-    texts = set()
-    for name in ("siso_R_diag", "elevation_R_diag"):
-        r = run_cli("run", "lqr_synthesis", "-p", name, "[0]", "--out", str(tmp_path / "o"))
-        texts.add(r.stderr.strip())
-        assert name in r.stderr
-    assert len(texts) == 2
-
-
-def test_conflict_between_file_and_plant(tmp_path):
-    f = tmp_path / "p.yaml"
-    f.write_text("I_B: 1e6\n")
-    out = tmp_path / "out"
-    r = run_cli("run", "time_responses", "-f", str(f), "-p", "plant", "{I_B: 5e7}", "--out", str(out))
-    assert_refused(r, out, "plant['I_B'] = 50000000.0 conflicts with the notebook parameter I_B = 1000000.0")
-
-
-def test_non_utf8_parameter_file(tmp_path):
-    f = tmp_path / "latin1.yaml"
-    f.write_bytes("dt: 0.1  # Δt\n".encode("utf-16"))
-    out = tmp_path / "out"
-    r = run_cli("run", "lqr_synthesis", "-f", str(f), "--out", str(out))
-    assert_refused(r, out, f"parameter file {f} is not UTF-8 text")
-
-
-@pytest.mark.parametrize("kind", ["file", "under_file", "proc", "empty"])
-def test_bad_out_dir(tmp_path, kind):
-    a_file = tmp_path / "a_file"
-    a_file.write_text("x")
-    out, message = {
-        "file": (str(a_file), f"--out {a_file}: exists and is not a directory"),
-        "under_file": (str(a_file / "sub"), f"--out {a_file / 'sub'}: cannot be a directory, because {a_file} is a file"),
-        "proc": ("/proc/x", "--out /proc/x: cannot create a directory there (in /proc)"),
-        "empty": ("", "--out '' is empty; name an output directory"),
-    }[kind]
-    r = run_cli("run", "lqr_synthesis", "--out", out, cwd=tmp_path)
-    assert r.returncode == 2, r.stderr
-    assert message in r.stderr and "Traceback" not in r.stderr
-    assert a_file.read_text() == "x"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing written, not even in cwd
-    assert not Path("/proc/x").exists()
-
-
-def test_numbers_spelled_with_exponents(tmp_path):
-    f = tmp_path / "p.yaml"
-    f.write_text("dt: 1e6\nmimo_R_diag: [1, 1E1]\nsiso_R_diag: [2]\n")
-    vals = cli.parse_overrides([["dt", "1e-2"], ["plant", "{I_B: 5e7, g: 32.2}"]], [str(f)])
-    assert vals == {"dt": 0.01, "mimo_R_diag": [1.0, 10.0], "siso_R_diag": [2], "plant": {"I_B": 5e7, "g": 32.2}}
-    assert isinstance(vals["dt"], float) and isinstance(vals["siso_R_diag"][0], int)
-    assert cli.parse_overrides([["x", "1e6"]]) == {"x": 1e6}
-    assert cli.parse_overrides([["x", "'1e6'"]]) == {"x": "1e6"}  # quoted stays a string
-    cli.check_values(cli.resolve_notebook("lqr_synthesis"), {"dt": 0.01})  # accepted
-    with pytest.raises(cli.UsageError, match="found the key 'dt' twice"):
-        f.write_text("dt: 0.1\ndt: 0.2\n")
-        cli.parse_overrides([], [str(f)])
+# Interrupts and kills (subprocesses by nature; the timeouts only guard against a hang)
 
 
 def _children(pid):
@@ -393,15 +435,25 @@ def _children(pid):
         return []
 
 
+def _default_sigint():
+    """In the child: SIGINT back to its default, so that Python turns it into KeyboardInterrupt.
+
+    A shell that starts the tests in the background (``make test`` runs two pytest processes at
+    once) sets SIGINT to "ignored", and a child inherits that.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_run(tmp_path, out):
-    """``balloonlqr run time_responses`` in its own session, once its kernel has started."""
+    """``balloonlqr run`` of :data:`INTERRUPTED` in its own session, once its kernel has started."""
     env = dict(os.environ, TMPDIR=str(tmp_path / "tmp"))
     (tmp_path / "tmp").mkdir()
-    p = subprocess.Popen([sys.executable, "-m", "balloonlqr", "run", "time_responses", "--out", str(out),
+    p = subprocess.Popen([sys.executable, "-m", "balloonlqr", "run", INTERRUPTED, "--out", str(out),
                           "--no-progress"], cwd=REPO, env=env, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 60
-    while not _children(p.pid) and time.monotonic() < deadline:
+                         stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         preexec_fn=_default_sigint)
+    guard = time.monotonic() + HANG_GUARD_S
+    while not _children(p.pid) and p.poll() is None and time.monotonic() < guard:
         time.sleep(0.1)
     assert _children(p.pid), "the kernel did not start"
     time.sleep(3)  # the kernel is executing cells
@@ -417,7 +469,7 @@ def test_sigint_prints_one_line_and_exits_130(tmp_path, to_group):
         os.killpg(p.pid, signal.SIGINT)
     else:
         os.kill(p.pid, signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    _, err = p.communicate(timeout=HANG_GUARD_S)
     assert p.returncode == 130
     assert err == "balloonlqr: interrupted; nothing was written\n"
     assert not out.exists()
@@ -425,43 +477,30 @@ def test_sigint_prints_one_line_and_exits_130(tmp_path, to_group):
     assert not [x for x in left if x.startswith("balloonlqr-")], left  # the execution folder is gone too
 
 
-def test_sigkill_leaves_nothing_in_out(tmp_path):
+@pytest.mark.parametrize("existing", [True, False], ids=["out-exists", "no-out"])
+def test_sigkill_leaves_out_as_it_was(tmp_path, existing):
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "keep.txt").write_text("earlier")
+    if existing:
+        out.mkdir()
+        (out / "keep.txt").write_text("earlier")
     p = _start_run(tmp_path, out)
-    assert not any(n.startswith(".") for n in os.listdir(out))
+    assert not existing or not any(n.startswith(".") for n in os.listdir(out))
     os.killpg(p.pid, signal.SIGKILL)
-    p.communicate(timeout=60)
-    assert sorted(os.listdir(out)) == ["keep.txt"]
-    assert any(d.name.startswith("balloonlqr-05_time_responses-") for d in (tmp_path / "tmp").iterdir())
+    p.communicate(timeout=HANG_GUARD_S)
+    if existing:
+        assert sorted(os.listdir(out)) == ["keep.txt"]
+    else:
+        assert not out.exists()
+    assert any(d.name.startswith(f"balloonlqr-{INTERRUPTED}-") for d in (tmp_path / "tmp").iterdir())
 
 
-def test_sigkill_leaves_no_out_dir(tmp_path):
-    out = tmp_path / "new"
-    p = _start_run(tmp_path, out)
-    os.killpg(p.pid, signal.SIGKILL)
-    p.communicate(timeout=60)
-    assert not out.exists()
+# ----------------------------------------------------------------------------
+# A chapter's results, from the session's fresh run
 
 
-@pytest.mark.parametrize("path", cli.notebooks(), ids=lambda p: p.stem)
-def test_every_notebook_parameter_is_checked(path):
-    """The check of each chapter takes exactly its parameters, and accepts the defaults."""
-    from balloonlqr.chapters import checks
-
-    spec = cli.notebook_parameters(path)
-    assert checks.parameter_names(path.stem) == tuple(spec)
-    checks.check_notebook(path.stem, {name: info["default"] for name, info in spec.items()})
-
-
-def test_singular_values_stability_results(default_runs):
+def test_singular_values_stability_results(fresh_runs):
     """The stability keys of the results, against eigenvalues computed here from the design models."""
-    from balloonlqr.design import loops, robustness as rb, study
-    from balloonlqr.model import design_models as models
-    from balloonlqr.model.params import BalloonParams
-
-    res = json.loads((default_runs / "04_singular_values.json").read_text())
+    res = json.loads((fresh_runs / "04_singular_values.json").read_text())
     p = BalloonParams()
     lp = loops.build_loop("mimo", res["loop_model"], p, *study.weights("mimo"))
 

@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from balloonlqr.model import dynamics, design_models as models
-from balloonlqr.model.params import BalloonParams
+from balloonlqr.model import consistency, dynamics, design_models as models, paper_variables
+from balloonlqr.chapters import dynamics as chapter
+from balloonlqr.chapters.base import ParameterError
+from balloonlqr.model.params import BalloonParams, assumed_parameter_derivation
 
 P = BalloonParams()
 RNG = np.random.default_rng(7)
@@ -24,7 +26,7 @@ def test_relative_form_equals_eqs_6_to_10():
         T_D, T_W = RNG.normal(size=2)
         qdd = dynamics.absolute_accelerations(P, x[:5], x[5:10], T_D, T_W)
         q, qd = x[:5], x[5:10]
-        rel = dynamics.relative_accelerations(P, q[1] - q[0], qd[2] - qd[1], q[4] - q[2], qd[2], qd[3], T_D, T_W)
+        rel = paper_variables.relative_accelerations(P, q[1] - q[0], qd[2] - qd[1], q[4] - q[2], qd[2], qd[3], T_D, T_W)
         expected = (qdd[1] - qdd[0], qdd[2] - qdd[1], qdd[4] - qdd[2], qdd[2], qdd[3])
         np.testing.assert_allclose(rel, expected, rtol=1e-12, atol=1e-15)
 
@@ -39,7 +41,7 @@ def _coefficient(f, which, h=1e-3):
 
 def test_errata_eq13_no_kD_on_TD():
     """Printed Eq. (13): '-k_D (1/I_G + 1/I_D) T_D'.  Derived: -(1/I_G + 1/I_D) T_D (times g)."""
-    c = _coefficient(lambda **a: dynamics.relative_accelerations(P, **a), "T_D")[1]
+    c = _coefficient(lambda **a: paper_variables.relative_accelerations(P, **a), "T_D")[1]
     derived = -P.g * (1 / P.I_G_body + 1 / P.I_D)
     assert c == pytest.approx(derived, rel=1e-9)
     printed_with_kD = derived * P.K_D  # reading k_D as the decoupler motor constant
@@ -48,8 +50,8 @@ def test_errata_eq13_no_kD_on_TD():
 
 def test_errata_eq24_mu_D_on_deltadot():
     """Printed Eq. (24): '-(1/I_D + 1/I_G) δ̇'.  The Jacobian of Eq. (13) has -μ_D (1/I_D + 1/I_G) δ̇."""
-    A_rel, _ = dynamics.paper_linear_model(P)
-    T = dynamics.paper_coordinates()
+    A_rel, _ = paper_variables.paper_linear_model(P)
+    T = paper_variables.paper_coordinates()
     A_abs, _ = dynamics.azimuth_linear(P)
     jac = T @ A_abs @ np.linalg.inv(T)
     derived = -P.g * P.mu_D * (1 / P.I_D + 1 / P.I_G_body)
@@ -64,18 +66,18 @@ def test_errata_eq28_is_psi_double_dot():
     x = random_state()
     xd = dynamics.azimuth_rhs(P, x, [0.3, -0.2])
     T_W, T_D = P.K_W * x[10], P.K_D * x[11]
-    rel = dynamics.relative_accelerations(P, x[1] - x[0], x[7] - x[6], x[4] - x[2], x[7], x[8], T_D, T_W)
+    rel = paper_variables.relative_accelerations(P, x[1] - x[0], x[7] - x[6], x[4] - x[2], x[7], x[8], T_D, T_W)
     assert rel[3] == pytest.approx(xd[7], rel=1e-12)   # ψ̈ = q̈_G
     # and not ψ̇: the rate is the integral of ψ̈ (Eq. (27)) and cannot respond at once to a motor torque,
     # but this right-hand side does, by -g/I_G per unit T_D, as the gondola's acceleration of Eq. (8)
-    c = _coefficient(lambda **a: dynamics.relative_accelerations(P, **a), "T_D")[3]
+    c = _coefficient(lambda **a: paper_variables.relative_accelerations(P, **a), "T_D")[3]
     assert c == pytest.approx(-P.g / P.I_G_body, rel=1e-9)
 
 
 def test_eq26_deinterleaved_matches_derivation():
     """Eq. (26) (β̈), whose lines the print interleaves with Eq. (28), agrees term by term once read apart."""
-    A_rel, _ = dynamics.paper_linear_model(P)
-    T = dynamics.paper_coordinates()
+    A_rel, _ = paper_variables.paper_linear_model(P)
+    T = paper_variables.paper_coordinates()
     A_abs, _ = dynamics.azimuth_linear(P)
     np.testing.assert_allclose(A_rel[5], (T @ A_abs @ np.linalg.inv(T))[5], rtol=1e-12, atol=1e-18)
 
@@ -99,8 +101,8 @@ def test_jacobian_equals_linear_model(relative_emf):
                           for e in np.eye(2)])
     np.testing.assert_allclose(Ju, B, rtol=1e-7)
     # and in the paper's variables it is Eqs. (22)-(29) as written out
-    A_rel, B_rel = dynamics.paper_linear_model(P, relative_emf=relative_emf)
-    T = dynamics.paper_coordinates()
+    A_rel, B_rel = paper_variables.paper_linear_model(P, relative_emf=relative_emf)
+    T = paper_variables.paper_coordinates()
     np.testing.assert_allclose(T @ A @ np.linalg.inv(T), A_rel, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(T @ B, B_rel)
 
@@ -179,3 +181,34 @@ def test_torsional_modes(nominal):
     w_bd = np.sqrt(nominal.g * nominal.k_BD * (1 / nominal.I_D + 1 / nominal.I_B))
     assert modes[0]["wn"] == pytest.approx(w_gbh, rel=1e-6)
     assert modes[1]["wn"] == pytest.approx(w_bd, rel=1e-3)
+
+
+def test_consistency_checks_of_the_model():
+    """The chapter's checks (model.consistency) meet the bounds the chapter prints."""
+    for rel in (True, False):
+        assert consistency.jacobian_error(P, relative_emf=rel) < 1e-8
+        assert consistency.coordinate_error(P, relative_emf=rel) < 1e-14
+    errs = {s: max(consistency.rigid_limit_errors(P, s, (1e-3, 0.1, 1.0))) for s in (1.0, 1e2)}
+    assert errs[1e2] * 1e2 == pytest.approx(errs[1.0], rel=0.2)     # the error falls as 1/scale
+    assert consistency.energy_monotone([3.0, 2.0, 2.0]) and not consistency.energy_monotone([1.0, 1.5])
+
+
+@pytest.mark.parametrize("values, message", [
+    ({"conservation_t_final": -1000}, "conservation_t_final = -1000: must be > 0 (the length of the frictionless "
+                                      "run, s)"),
+    ({"friction_t_final": 0.0}, "friction_t_final = 0.0: must be > 0 (the length of the run with friction, s)"),
+    ({"I_B": 1e6, "plant": {"I_B": 5e7}}, "plant['I_B'] = 50000000.0 conflicts with the notebook parameter "
+                                          "I_B = 1000000.0"),
+    ({"k_BD": -1.0}, "k_BD = -1.0: BalloonParams.k_BD"),
+])
+def test_dynamics_parameters_refused(values, message):
+    with pytest.raises(ParameterError) as info:
+        chapter.Params.from_values(values)
+    assert message in str(info.value)
+
+
+def test_dynamics_defaults_are_table1_and_the_estimates():
+    P = chapter.Params()
+    derived = {r["name"]: r["value"] for r in assumed_parameter_derivation()}
+    for name in chapter.ASSUMED_FIELDS:
+        assert getattr(P, name) == getattr(BalloonParams(), name) == pytest.approx(derived[name])

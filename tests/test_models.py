@@ -47,7 +47,7 @@ def test_eq38_eq39_entries(nominal):
     E = models.elevation_design(p).A
     assert E[2, 2] == pytest.approx(-p.g * p.mu_E / p.I_E) and E[2, 3] == pytest.approx(p.g * p.K_E / p.I_E)
     assert E[3, 2] == pytest.approx(-p.Kb_E / p.L_E)
-    S = models.siso_azimuth_design(p).A
+    S = models.decoupler_only_design(p).A
     assert S[2, 3] == pytest.approx(-p.g * p.K_D / p.I_G) and S[3, 2] == pytest.approx(p.Kb_D / p.L_D)
 
 
@@ -58,7 +58,7 @@ def test_table2_open_loop_eigenvalues(nominal):
         printed = np.sort(paper.table2_eigenvalues(loop, "open").real)
         np.testing.assert_allclose(lam, printed, atol=5e-5)
     # closed form of the decoupler-only mode: -g mu_D / I_G
-    lam = np.linalg.eigvals(models.siso_azimuth_design(nominal, motor=False).A)
+    lam = np.linalg.eigvals(models.decoupler_only_design(nominal, motor=False).A)
     assert lam.real.min() == pytest.approx(-nominal.g * nominal.mu_D / nominal.I_G, rel=1e-12)
     # and g = 32.2 gives the printed -0.00008014 to its last digit
     p32 = BalloonParams(g=32.2)

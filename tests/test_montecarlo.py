@@ -10,14 +10,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from balloonlqr.sim import mcengine, simulate as sm
-from balloonlqr.studies import montecarlo as mc, pointing
+from threadpoolctl import threadpool_limits
+
+from balloonlqr.chapters import monte_carlo as chapter
 from balloonlqr.design import stability, study
-from balloonlqr.studies import uncertainty as uq
+from balloonlqr.model import torsion
 from balloonlqr.model.params import BalloonParams
+from balloonlqr.sim import closed_loop as cl, engine, mcengine, metrics
+from balloonlqr.studies import montecarlo as mc
+from balloonlqr.studies import pointing, uncertainty as uq
 
 REPO = Path(__file__).resolve().parents[1]
 P = BalloonParams()
+D = chapter.Params()    # the chapter's defaults
 WEIGHTS = {k: study.weights(k) for k in ("mimo", "siso", "elevation")}
 
 
@@ -40,7 +45,7 @@ def test_default_spec_is_valid_and_k_bd_spans_the_measured_torsion_periods():
     assert set(spec.names) == set(uq.REASONS)
     assert not any(n.endswith("_E") or n.startswith("W_") or n == "g" for n in spec.names)
     lo, hi = spec.distributions["k_BD"].support
-    periods = [pointing.torsion_period_locked(P.replace(k_BD=f * P.k_BD)) for f in (hi, lo)]
+    periods = [torsion.torsion_period_locked(P.replace(k_BD=f * P.k_BD)) for f in (hi, lo)]
     assert periods == pytest.approx(uq.TORSION_PERIOD_RANGE_S, rel=1e-3)
 
 
@@ -119,28 +124,28 @@ def test_streamed_figures_equal_simulate_and_step_metrics(design):
     rng = np.random.default_rng(7)
     plants = [P.varied(friction=rng.uniform(-0.5, 2), motor_constant=rng.uniform(-0.3, 0.3))
             .replace(k_BD=P.k_BD * rng.uniform(0.03, 0.06), I_G=P.I_G * rng.uniform(0.8, 1.2)) for _ in range(12)]
-    lp = sm.azimuth_loop("mimo", plants, design.K_discrete)
+    lp = cl.azimuth_loop("mimo", plants, design.K_discrete)
     ours = mcengine.step_batch(lp, 300.0, 0.1)
-    ref = sm.step_metrics(sm.simulate(lp, 300.0, 0.1), 10.0)
+    ref = metrics.step_metrics(engine.simulate(lp, 300.0, 0.1), 10.0)
     for key in ("overshoot_deg", "undershoot_deg", "iae_deg_s", "final_flywheel_rpm", "min_flywheel_rpm",
                 "max_flywheel_rpm"):
         assert ours[key] == pytest.approx([m[key] for m in ref], rel=1e-10, abs=1e-12), key
     assert ours["final_error_deg"] == pytest.approx([m["final_error_deg"] for m in ref], abs=1e-12)
     for key in ("settling_time_s", "settling_time_5pct_s", "settling_time_2pct_spread_s"):
         assert list(ours[key]) == [m[key] for m in ref], key                   # on the sample grid: exact
-    assert ours["max_abs_voltage_W"] == pytest.approx([m["max_abs_voltage"]["u_W"] for m in ref], rel=1e-12)
-    assert ours["max_abs_voltage_D"] == pytest.approx([m["max_abs_voltage"]["u_D"] for m in ref], rel=1e-12)
+    assert ours["max_abs_voltage_W"] == pytest.approx([m["max_abs_drive"]["u_W"] for m in ref], rel=1e-12)
+    assert ours["max_abs_voltage_D"] == pytest.approx([m["max_abs_drive"]["u_D"] for m in ref], rel=1e-12)
     assert np.all(np.isnan(ours["diverged_at_s"]))
 
 
 def test_growth_rate_separates_round_off_modes_from_instability(design):
     weak = P.replace(K_W=0.1 * P.K_W, Kb_W=0.1 * P.Kb_W)
-    lp = sm.azimuth_loop("mimo", [P, weak], design.K_discrete)
+    lp = cl.azimuth_loop("mimo", [P, weak], design.K_discrete)
     g = mcengine.step_batch(lp, 300.0, 0.1)["growth_rate_per_s"]
     assert abs(g[0]) < 1e-6 < mc.GROWTH_TOLERANCE_PER_S            # the nominal loop: round-off-sized rates
     assert g[1] > 1e-3                                             # a 90 % weaker flywheel motor: unstable
     lt = design.loop_transfer
-    assert mc.design_max_real(lt, [P])[0] == pytest.approx(
+    assert stability.closed_loop_max_real(lt, [P])[0] == pytest.approx(
         np.linalg.eigvals(lt.A - lt.B @ lt.K).real.max(), rel=1e-12)
 
 
@@ -151,18 +156,24 @@ def test_the_neutral_modes_are_the_wheel_angle_and_the_balloon_turning_with_the_
 
 def test_divergence_is_reported_not_raised(design):
     weak = P.replace(K_W=0.05 * P.K_W, Kb_W=0.05 * P.Kb_W)           # grows at 2.6e-3 /s
-    lp = sm.azimuth_loop("mimo", [P, weak], design.K_discrete)
+    lp = cl.azimuth_loop("mimo", [P, weak], design.K_discrete)
     r = mcengine.step_batch(lp, 6000.0, 0.1, divergence_limit=1e5)    # the wheel turns 3.8e4 rad in 6000 s
     assert np.isnan(r["diverged_at_s"][0]) and r["diverged_at_s"][1] > 0
     assert np.isnan(r["overshoot_deg"][1]) and np.isfinite(r["overshoot_deg"][0])
 
 
-def test_eq46_per_sample_equals_the_robustness_chapters_test(design):
-    w = mc.eq46_omega(10)
-    pts = [(1.0, -0.5), (-0.5, 0.3)]
-    plants = [P.varied(friction=f, motor_constant=k) for f, k in pts]
-    assert mc.eq46_gaps(design.loop_transfer, plants, w) == pytest.approx(
-        stability.eq46_gaps(design.loop_transfer, P, pts, w), abs=1e-9)
+def test_a_chunk_measures_with_the_robustness_chapters_functions(design):
+    """Eq. (46) and A* - B*K of each sample are design.stability's, on the sample's plant."""
+    spec = uq.parse_spec()
+    sc = _scenario()
+    task = mc.chunk_tasks(6, 6, 4, spec=spec, scenario=sc, nominal=P, design=design)[0]
+    cols = mc.run_chunk(task)
+    u = np.random.default_rng(mc.chunk_seeds(4, 1)[0]).random((6, len(spec.names)))
+    plants = uq.params_from_factors(spec, uq.factors(spec, u), P)
+    lt = design.loop_transfer
+    assert np.array_equal(cols["eq46_gap_db"], stability.eq46_plant_gaps(lt, plants, sc.omega))
+    assert np.array_equal(cols["design_max_real"], stability.closed_loop_max_real(lt, plants))
+    assert np.array_equal(cols["I_G"], [p.I_G for p in plants])
 
 
 # ----------------------------------------------------------------------------
@@ -182,6 +193,16 @@ def test_same_seed_same_table_and_chunks_draw_their_own_streams(design):
     assert not np.allclose(a["I_G"], c["I_G"])
 
 
+def test_a_chunk_does_not_depend_on_the_blas_thread_count(design):
+    """OpenBLAS sums a LAPACK solve of expm's Padé step in another order with 2 threads than with 1."""
+    task = mc.chunk_tasks(8, 8, 11, spec=uq.parse_spec(), scenario=_scenario(), nominal=P, design=design)[0]
+    with threadpool_limits(limits=2, user_api="blas"):
+        two = mc.run_chunk(task)
+    with threadpool_limits(limits=1, user_api="blas"):
+        one = mc.run_chunk(task)
+    pd.testing.assert_frame_equal(pd.DataFrame(two), pd.DataFrame(one), check_exact=True)
+
+
 def test_a_two_worker_local_cluster_gives_identical_results(design):
     spec = uq.parse_spec()
     sc = _scenario(hold_samples=3, n_samples=45, hold_duration_s=120.0)
@@ -199,8 +220,9 @@ def test_the_holds_are_evenly_spread_and_exactly_as_many_as_asked():
 
 @pytest.mark.parametrize("bad", ["dask", "", "http://x:1", "tcp://", "tcp://host", None, 3])
 def test_unknown_schedulers_are_refused(bad):
-    with pytest.raises(ValueError, match="must be 'none' \\(in-process\\), 'local'"):
-        mc.check_scheduler(bad)
+    with pytest.raises(ValueError, match="scheduler = .*: must be 'none' \\(in-process\\), 'local'"):
+        mc.check_scheduler("scheduler", bad)
+    assert mc.check_scheduler("scheduler", "tcp://10.0.0.5:8786") == "tcp://10.0.0.5:8786"
 
 
 def test_summary_counts_the_table(design):
@@ -234,7 +256,7 @@ def test_sobol_ranks_the_parameter_that_matters(design):
 
 
 # ----------------------------------------------------------------------------
-# The chapter, through the command line
+# The chapter's files
 
 
 def run_cli(*args):
@@ -243,14 +265,15 @@ def run_cli(*args):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
+    """The chapter's files from a small run, twice in-process and once on a 2-worker LocalCluster."""
     out = {}
     base = tmp_path_factory.mktemp("mc")
-    small = ["-p", "n_samples", "400", "-p", "seed", "3", "-p", "sobol_base_samples", "16",
-             "-p", "stress_samples", "100", "--no-progress"]
-    for name, extra in (("a", []), ("b", []), ("local", ["-p", "scheduler", "local"])):
-        r = run_cli("run", "monte_carlo", *small, *extra, "--out", str(base / name))
-        assert r.returncode == 0, r.stderr
+    small = {"n_samples": 400, "seed": 3, "sobol_base_samples": 16, "stress_samples": 100, "hold_samples": 8,
+             "hold_duration_s": 120.0}
+    for name, extra in (("a", {}), ("b", {}), ("local", {"scheduler": "local"})):
         out[name] = base / name
+        out[name].mkdir()
+        chapter.setup(chapter.Params.from_values({**small, **extra})).save(out[name])
     return out
 
 
@@ -280,30 +303,61 @@ def test_the_samples_table_agrees_with_the_summary(runs):
     vmax = t[["max_abs_voltage_D", "max_abs_voltage_W"]].max(axis=1)
     assert res["yield"]["voltage"] == (vmax <= res["limits"]["voltage_V"]).mean()
     held = t["hold_peak_arcsec"].notna()
-    assert res["yield_n"]["pointing"] == held.sum() == 200
-    assert res["yield"]["pointing"] == (t.loc[held, "hold_peak_arcsec"] <= 360.0).mean()
+    assert res["yield_n"]["pointing"] == held.sum() == res["parameters"]["notebook"]["hold_samples"]
+    assert res["yield"]["pointing"] == (t.loc[held, "hold_peak_arcsec"] <= pointing.REQUIREMENT_ARCSEC).mean()
     # the results file keeps 12 significant digits (balloonlqr.book.results)
     assert res["worst"][0]["metrics"]["overshoot_deg"] == pytest.approx(t["overshoot_deg"].max(), rel=1e-11)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["-p", "distributions", "{K_D: {dist: normal, sd: -1}}"], "distributions.K_D.sd = -1: must be > 0"),
-    (["-p", "distributions", "{K_Q: {dist: uniform, low: 0.9, high: 1.1}}"],
+@pytest.mark.parametrize("values, message", [
+    ({"distributions": {"K_D": {"dist": "normal", "sd": -1}}}, "distributions.K_D.sd = -1: must be > 0"),
+    ({"distributions": {"K_Q": {"dist": "uniform", "low": 0.9, "high": 1.1}}},
      "distributions: unknown parameter(s) 'K_Q'"),
-    (["-p", "scheduler", "dask"], "scheduler = 'dask': must be 'none' (in-process), 'local'"),
-    (["-p", "scheduler", "tcp://"], "scheduler = 'tcp://': must be 'none' (in-process), 'local'"),
-    (["-p", "n_samples", "0"], "n_samples = 0: must be an integer from 2 to 1000000000"),
-    (["-p", "sobol_base_samples", "100"], "sobol_base_samples = 100: must be 0 (no sensitivity analysis) or a "
-                                          "power of 2"),
-    (["-p", "hold_samples", "20000"], "hold_samples = 20000: must be an integer from 0 to 10000"),
-    (["-p", "stress_distributions", "{mu_D: {dist: uniform, low: -1, high: 2}}"],
+    ({"scheduler": "dask"}, "scheduler = 'dask': must be 'none' (in-process), 'local'"),
+    ({"scheduler": "tcp://"}, "scheduler = 'tcp://': must be 'none' (in-process), 'local'"),
+    ({"n_samples": 0}, "n_samples = 0: must be an integer from 2 to 1000000000"),
+    ({"n_samples": 1e4}, None),
+    ({"sobol_base_samples": 100}, "sobol_base_samples = 100: must be 0 (no sensitivity analysis) or a power of 2"),
+    ({"hold_samples": 2 * D.n_samples}, f"hold_samples = {2 * D.n_samples}: must be an integer from 0 to "
+                                        f"{D.n_samples}"),
+    ({"n_samples": D.hold_samples // 2}, f"hold_samples = {D.hold_samples}: must be an integer from 0 to "
+                                         f"{D.hold_samples // 2}"),                    # the coupled default
+    ({"n_samples": D.hold_samples // 2, "hold_samples": D.hold_samples // 2}, None),
+    ({"stress_distributions": {"mu_D": {"dist": "uniform", "low": -1, "high": 2}}},
      "stress_distributions (over distributions): distributions.mu_D"),
+    ({"t_final": D.t_final + D.dt / 2}, f"t_final = {D.t_final + D.dt / 2!r}: must be a whole number of sample "
+                                        f"intervals dt = {D.dt:g} s"),
+    ({"hold_duration_s": 30.0}, "hold_duration_s = 30.0: must be longer than the first 60 s"),
+    ({"command_deg": 0.0}, "command_deg = 0.0: must be a nonzero step"),
+    ({"overshoot_limit_ratio": 0.5}, "overshoot_limit_ratio = 0.5: must be >= 1"),
+    ({"loop": "elevation"}, "loop = 'elevation': must be one of 'mimo', 'siso'"),
+    ({"mimo_R_diag": [1]}, "mimo_R_diag = [1]: must have 2 entries"),
+    ({"plant": {"K_D": -1.0}}, "K_D"),
 ])
-def test_bad_monte_carlo_parameters_exit_2_and_write_nothing(tmp_path, args, message):
+def test_the_parameters_are_checked_before_anything_runs(values, message):
+    if message is None:
+        chapter.Params.from_values(values)
+        return
+    with pytest.raises(ValueError) as exc:
+        chapter.Params.from_values(values)
+    assert message in str(exc.value)
+
+
+def test_the_notebook_parameters_cell_is_the_params_defaults():
+    nb = json.loads((REPO / "notebooks" / "07_monte_carlo.ipynb").read_text(encoding="utf-8"))
+    cell = next(c for c in nb["cells"] if "parameters" in c["metadata"].get("tags", []))
+    assert "".join(cell["source"]) == chapter.Params.cell_source()
+    ns = {}
+    exec("".join(cell["source"]), ns)
+    assert chapter.Params.from_namespace(ns) == chapter.Params()
+    assert chapter.Params().stress_distributions == uq.STRESS_DISTRIBUTIONS
+
+
+def test_bad_monte_carlo_parameters_exit_2_and_write_nothing(tmp_path):
     out = tmp_path / "out"
-    r = run_cli("run", "monte_carlo", *args, "--out", str(out), "--no-progress")
+    r = run_cli("run", "monte_carlo", "-p", "scheduler", "dask", "--out", str(out), "--no-progress")
     assert r.returncode == 2, r.stderr
-    assert message in r.stderr and "Traceback" not in r.stderr
+    assert "scheduler = 'dask': must be 'none' (in-process), 'local'" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
 
 

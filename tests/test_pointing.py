@@ -1,45 +1,87 @@
-"""The pointing-accuracy study: the engine, the friction model, and what each error source does."""
+"""The pointing-accuracy study: the engine, the friction model, what each error source does, the chapter."""
 
+import dataclasses
 import json
-import subprocess
-import sys
-from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pytest
 
-from balloonlqr.studies import pointing as pt
-from balloonlqr.sim import simulate as sm
+from balloonlqr.book import results, verify
+from balloonlqr.chapters import pointing_accuracy as chapter
+from balloonlqr.chapters.base import ParameterError
 from balloonlqr.design import study
-from balloonlqr.book import verify
+from balloonlqr.model import friction, torsion
+from balloonlqr.model.dynamics import VB
 from balloonlqr.model.params import BalloonParams
+from balloonlqr.sim import closed_loop as cl, engine, stickslip as ss
+from balloonlqr.studies import pointing as pt
 
-REPO = Path(__file__).resolve().parents[1]
+matplotlib.use("Agg")
+
 P = BalloonParams()
-G = pt.mode_gains(P, {loop: study.weights(loop) for loop in ("mimo", "siso", "elevation")}, 0.1)
+G = pt.loop_gains(P, {loop: study.weights(loop) for loop in ("mimo", "siso", "elevation")}, 0.1)
 
 
-def hold(mode, sources, **kw):
+def hold(loop, sources, **kw):
     kw.setdefault("duration_s", 600.0)
-    return pt.run(pt.setup(mode, P, G[mode], sources=sources, **kw))
+    return pt.run(pt.setup(loop, P, G[loop], sources=sources, **kw))
 
 
-@pytest.mark.parametrize("mode", pt.MODES)
-def test_the_ideal_loop_holds_with_zero_error(mode):
-    r = hold(mode, [], duration_s=3600.0)
+# -- the engine ---------------------------------------------------------------------------------
+
+
+def test_the_compiled_path_equals_the_plain_recursion():
+    """x ← Φ x + Γ u stepped by the kernel and by numpy agree to round-off (bound 1e-13 relative)."""
+    rng = np.random.default_rng(1)
+    Phi = 0.3 * rng.standard_normal((4, 4))
+    Gam, x0, u = rng.standard_normal((4, 2)), rng.standard_normal(4), rng.standard_normal(2)
+    out, code = ss.simulate(ss.open_loop(Phi, Gam, x0, u=u, nsamples=5, n_sub=3))
+    x, plain = x0.copy(), [x0.copy()]
+    for _ in range(5):
+        for _ in range(3):
+            x = Phi @ x + Gam @ u
+        plain.append(x.copy())
+    assert code == 0
+    assert np.max(np.abs(out.x - np.array(plain))) <= 1e-13 * np.max(np.abs(plain))
+
+
+@pytest.mark.parametrize("loop", pt.LOOPS)
+def test_the_ideal_loop_holds_with_zero_error(loop):
+    r = hold(loop, [], duration_s=3600.0)
     assert np.abs(r.error_arcsec).max() < 1e-8          # round-off: the MIMO wheel spins at 2π rad/s
 
 
-@pytest.mark.parametrize("mode, loop", [("mimo", "mimo"), ("decoupler_only", "siso"), ("elevation", "elevation")])
-def test_the_engine_without_sources_is_the_sampled_simulation(mode, loop):
-    r = pt.run(pt.setup(mode, P, G[mode], sources=[], scenario="slew", duration_s=300.0))
-    if loop == "elevation":
-        lp = sm.elevation_loop(P, G[mode], command_deg=10.0)
+@pytest.mark.parametrize("loop, design", [("mimo", "mimo"), ("decoupler_only", "siso"), ("elevation", "elevation")])
+def test_the_engine_without_sources_is_the_sampled_simulation(loop, design):
+    r = pt.run(pt.setup(loop, P, G[loop], sources=[], scenario="slew", duration_s=300.0))
+    if design == "elevation":
+        lp = cl.elevation_loop(P, G[loop], command_deg=10.0)
     else:
-        lp = sm.azimuth_loop(loop, P, G[mode], command_deg=10.0, flywheel_rpm=60.0 if loop == "mimo" else 0.0)
-    ref = sm.simulate(lp, 300.0, dt=0.1, mode="sampled")
+        lp = cl.azimuth_loop(design, P, G[loop], command_deg=10.0, flywheel_rpm=60.0 if design == "mimo" else 0.0)
+    ref = engine.simulate(lp, 300.0, 0.1, sampling="sampled")
     angle = 10.0 - r.error_arcsec / 3600
     assert np.abs(angle - ref.angle_deg[0]).max() < 1e-8   # deg; the springs' residual is held, not RK4
+
+
+def test_the_same_seed_gives_identical_runs_and_another_seed_does_not():
+    a, b = (hold("mimo", pt.SOURCES, seed=7) for _ in range(2))
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
+    c = hold("mimo", pt.SOURCES, seed=8)
+    assert not np.array_equal(a.x, c.x)
+
+
+def test_a_setup_holds_its_inputs_once_and_opening_the_loop_leaves_it_alone():
+    s = pt.setup("decoupler_only", P, G["decoupler_only"], sources=["stiction"], duration_s=10.0)
+    assert not hasattr(s, "u0") and not hasattr(s, "arrays_u0")
+    u0 = s.model.controller.u0.copy()
+    opened = pt.held_open(s, u0 + 1.0)
+    assert np.array_equal(s.model.controller.u0, u0) and np.array_equal(opened.model.controller.u0, u0 + 1.0)
+    assert not opened.model.controller.Ki.any() and s.model.controller.Ki.any()
+    assert opened.model.plant is s.model.plant
+
+
+# -- the friction model ------------------------------------------------------------------------
 
 
 def test_stiction_makes_a_stick_slip_limit_cycle_worse_without_the_flywheel():
@@ -54,31 +96,13 @@ def test_stiction_makes_a_stick_slip_limit_cycle_worse_without_the_flywheel():
     assert rough["mimo"]["flywheel_rpm_min"] > 40                  # the wheel never nears zero speed
 
 
-def test_saturation_without_antiwindup_overshoots_more():
-    over = {}
-    for aw in (True, False):
-        cfg = pt.PointingConfig(antiwindup=aw)
-        r = pt.run(pt.setup("mimo", P, G["mimo"], sources=["saturation"], scenario="slew", duration_s=300.0,
-                            config=cfg))
-        assert r.saturated.any()
-        over[aw] = pt.slew_metrics(r)["overshoot_deg"]
-    assert over[False] > over[True] + 0.1
-
-
-@pytest.mark.parametrize("mode", pt.MODES)
-def test_the_error_grows_with_the_sensor_noise(mode):
-    rms = [pt.hold_metrics(hold(mode, ["sensor_noise"], noise_scale=k))["rms_error_arcsec"] for k in (1, 2, 4)]
-    assert rms[0] > 0 and rms[0] < rms[1] < rms[2]
-    assert rms[1] / rms[0] == pytest.approx(2.0, rel=1e-9)         # a linear loop: the error scales with it
-
-
 def test_the_stiction_engine_matches_the_event_based_reference():
     src = ["stiction", "flight_train_torsion", "balloon_rotation"]
     diffs = []
     for n in (40, 80):
         s = pt.setup("decoupler_only", P, G["decoupler_only"], sources=src, duration_s=30.0, substeps=n)
         if n == 40:
-            ref = pt.simulate_events(s, rtol=1e-10, atol=1e-13)
+            ref = pt.reference_run(s, rtol=1e-10, atol=1e-13)
             assert ref.stick_events[0] > 0                         # the reference sticks too
         diffs.append(np.abs(pt.run(s).error_arcsec - ref.error_arcsec).max())
     peak = np.abs(ref.error_arcsec).max()
@@ -89,105 +113,8 @@ def test_the_stiction_engine_matches_the_event_based_reference():
 def test_a_stuck_bearing_holds_under_sub_breakaway_torque():
     drift = pt.holding_drift(P, G)
     assert drift["decoupler"] < 1e-12 and drift["elevation"] < 1e-12
-    # above breakaway it moves at once
-    moved = pt.holding_drift(P, G, fraction=1.1, duration_s=10.0)
+    moved = pt.holding_drift(P, G, fraction=1.1, duration_s=10.0)  # above breakaway it moves at once
     assert moved["decoupler"] > 1e-3 and moved["elevation"] > 1e-3
-
-
-def test_the_same_seed_gives_identical_runs_and_another_seed_does_not():
-    a, b = (hold("mimo", pt.SOURCES, seed=7) for _ in range(2))
-    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
-    c = hold("mimo", pt.SOURCES, seed=8)
-    assert not np.array_equal(a.x, c.x)
-
-
-def test_sources_without_a_path_to_the_elevation_axis_do_nothing_there():
-    base = hold("elevation", ["sensor_noise"], seed=3)
-    more = hold("elevation", ["sensor_noise", "wind", "balloon_rotation", "flight_train_torsion"], seed=3)
-    assert np.array_equal(base.x, more.x)
-
-
-def test_balloon_rotation_is_isolated_and_the_wheel_stays_bounded():
-    r = hold("mimo", ["balloon_rotation"], duration_s=3600.0)
-    m = pt.hold_metrics(r)
-    assert m["peak_error_arcsec"] < 1e-3                            # started in its steady state
-    assert r.x[-1, dynamics_VB()] == pytest.approx(np.radians(0.4), rel=1e-3)
-    assert 59.9 < m["flywheel_rpm_min"] and m["flywheel_rpm_max"] < 60.1
-
-
-def dynamics_VB():
-    from balloonlqr.model.dynamics import VB
-    return VB
-
-
-def test_bad_setup_arguments_are_refused():
-    with pytest.raises(ValueError, match="sources: unknown source"):
-        pt.setup("mimo", P, G["mimo"], sources=["gremlins"])
-    with pytest.raises(ValueError, match="mode must be one of"):
-        pt.setup("roll", P, G["mimo"])
-    with pytest.raises(ValueError, match="names a source twice"):
-        pt.setup("mimo", P, G["mimo"], sources=["wind", "wind"])
-
-
-def test_verify_compares_chaotic_statistics_with_the_statistical_tolerance():
-    ref = {"modes": {"mimo": {"rms_error_arcsec": 100.0, "meets_0p1_deg": True}}, "other": 1.0,
-           "statistical": pt.statistical_spec()}
-    near = json.loads(json.dumps(ref))
-    near["modes"]["mimo"]["rms_error_arcsec"] = 108.0
-    assert verify.compare(ref, near, path="06_pointing_accuracy") == []
-    far = json.loads(json.dumps(near))
-    far["modes"]["mimo"]["rms_error_arcsec"] = 112.0
-    far["other"] = 1.001
-    paths = [d.path for d in verify.compare(ref, far, path="06_pointing_accuracy")]
-    assert paths == ["06_pointing_accuracy.modes.mimo.rms_error_arcsec", "06_pointing_accuracy.other"]
-
-
-def test_the_chapter_runs_in_seconds_and_the_same_seed_gives_identical_json(tmp_path):
-    texts = []
-    for k in range(2):
-        out = tmp_path / f"run{k}"
-        r = subprocess.run([sys.executable, "-m", "balloonlqr", "run", "pointing_accuracy", "-p", "duration_s",
-                            "600", "--out", str(out), "--no-progress"], capture_output=True, text=True, cwd=REPO,
-                           timeout=300)
-        assert r.returncode == 0, r.stdout + r.stderr
-        texts.append((out / "06_pointing_accuracy.json").read_text())
-    assert texts[0] == texts[1]
-    res = json.loads(texts[0])
-    assert set(res["modes"]) == set(pt.MODES)
-    for mode, m in res["modes"].items():
-        assert {"rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "meets_0p1_deg", "max_abs_voltage",
-                "saturated_fraction"} <= set(m)
-    assert {"flywheel_rpm_min", "flywheel_rpm_max"} <= set(res["modes"]["mimo"])
-    assert {"source", "mode", "rms_arcsec"} <= set(res["error_budget"][0])
-    assert res["parameters"]["notebook"]["duration_s"] == 600.0
-
-
-@pytest.mark.parametrize("args, message", [
-    (["-p", "sources", "[gremlins]"], "sources = ['gremlins']: unknown source(s) 'gremlins'"),
-    (["-p", "duration_s", "30"], "duration_s = 30: must be longer than the first 60 s"),
-    (["-p", "static_ratio", "0.5"], "static_ratio = 0.5: must be >= 1"),
-    (["-p", "seed", "-1"], "seed = -1: must be an integer >= 0"),
-])
-def test_the_chapter_refuses_bad_parameters(tmp_path, args, message):
-    out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "balloonlqr", "run", "pointing_accuracy", *args, "--out", str(out)],
-                       capture_output=True, text=True, cwd=REPO, timeout=120)
-    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
-    assert not out.exists()
-
-
-def test_the_engine_is_called_with_its_arguments_in_order():
-    import inspect
-    from balloonlqr.sim import sdengine
-    names = list(inspect.signature(sdengine.run_kernel.py_func).parameters)
-    assert tuple(names[:len(pt._KERNEL_ARGS)]) == pt._KERNEL_ARGS
-    assert names[len(pt._KERNEL_ARGS):] == ["out_err", "out_x", "out_u", "out_uc", "out_sat", "out_events"]
-
-
-def test_round_off_sized_statistics_are_stored_as_bounds():
-    assert pt.record(2e-8) == "< 0.001" and pt.record(0.5) == 0.5 and pt.record(None) is None
-    res = pt._bounded({"a": {"rms_arcsec": 1e-9, "peak_arcsec": 3.0, "k_BD": 1e-9}})
-    assert res == {"a": {"rms_arcsec": "< 0.001", "peak_arcsec": 3.0, "k_BD": 1e-9}}
 
 
 def test_a_fresh_breakaway_slips_the_way_the_torque_pushes():
@@ -202,10 +129,134 @@ def test_a_fresh_breakaway_slips_the_way_the_torque_pushes():
 
 
 def test_the_stribeck_curve_falls_from_breakaway_to_kinetic():
-    from balloonlqr.model import friction
     assert friction.kinetic(0.0, 0.5, 0.75, 1e-3) == 0.75
     assert friction.kinetic(1.0, 0.5, 0.75, 1e-3) == 0.5
     assert friction.stribeck(0.0, 0.5, 0.75, 1e-3) == 0.0
     assert friction.stribeck(-2e-3, 0.5, 0.75, 1e-3) == pytest.approx(-(0.5 + 0.25 * np.exp(-4.0)))
     with pytest.raises(ValueError, match="static_ratio must be a finite number >= 1"):
         friction.Bearing("decoupler", 0.5, 0.9, 1e-3)
+
+
+# -- what each source does ---------------------------------------------------------------------
+
+
+def test_saturation_without_antiwindup_overshoots_more():
+    over = {}
+    for aw in (True, False):
+        r = pt.run(pt.setup("mimo", P, G["mimo"], sources=["saturation"], scenario="slew", duration_s=300.0,
+                            config=pt.PointingConfig(antiwindup=aw)))
+        assert r.saturated.any()
+        over[aw] = pt.slew_metrics(r)["overshoot_deg"]
+    assert over[False] > over[True] + 0.1
+
+
+@pytest.mark.parametrize("loop", pt.LOOPS)
+def test_the_error_grows_with_the_sensor_noise(loop):
+    rms = [pt.hold_metrics(hold(loop, ["sensor_noise"], noise_scale=k))["rms_error_arcsec"] for k in (1, 2, 4)]
+    assert rms[0] > 0 and rms[0] < rms[1] < rms[2]
+    assert rms[1] / rms[0] == pytest.approx(2.0, rel=1e-9)         # a linear loop: the error scales with it
+
+
+def test_sources_without_a_path_to_the_elevation_axis_do_nothing_there():
+    base = hold("elevation", ["sensor_noise"], seed=3)
+    more = hold("elevation", ["sensor_noise", "wind", "balloon_rotation", "flight_train_torsion"], seed=3)
+    assert np.array_equal(base.x, more.x)
+
+
+def test_balloon_rotation_is_isolated_and_the_wheel_stays_bounded():
+    r = hold("mimo", ["balloon_rotation"], duration_s=3600.0)
+    m = pt.hold_metrics(r)
+    assert m["peak_error_arcsec"] < 1e-3                            # started in its steady state
+    assert r.x[-1, VB] == pytest.approx(np.radians(0.4), rel=1e-3)
+    assert 59.9 < m["flywheel_rpm_min"] and m["flywheel_rpm_max"] < 60.1
+
+
+def test_bad_setup_arguments_are_refused():
+    with pytest.raises(ValueError, match="sources = \\['gremlins'\\]: unknown source"):
+        pt.setup("mimo", P, G["mimo"], sources=["gremlins"])
+    with pytest.raises(ValueError, match="loop must be one of"):
+        pt.setup("roll", P, G["mimo"])
+    with pytest.raises(ValueError, match="names a source twice"):
+        pt.setup("mimo", P, G["mimo"], sources=["wind", "wind"])
+    with pytest.raises(ValueError, match="whole number of sample intervals"):
+        pt.setup("mimo", P, G["mimo"], duration_s=10.05)
+
+
+def test_the_torsion_period_and_its_inverse():
+    k = torsion.k_BD_for_period(P, 68.0)
+    assert torsion.torsion_period_locked(P.replace(k_BD=k)) == pytest.approx(68.0, rel=1e-14)
+    periods = torsion.locked_period(np.full(2, P.I_D), np.full(2, P.I_G), np.array([P.k_BD, k]), P.g)
+    assert periods[0] == torsion.torsion_period_locked(P) and periods[1] == pytest.approx(68.0, rel=1e-14)
+
+
+# -- the chapter -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("values, message", [
+    ({"sources": ["gremlins"]}, "sources = ['gremlins']: unknown source(s) 'gremlins'"),
+    ({"duration_s": 30}, "duration_s = 30: must be longer than the first 60 s"),
+    ({"static_ratio": 0.5}, "static_ratio = 0.5: must be >= 1"),
+    ({"seed": -1}, "seed = -1: must be an integer >= 0"),
+    ({"slew_duration_s": 600.05}, "slew_duration_s = 600.05: must be a whole number of sample intervals"),
+    ({"coulomb_D": -0.1}, "coulomb_D = -0.1: must be >= 0"),
+    ({"torsion_period_s": 0}, "torsion_period_s = 0: must be > 0"),
+    ({"siso_R_diag": [0]}, "siso_R_diag = [0]: control weights must be > 0"),
+])
+def test_the_chapter_refuses_bad_parameters(values, message):
+    with pytest.raises(ParameterError) as exc:
+        chapter.Params.from_values(values)
+    assert message in str(exc.value)
+
+
+def test_the_chapter_defaults_are_the_studys():
+    P_ = chapter.Params()
+    assert P_.config == pt.PointingConfig() and P_.sources == list(pt.SOURCES)
+    assert P_.weights == {loop: study.weights(loop) for loop in ("mimo", "siso", "elevation")}
+    assert (P_.dt, P_.command_deg, P_.flywheel_rpm) == tuple(study.RUN[k] for k in ("dt", "command_deg",
+                                                                                     "flywheel_rpm"))
+
+
+def test_the_chapter_record_on_short_runs(capsys):
+    short = chapter.Params.from_values({"duration_s": 120.0, "slew_duration_s": 60.0, "reference_s": 2.0})
+    ch = chapter.start(short)
+    for section in ("check_friction", "hold", "show_drive", "seed_spread", "error_budget", "noise_levels",
+                    "slews", "improvements", "show_verdict"):
+        getattr(ch, section)()
+    rec = json.loads(results.dumps(ch.record()))
+    assert set(rec["modes"]) == set(pt.LOOPS)
+    for m in rec["modes"].values():
+        assert {"rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "meets_0p1_deg", "max_abs_voltage",
+                "saturated_fraction", "stick_slip"} <= set(m)
+    assert {"flywheel_rpm_min", "flywheel_rpm_max"} <= set(rec["modes"]["mimo"])
+    assert {"source", "mode", "rms_arcsec"} <= set(rec["error_budget"][0])
+    assert rec["parameters"]["notebook"] == json.loads(json.dumps(short.record()))
+    assert rec["torsion"]["locked_period_s"] == pytest.approx(torsion.torsion_period_locked(P), rel=1e-11)
+    assert "MIMO: the most helpful change is" in capsys.readouterr().out
+
+
+def test_verify_compares_chaotic_statistics_with_the_statistical_tolerance():
+    ref = {"modes": {"mimo": {"rms_error_arcsec": 100.0, "meets_0p1_deg": True}}, "other": 1.0,
+           "statistical": chapter.statistical_spec()}
+    near = json.loads(json.dumps(ref))
+    near["modes"]["mimo"]["rms_error_arcsec"] = 108.0
+    assert verify.compare(ref, near, path="06_pointing_accuracy") == []
+    far = json.loads(json.dumps(near))
+    far["modes"]["mimo"]["rms_error_arcsec"] = 112.0
+    far["other"] = 1.001
+    paths = [d.path for d in verify.compare(ref, far, path="06_pointing_accuracy")]
+    assert paths == ["06_pointing_accuracy.modes.mimo.rms_error_arcsec", "06_pointing_accuracy.other"]
+
+
+def test_round_off_sized_statistics_are_stored_and_shown_as_bounds():
+    assert chapter.record(2e-8) == "< 0.001" and chapter.record(0.5) == 0.5 and chapter.record(None) is None
+    res = chapter.bounded({"a": {"rms_arcsec": 1e-9, "peak_arcsec": 3.0, "k_BD": 1e-9}})
+    assert res == {"a": {"rms_arcsec": "< 0.001", "peak_arcsec": 3.0, "k_BD": 1e-9}}
+    assert chapter.show_arcsec(1e-9, ["stiction", "wind"]) == "< 0.001"
+    assert chapter.show_arcsec(1234.0, ["stiction", "wind"], headline=False) == chapter.CHAOTIC_MARK
+    assert chapter.show_arcsec(12.345, ["wind"]) == "12.3"
+
+
+def test_the_budget_rss_is_the_norm_of_the_single_sources():
+    b = {"alone": {"a": {"rms_error_arcsec": 3.0}, "b": None, "c": {"rms_error_arcsec": 4.0}}}
+    assert pt.rss_alone(b) == 5.0
+    assert dataclasses.is_dataclass(pt.Setup)

@@ -3,10 +3,11 @@
 One machine cannot run another CPU's BLAS kernels, but it can move every
 result by more than they would.  Every chapter is executed again with every
 default plant value (Table 1, the assumed values and g) changed by a relative
-±1e-12, alternately (``balloonlqr run --perturb``).  Round-off on another
-machine perturbs the computation by a few ulps, about 1e-16 relative per
-operation; this perturbation is some four decades larger and goes through
-the same conditioning.  Then
+±1e-12, alternately (``balloonlqr run --perturb``; the session's
+``perturbed_runs``, see ``conftest.py``).  Round-off on another machine
+perturbs the computation by a few ulps, about 1e-16 relative per operation;
+this perturbation is some four decades larger and goes through the same
+conditioning.  Then
 
 * every output that nbval compares must be identical to the committed
   book's, so no displayed digit depends on round-off;
@@ -18,27 +19,16 @@ tests at the end prove that they can fail).
 
 import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from balloonlqr.cli import main as cli
 from balloonlqr.book import verify
+from balloonlqr.cli import main as cli
+from conftest import PERTURBATION, STEMS
 
 REPO = Path(__file__).resolve().parents[1]
 BOOK = REPO / "book"
-PERTURBATION = 1e-12
-STEMS = [p.stem for p in cli.notebooks()]
-
-
-@pytest.fixture(scope="module")
-def perturbed(tmp_path_factory):
-    out = tmp_path_factory.mktemp("perturbed")
-    for path in cli.notebooks():
-        cli.execute(path, {}, out, progress=False, perturb=PERTURBATION)
-    return out
 
 
 def _nb(path):
@@ -46,25 +36,24 @@ def _nb(path):
 
 
 @pytest.mark.parametrize("stem", STEMS)
-def test_displayed_outputs_survive_a_round_off_perturbation(perturbed, stem):
-    nb = _nb(perturbed / f"{stem}.ipynb")
+def test_displayed_outputs_survive_a_round_off_perturbation(perturbed_runs, stem):
+    nb = _nb(perturbed_runs / f"{stem}.ipynb")
     assert nb["metadata"]["balloonlqr"]["perturbation"] == PERTURBATION
     assert verify.compare_displayed(_nb(BOOK / f"{stem}.ipynb"), nb) == []
 
 
 @pytest.mark.parametrize("stem", STEMS)
-def test_results_survive_a_round_off_perturbation(perturbed, stem):
+def test_results_survive_a_round_off_perturbation(perturbed_runs, stem):
     ref = json.loads((BOOK / f"{stem}.json").read_text(encoding="utf-8"))
-    new = json.loads((perturbed / f"{stem}.json").read_text(encoding="utf-8"))
+    new = json.loads((perturbed_runs / f"{stem}.json").read_text(encoding="utf-8"))
     assert new["parameters"]["plant"] != ref["parameters"]["plant"]  # the perturbation did arrive
     assert verify.compare(ref, new, path=stem) == []
 
 
-def test_verify_command_accepts_the_perturbed_run(perturbed):
-    r = subprocess.run([sys.executable, "-m", "balloonlqr", "verify", str(perturbed)], capture_output=True,
-                       text=True, cwd=REPO, timeout=120)
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert f"reproduced: {len(STEMS)} results files of {perturbed} agree with book/" in r.stdout
+def test_verify_command_accepts_the_perturbed_run(perturbed_runs, capsys):
+    assert cli.main(["verify", str(perturbed_runs)]) == 0, capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert f"reproduced: {len(STEMS)} results files of {perturbed_runs} agree with book/" in out
 
 
 # ---------------------------------------------------------------------------
@@ -84,15 +73,15 @@ def test_a_moved_digit_is_caught():
     assert len(diffs) == 1 and "text/markdown" in diffs[0]
 
 
-def test_a_gain_changed_by_0p1_percent_is_named(tmp_path):
+def test_a_gain_changed_by_0p1_percent_is_named(tmp_path, capsys):
     res = json.loads((BOOK / "03_lqr_synthesis.json").read_text(encoding="utf-8"))
     k = res["mimo"]["K_continuous"][0][3]
     res["mimo"]["K_continuous"][0][3] = k * 1.001
     (tmp_path / "03_lqr_synthesis.json").write_text(json.dumps(res), encoding="utf-8")
     shutil.copy(BOOK / "05_time_responses.json", tmp_path)
-    r = subprocess.run([sys.executable, "-m", "balloonlqr", "verify", str(tmp_path)], capture_output=True,
-                       text=True, cwd=REPO, timeout=120)
-    assert r.returncode == 1
-    assert "NOT reproduced: 1 values of" in r.stdout
+    assert cli.main(["verify", str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    assert "NOT reproduced: 1 values of" in out
     tol = 1e-9 + 1e-6 * abs(k)
-    assert f"03_lqr_synthesis.mimo.K_continuous[0][3]: book {k!r}, this run {k * 1.001!r} (tolerance {tol:.3g})" in r.stdout
+    assert (f"03_lqr_synthesis.mimo.K_continuous[0][3]: book {k!r}, this run {k * 1.001!r} "
+            f"(tolerance {tol:.3g})") in out

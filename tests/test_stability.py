@@ -1,9 +1,11 @@
 """The perturbed closed loop, its LFT, μ against the exact stability box, the maps, the units chain."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from balloonlqr.chapters import checks
+from balloonlqr.chapters import singular_values
 from balloonlqr.design import loops, robustness as rb, stability as st, study
 from balloonlqr.model import design_models as models
 from balloonlqr.model.params import BalloonParams
@@ -180,14 +182,6 @@ def test_voltage_input_is_a_similarity_of_the_loop():
         loops.without_back_emf(lp)
 
 
-DEFAULTS = dict(omega_min=1e-4, omega_max=1e3, n_omega=4000, loop_model="motor", friction_variation=1.0,
-                motor_constant_variation=-0.5, siso_motor_constant_variation=-0.2,
-                mimo_Q_diag=[1, 0, 50, 1000, 0], mimo_R_diag=[1, 10], siso_Q_diag=[2, 20, 0], siso_R_diag=[1],
-                elevation_Q_diag=[1, 10, 0], elevation_R_diag=[10], map_friction=[-1.0, 4.0, 51],
-                map_motor_constant=[-0.99, 2.01, 61], eq46_map_stride=5, mu_points_per_decade=10,
-                mu_complex_fraction=0.05, plant={})
-
-
 @pytest.mark.parametrize("name, value, message", [
     ("map_friction", [-1.5, 4.0, 51], r"map_friction = \[-1.5, 4.0, 51\]: start must be >= -1"),
     ("map_motor_constant", [0.0, 2.0], r"map_motor_constant = \[0.0, 2.0\]: must be \[start, stop, number"),
@@ -196,6 +190,43 @@ DEFAULTS = dict(omega_min=1e-4, omega_max=1e3, n_omega=4000, loop_model="motor",
     ("mu_complex_fraction", -0.1, r"mu_complex_fraction = -0.1: must be in \[0, 1\]"),
 ])
 def test_new_parameters_are_checked(name, value, message):
-    checks.singular_values(**DEFAULTS)
+    singular_values.Params.from_values({})
     with pytest.raises(ValueError, match=message):
-        checks.singular_values(**{**DEFAULTS, name: value})
+        singular_values.Params.from_values({name: value})
+
+
+# ----------------------------------------------------------------------------
+# Batches of plants (the Monte Carlo study's samples)
+
+
+def test_per_decade_grid_has_its_points_per_decade_and_both_ends():
+    w = st.per_decade_grid(1e-4, 1e3, 20)
+    assert w.size == 141 and w[0] == pytest.approx(1e-4, rel=1e-15) and w[-1] == pytest.approx(1e3, rel=1e-15)
+    np.testing.assert_allclose(np.diff(np.log10(w)), 0.05, rtol=1e-9)
+    assert np.array_equal(st.per_decade_grid(1e-4, 1e3, 10), rb.frequency_grid(1e-4, 1e3, 71))
+    with pytest.raises(ValueError, match="omega_max must exceed omega_min"):
+        st.per_decade_grid(1.0, 0.1, 10)
+
+
+def test_batch_of_plants_equals_the_parametric_loop():
+    lp = _loop("mimo", "motor")
+    pl = st.parametric_loop(lp, P)
+    pts = [(1.0, -0.5), (-0.5, 0.3), (0.0, -0.9)]
+    plants = st.varied_plants(P, pts)
+    A = st.closed_loop_matrices(lp, plants)
+    for (f, k), Ai in zip(pts, A):
+        np.testing.assert_allclose(Ai, st.closed_loop_matrix(pl, f, k), rtol=0, atol=1e-12 * np.abs(Ai).max())
+    assert st.closed_loop_max_real(lp, plants) == pytest.approx(
+        st.max_real_eigenvalue(pl, *np.array(pts).T), rel=1e-9, abs=1e-12)
+    assert np.array_equal(st.closed_loop_max_real(lp, [P]), st.spectral_abscissa((lp.A - lp.B @ lp.K)[None]))
+    with pytest.raises(ValueError, match="does not match its design model"):
+        st.closed_loop_matrices(dataclasses.replace(lp, loop_model="design"), [P])   # 7 states against 5
+
+
+def test_eq46_of_a_batch_of_plants_is_the_test_at_their_variations():
+    lp = _loop("mimo", "motor")
+    pts = [(1.0, -0.5), (-0.5, 0.3)]
+    assert np.array_equal(st.eq46_plant_gaps(lp, st.varied_plants(P, pts), W), st.eq46_gaps(lp, P, pts, W))
+    assert st.eq46_plant_gaps(lp, [P], W)[0] > 100                 # the nominal plant: an error of round-off
+    with pytest.raises(ValueError, match="pairs"):
+        st.varied_plants(P, [(1.0, 2.0, 3.0)])

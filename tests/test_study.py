@@ -1,58 +1,100 @@
-"""One home for the setup: the chapters' parameter defaults are the package's values."""
+"""One home for the setup: each chapter's parameters live in its ``Params``, their defaults are the package's.
 
-import dataclasses
+The tests loop over the chapters' dataclasses (``balloonlqr.chapters``): none of them types a
+default.  The house's limits (issue 17, Done means) are counted here too.
+"""
+
+import ast
 import json
 import re
+from collections import defaultdict
 from pathlib import Path
 
 import pytest
 
-from balloonlqr.cli import main as cli
-from balloonlqr.model import paper
+from balloonlqr.chapters.base import check_type, type_name
+from balloonlqr.cli.common import notebooks
+from balloonlqr.cli.params_io import chapter_params
 from balloonlqr.design import study
+from balloonlqr.model import paper
 from balloonlqr.model.params import BalloonParams
-from balloonlqr.studies.pointing import SOURCES, PointingConfig
-from balloonlqr.studies.uncertainty import STRESS_DISTRIBUTIONS
 
 REPO = Path(__file__).resolve().parents[1]
 W, C, RUN = study.WEIGHTS, study.CASES, study.RUN
+PARAMS = {p.stem: chapter_params(p) for p in notebooks()}
+FIELDS = [(stem, name, info) for stem, P in PARAMS.items() for name, info in P.fields_info().items()]
+IDS = [f"{stem}:{name}" for stem, name, _ in FIELDS]
 
-#: notebook parameter -> the package value its default must equal
+#: parameter name -> the package value its default must equal, derived from the package's homes
 HOME = {
-    "mimo_Q_diag": list(W["mimo"].Q_diag), "mimo_R_diag": list(W["mimo"].R_diag),
-    "siso_Q_diag": list(W["siso"].Q_diag), "siso_R_diag": list(W["siso"].R_diag),
-    "elevation_Q_diag": list(W["elevation"].Q_diag), "elevation_R_diag": list(W["elevation"].R_diag),
-    "dt": RUN["dt"], "command_deg": RUN["command_deg"], "flywheel_rpm": RUN["flywheel_rpm"],
-    "t_final": RUN["t_final"], "siso_t_final": RUN["siso_t_final"],
-    "command_entry": RUN["command_entry"], "drive": RUN["drive"],
-    "P_friction": C["mimo"]["P"].friction, "P_motor_constant": C["mimo"]["P"].motor_constant,
-    "M_friction": C["mimo"]["M"].friction, "M_motor_constant": C["mimo"]["M"].motor_constant,
-    "P_siso_decoupler_constant": C["siso"]["P"].motor_constant,
-    "friction_variation": C["mimo"]["P"].friction, "motor_constant_variation": C["mimo"]["P"].motor_constant,
-    "siso_motor_constant_variation": C["siso"]["P"].motor_constant,
+    **{f"{loop}_{m}_diag": list(getattr(w, f"{m}_diag")) for loop, w in W.items() for m in "QR"},
+    **dict(RUN),
     **{name: getattr(BalloonParams(), name) for name in BalloonParams.field_names()},
-    **{f.name: getattr(PointingConfig(), f.name) for f in dataclasses.fields(PointingConfig)},
-    "sources": list(SOURCES),
-    "distributions": {}, "stress_distributions": STRESS_DISTRIBUTIONS,
 }
-#: parameters that belong to one chapter only (run lengths, grids, switches, examples)
-OWN = {"plant", "mode", "back_emf_varies", "conservation_t_final", "friction_t_final", "omega_min", "omega_max",
-       "n_omega", "loop_model", "example_mimo_R_diag", "map_friction", "map_motor_constant", "eq46_map_stride",
-       "mu_points_per_decade", "mu_complex_fraction",
-       "duration_s", "slew_duration_s", "seed", "substeps", "reference_s",
-       "n_samples", "chunk_size", "scheduler", "n_workers", "progress", "back_emf_tied", "loop",
-       "overshoot_limit_ratio", "hold_samples", "hold_duration_s", "hold_seed", "stress_samples",
-       "sobol_base_samples", "eq46_points_per_decade"}
-
-PARAMS = [(p.stem, name, info["default"]) for p in cli.notebooks()
-          for name, info in cli.notebook_parameters(p).items()]
+#: Limits of the house: lines of a module, of a function, of a compiled (numba) kernel.
+MAX_MODULE_LINES, MAX_FUNCTION_LINES, MAX_KERNEL_LINES = 600, 80, 150
 
 
-@pytest.mark.parametrize("stem, name, default", PARAMS, ids=[f"{s}:{n}" for s, n, _ in PARAMS])
-def test_notebook_default_is_the_package_value(stem, name, default):
-    assert name in HOME or name in OWN, f"{stem}: parameter {name!r} has no home: add it to study or to OWN"
-    if name in HOME:
-        assert default == HOME[name]
+@pytest.mark.parametrize("stem, name, info", FIELDS, ids=IDS)
+def test_every_parameter_has_a_meaning_and_a_type_its_default_has(stem, name, info):
+    assert info["help"].strip(), f"{stem}: {name} has no one-line meaning"
+    assert type_name(info["type"]) != "Any", f"{stem}: {name} has no type"
+    assert check_type(name, info["type"], info["default"]) == info["default"]
+    if info["choices"] is not None:
+        assert info["default"] in info["choices"]
+
+
+@pytest.mark.parametrize("stem", PARAMS)
+def test_the_defaults_pass_their_own_checks(stem):
+    P = PARAMS[stem]
+    assert P.from_values({}) == P()
+    assert json.loads(json.dumps(P().record())) == P().record()  # the results file's parameters.notebook
+
+
+def test_a_name_shared_by_chapters_has_one_default():
+    defaults = defaultdict(dict)
+    for stem, name, info in FIELDS:
+        defaults[name][stem] = info["default"]
+    differ = {n: d for n, d in defaults.items() if any(v != next(iter(d.values())) for v in d.values())}
+    assert differ == {}
+
+
+@pytest.mark.parametrize("stem, name, info", [f for f in FIELDS if f[1] in HOME],
+                         ids=[i for i, f in zip(IDS, FIELDS) if f[1] in HOME])
+def test_a_default_with_a_home_in_the_package_is_the_package_value(stem, name, info):
+    assert info["default"] == HOME[name]
+
+
+def _functions(tree):
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield node
+
+
+def _is_kernel(fn) -> bool:
+    """A numba-compiled function: decorated with ``njit``/``jit`` (``numba.njit(...)`` too)."""
+    for d in fn.decorator_list:
+        target = d.func if isinstance(d, ast.Call) else d
+        name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+        if name in ("njit", "jit"):
+            return True
+    return False
+
+
+MODULES = sorted((REPO / "balloonlqr").rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(REPO)))
+def test_modules_and_functions_are_short(path):
+    text = path.read_text(encoding="utf-8")
+    lines = len(text.splitlines())
+    assert lines <= MAX_MODULE_LINES, f"module of {lines} lines"
+    long = {}
+    for fn in _functions(ast.parse(text)):
+        n = fn.end_lineno - fn.lineno + 1
+        if n > (MAX_KERNEL_LINES if _is_kernel(fn) else MAX_FUNCTION_LINES):
+            long[f"{fn.name} (line {fn.lineno})"] = n
+    assert long == {}, "functions over 80 lines (compiled kernels: 150)"
 
 
 def test_the_setup_is_the_papers():

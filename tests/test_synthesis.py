@@ -4,6 +4,8 @@ import pytest
 import scipy.integrate as si
 import scipy.linalg as sla
 
+from balloonlqr.chapters import lqr_synthesis
+from balloonlqr.chapters.base import ParameterError
 from balloonlqr.studies import claims
 from balloonlqr.model import design_models as models, paper
 from balloonlqr.design import synthesis
@@ -163,7 +165,7 @@ def test_lqrd_tends_to_lqr_as_dt_shrinks(nominal):
 
 @pytest.fixture
 def sys3(nominal):
-    return models.siso_azimuth_design(nominal, motor=False)
+    return models.decoupler_only_design(nominal, motor=False)
 
 
 @pytest.mark.parametrize("Q, R, message", [
@@ -222,10 +224,51 @@ def test_dlqr_accepts_roundoff_asymmetry():
 
 
 def test_unweighted_integrator_and_ill_conditioned_R_are_named():
-    from balloonlqr.model.params import BalloonParams
-
     m = models.design_model("mimo", BalloonParams(), motor=False)
     with pytest.raises(ValueError, match=r"Q leaves the mode of A at λ = 0 unweighted \(\(A, Q\) is not detectable\)"):
         synthesis.lqr(m, [0, 0, 0, 0, 0], [1, 10])
     with pytest.raises(ValueError, match="R is too ill-conditioned: its condition number 1e\\+300 exceeds 1e\\+12"):
         synthesis.lqr(m, [1, 0, 50, 1000, 0], [1, 1e300])
+
+
+# --- the checks of a loop's weights and sample interval (the chapters' validators) ---------
+
+@pytest.mark.parametrize("values, message", [
+    ({"siso_R_diag": [0]}, "siso_R_diag = [0]: control weights must be > 0 (R must be positive definite)"),
+    ({"mimo_R_diag": [0, 1]}, "mimo_R_diag = [0, 1]: control weights must be > 0"),
+    ({"elevation_R_diag": [0]}, "elevation_R_diag = [0]: control weights must be > 0"),
+    ({"mimo_R_diag": [1]}, "mimo_R_diag = [1]: must have 2 entries, one per control of the MIMO loop "
+                           "[di_W, di_D], got 1"),
+    ({"dt": 1.0e6}, "dt = 1000000.0: the MIMO design model sampled every 1e+06 s (zero-order hold) is not "
+                    "controllable"),
+    ({"dt": -1}, "dt = -1: must be > 0 (the sample interval of the discrete gains, s)"),
+    ({"mimo_Q_diag": [0, 0, 0, 0, 0]}, "mimo_Q_diag = [0, 0, 0, 0, 0]: on [E_thetadot, thetaddot, E_psi, E_psidot, "
+                                       "psiddot]: Q leaves the mode of A at λ = 0 unweighted ((A, Q) is not "
+                                       "detectable)"),
+    ({"mimo_R_diag": [1, 1e300]}, "mimo_R_diag = [1, 1e+300]: the ratio of the largest to the smallest control "
+                                  "weight, 1e+300, exceeds 1e+12"),
+    ({"siso_Q_diag": [2, -20, 0]}, "siso_Q_diag = [2, -20, 0]: state weights must be >= 0"),
+    ({"plant": {"bogus": 1}}, "plant = {'bogus': 1}: unknown Table 1 field(s) 'bogus'"),
+])
+def test_lqr_synthesis_parameters_refused(values, message):
+    with pytest.raises(ParameterError) as info:
+        lqr_synthesis.Params.from_values(values)
+    assert message in str(info.value)
+
+
+def test_lqr_synthesis_defaults_are_table2():
+    P = lqr_synthesis.Params.from_values({})
+    for loop, t in paper.TABLE2.items():
+        assert P.weights[loop] == (t["Q_diag"], t["R_diag"])
+    assert P.dt == paper.TABLE2["mimo"]["dt"]
+    assert P.record()["mimo_R_diag"] == [1, 10]
+
+
+def test_check_weights_returns_the_model_and_names_its_parameters(nominal):
+    model = synthesis.check_weights("elevation", [1, 10, 0], [10], nominal)
+    assert model.state_labels == ["E_phi", "E_phidot", "phiddot"]
+    with pytest.raises(ValueError, match=r"^example_R = \[1\]: must have 2 entries"):
+        synthesis.check_weights("mimo", [1, 0, 50, 1000, 0], [1], nominal, r_name="example_R")
+    with pytest.raises(ValueError, match=r"^siso_Q_diag = \[1, 2\]: must have 3 entries, one per state of the "
+                                         r"decoupler-only loop"):
+        synthesis.check_loop_weights(nominal, {"siso": ([1, 2], [1])})

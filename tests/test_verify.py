@@ -1,8 +1,14 @@
 """balloonlqr.book.verify: results compared by tolerance, displayed outputs compared exactly."""
 
+import json
+from pathlib import Path
+
 import pytest
 
 from balloonlqr.book import verify
+from conftest import STEMS
+
+BOOK = Path(__file__).resolve().parents[1] / "book"
 
 
 def test_numbers_within_tolerance_agree():
@@ -66,3 +72,31 @@ def test_displayed_outputs_join_streams_and_include_glue():
             {"output_type": "display_data", "data": {"application/papermill.record/text/plain": "0.364958"},
              "metadata": {}})
     assert verify.compare_displayed(a, c) == ["cell 0 (stream stdout), line 2: 'y = 2' against 'y = 3'"]
+
+
+# ----------------------------------------------------------------------------
+# The session's fresh execution of every chapter (conftest.py) against the committed book
+
+
+def test_a_fresh_run_reproduces_the_book(fresh_runs):
+    """Every chapter's fresh results agree with ``book/<stem>.json`` by verify's tolerances (not by bytes)."""
+    stems, diffs, _ = verify.verify_dir(fresh_runs, BOOK)
+    assert stems == STEMS
+    assert diffs == [], verify.format_differences(diffs)
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_a_fresh_run_displays_what_the_book_shows(fresh_runs, stem):
+    """The outputs nbval compares are the book's.
+
+    Under ``make test`` the folder is nbval's: its notebooks are the book's copies, which nbval
+    has just re-executed and compared output by output; by hand, they are this session's run.
+    """
+    fresh = json.loads((fresh_runs / f"{stem}.ipynb").read_text(encoding="utf-8"))
+    book = json.loads((BOOK / f"{stem}.ipynb").read_text(encoding="utf-8"))
+    assert verify.compare_displayed(book, fresh) == []
+
+
+def test_results_files_are_ordinary_files(fresh_runs):
+    for path in fresh_runs.glob("[0-9][0-9]_*.json"):
+        assert path.stat().st_mode & 0o777 == 0o644, path.name

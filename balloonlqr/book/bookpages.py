@@ -10,16 +10,26 @@ of the executed notebooks.  Nothing is computed again.
 * :func:`write_at_a_glance` writes ``at_a_glance.md`` and the two figures, which the
   introduction includes;
 * :func:`write_build_record` writes ``build_record.md``, the execution times and the
-  environment of this build, which the Reproducing chapter includes.
+  environment of this build (:func:`environment_record`, which the Reproducing chapter's
+  results record too), which the Reproducing chapter includes.
 """
 
 from __future__ import annotations
 
 import base64
+import hashlib
 import json
+import sys
+from importlib import metadata
 from pathlib import Path
 
-__all__ = ["LANDING_FIGURES", "scoreboard", "tagged_figure", "write_at_a_glance", "write_build_record"]
+__all__ = ["LANDING_FIGURES", "PACKAGES", "scoreboard", "tagged_figure", "write_at_a_glance", "environment_record",
+           "write_build_record"]
+
+#: The packages whose versions the environment record names.
+PACKAGES = ("balloonlqr", "numpy", "scipy", "control", "slycot", "matplotlib", "papermill", "nbval",
+            "jupyter-book", "sphinx", "myst-nb", "playwright")
+_LOCK = Path(__file__).resolve().parents[2] / "environment.lock"
 
 #: The figures of the landing page: cell tag, file name, caption.
 LANDING_FIGURES = (
@@ -85,6 +95,18 @@ def write_at_a_glance(book_dir: Path) -> Path:
     return page
 
 
+def environment_record() -> dict:
+    """Versions of :data:`PACKAGES`, the Python version and the SHA-256 of ``environment.lock``."""
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    sha = hashlib.sha256(_LOCK.read_bytes()).hexdigest() if _LOCK.exists() else None
+    return {"python": sys.version.split()[0], "versions": versions, "environment_lock_sha256": sha}
+
+
 def write_build_record(book_dir: Path, stems: list[str], timings: dict, executed: set, env: dict) -> Path:
     """Write ``book_dir/_generated/build_record.md``: each chapter's execution time and the environment.
 
@@ -97,7 +119,7 @@ def write_build_record(book_dir: Path, stems: list[str], timings: dict, executed
     executed : set of str
         The stems that this build executed (the others were up to date).
     env : dict
-        :func:`balloonlqr.cli.main.environment_record`.
+        :func:`environment_record`.
     """
     lines = ["| notebook | execution time in this build |", "|---|---|"]
     for stem in stems:

@@ -170,11 +170,11 @@ def pointing_drive_figure(runs: dict, *, voltage_limit: float):
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     if "mimo" in runs:
         r = runs["mimo"]
-        axes[0].plot(r.t, r.flywheel_rpm, lw=0.8)
+        axes[0].plot(r.t, r.flywheel_rpm_rel, lw=0.8)
         axes[0].set_ylabel("flywheel speed, MIMO (rpm)")
     axes[0].set_xlabel("time (s)")
     for j, (mode, r) in enumerate(runs.items()):
-        ctrl = list(r.setup.arrays["ctrl"])
+        ctrl = list(r.controlled)
         for c in ctrl:
             axes[1].plot(r.t[:-1], r.u[:, c], lw=0.6, color=f"C{j}",
                          label=f"{mode} {r.setup.inputs[c]}" if len(ctrl) > 1 else f"{mode}")

@@ -176,7 +176,7 @@ def signed_pct(x, decimals: int = 0) -> str:
 def settling(ts, digits: int = 1, unit: str = "") -> str:
     """A settling time in seconds followed by ``unit``, or "did not settle" for ``None``.
 
-    ``None`` is what :func:`balloonlqr.sim.simulate.step_metrics` gives for a run
+    ``None`` is what :func:`balloonlqr.sim.metrics.step_metrics` gives for a run
     that never entered its settling band.
     """
     return "did not settle" if ts is None else num(ts, digits) + unit

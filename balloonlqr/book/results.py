@@ -10,7 +10,7 @@ Encoding rules, the same for every chapter:
 * ``null`` (Python ``None``) marks a quantity that does not exist, and only
   that: a ``settling_time_s`` of a step response that never entered its ±2 %
   band within the run ("did not settle", see
-  :func:`balloonlqr.sim.simulate.step_metrics`).  It is never a stand-in for NaN;
+  :func:`balloonlqr.sim.metrics.step_metrics`).  It is never a stand-in for NaN;
 * floats are rounded to 12 significant digits and ``-0.0`` is written as
   ``0.0``.  Round-off on another machine can still move the last of those
   digits, so results are compared by tolerance (:mod:`balloonlqr.book.verify`,
@@ -29,11 +29,11 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
-__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "save"]
+__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "atomic_write", "save"]
 
 SIGNIFICANT_DIGITS = 12
 
@@ -91,22 +91,20 @@ def dumps(results: Mapping[str, Any]) -> str:
     return json.dumps(to_jsonable(results), indent=2, ensure_ascii=False) + "\n"
 
 
-def save(stem: str, results: Mapping[str, Any], directory: str | os.PathLike = ".") -> Path:
-    """Write ``<directory>/<stem>.json`` atomically and return its path.
+def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
+    """Create ``path`` atomically: ``write(tmp)`` fills a temporary file beside it, which is then moved into place.
 
-    The text is written to a temporary file in the same directory and moved
-    into place, so a failure never leaves a half-written file behind.
+    A failure (or an interrupt) never leaves a half-written file behind, and the file gets the
+    ordinary permissions of the umask (0644 under the usual one), not ``mkstemp``'s 0600.
     """
-    text = dumps(results)
-    directory = Path(directory)
+    path = Path(path)
     umask = os.umask(0)
     os.umask(umask)
-    path = directory / f"{stem}.json"
-    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=".json.tmp", dir=directory)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f"{path.suffix}.tmp", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary file (0644 under the usual umask), not mkstemp's 0600
+        write(tmp)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -114,3 +112,8 @@ def save(stem: str, results: Mapping[str, Any], directory: str | os.PathLike = "
         raise
     return path
 
+
+def save(stem: str, results: Mapping[str, Any], directory: str | os.PathLike = ".") -> Path:
+    """Write ``<directory>/<stem>.json`` atomically (:func:`atomic_write`) and return its path."""
+    text = dumps(results)
+    return atomic_write(Path(directory) / f"{stem}.json", lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))

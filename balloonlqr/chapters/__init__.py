@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["MODULES", "chapter", "params_class"]
+__all__ = ["MODULES", "chapter", "params_class", "listing"]
 
 #: notebook stem -> chapter module (in ``balloonlqr.chapters``)
 MODULES = {
@@ -38,3 +38,15 @@ def chapter(stem: str):
 def params_class(stem: str):
     """The ``Params`` dataclass of notebook ``stem``."""
     return chapter(stem).Params
+
+
+def listing(lookup=params_class) -> str:
+    """Every chapter with its parameters and defaults, as ``balloonlqr list`` prints them.
+
+    ``lookup(stem)`` gives a chapter's ``Params`` (default: :func:`params_class`).
+    """
+    parts = []
+    for stem in MODULES:
+        parts.append(f"{stem.split('_', 1)[1]}  (notebooks/{stem}.ipynb)")
+        parts.append(lookup(stem).describe())
+    return "\n".join(parts)

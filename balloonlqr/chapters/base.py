@@ -30,9 +30,11 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Mapping
 
+from ..book.report import sig
+from ..design import study
 from ..model.params import BalloonParams
 
-__all__ = ["ChapterParams", "ParameterError", "param", "type_name", "check_type", "check_plant", "plant_params"]
+__all__ = ["ChapterParams", "ParameterError", "param", "type_name", "check_type", "check_plant", "plant_params", "WeightParams"]
 
 
 class ParameterError(ValueError):
@@ -76,7 +78,7 @@ def type_name(tp) -> str:
         return {float: "list of numbers", int: "list of integers", str: "list of names"}.get(arg, "list")
     if origin is dict or tp is dict:
         return "mapping"
-    return {bool: "bool", int: "integer", float: "number", str: "string"}.get(tp, getattr(tp, "__name__", str(tp)))
+    return {bool: "boolean (true or false)", int: "integer", float: "number", str: "string"}.get(tp, getattr(tp, "__name__", str(tp)))
 
 
 def check_type(name: str, tp, value):
@@ -86,7 +88,7 @@ def check_type(name: str, tp, value):
     booleans are never numbers.
     """
     def bad():
-        return ParameterError(f"{name} = {value!r}: must be a {type_name(tp)}, got a {_kind(value)}")
+        return ParameterError(f"{name} = {value!r}: must be {_a(type_name(tp))}, got {_a(_kind(value))}")
 
     origin = typing.get_origin(tp)
     if tp is bool:
@@ -125,7 +127,16 @@ def check_type(name: str, tp, value):
     return value
 
 
+def _a(noun: str) -> str:
+    """``noun`` with its indefinite article ("an integer", "a number"); "null" stays bare."""
+    if noun == "null":
+        return noun
+    return ("an " if noun[0] in "aeiou" else "a ") + noun
+
+
 def _kind(x) -> str:
+    if x is None:
+        return "null"
     if isinstance(x, bool):
         return "bool"
     if isinstance(x, int):
@@ -147,6 +158,8 @@ class ChapterParams:
 
     #: The chapter's notebook stem, e.g. ``"03_lqr_synthesis"``.
     stem: ClassVar[str] = ""
+    #: Former parameter names and their new ones: ``balloonlqr run`` refuses an old name naming the new.
+    renamed: ClassVar[Mapping[str, str]] = {}
 
     # -- derived descriptions -------------------------------------------------------------
 
@@ -194,7 +207,8 @@ class ChapterParams:
         info = cls.fields_info()
         unknown = [n for n in values if n not in info]
         if unknown:
-            raise ParameterError(", ".join(f"unknown parameter {n!r}" for n in unknown))
+            raise ParameterError(", ".join(f"unknown parameter {n!r}" + (
+                f" (renamed: it is now {cls.renamed[n]!r})" if n in cls.renamed else "") for n in unknown))
         out = {}
         for name, value in values.items():
             value = check_type(name, info[name]["type"], value)
@@ -257,7 +271,21 @@ class ChapterParams:
         """The parameters with their defaults, one a line, as ``balloonlqr list`` prints them."""
         info = cls.fields_info()
         width = max((len(n) for n in info), default=0)
-        return "\n".join(f"  {n:<{width}} = {i['default']!r}  # {cls.comment(n)}" for n, i in info.items())
+        return "\n".join(f"  {n:<{width}} {_shown(i['default'])}  # {cls.comment(n)}" for n, i in info.items())
+
+
+def _shown(default) -> str:
+    """``= value``, or ``≈ value`` for a float with more than the six significant digits shown.
+
+    A float within a relative 1e-9 of its six-digit value is shown as that value: the round-off
+    check (``--perturb 1e-12``) moves the defaults by far less than a shown digit.
+    """
+    if type(default) is float:
+        shown = float(sig(default))
+        if abs(shown - default) > 1e-9 * abs(default):
+            return f"≈ {sig(default)}"
+        return f"= {shown!r}"
+    return f"= {default!r}"
 
 
 # -- the plant: Table 1 overrides, shared by every chapter --------------------------------
@@ -305,3 +333,35 @@ def plant_params(P: ChapterParams, own: tuple[str, ...] = ()):
             if f"BalloonParams.{key} " in text:
                 raise ParameterError(f"{key} = {mine[key]!r}: {text}") from None
         raise ParameterError(f"plant = {plant!r}: {text}") from None
+
+
+# -- the LQR weights of the three loops, shared by the chapters that design --------------
+
+
+def _weight(loop: str, which: int, help: str):
+    return param(list(study.weights(loop)[which]), help)
+
+
+@dataclass(frozen=True)
+class WeightParams(ChapterParams):
+    """The diagonal LQR weights of the three loops (defaults: :data:`balloonlqr.design.study.WEIGHTS`).
+
+    A chapter that designs controllers derives its ``Params`` from this class, so the six weight
+    parameters, their defaults and their meaning are written once.
+    """
+
+    mimo_Q_diag: list[float] = _weight("mimo", 0, "MIMO state weights on [E_thetadot, thetaddot, E_psi, "
+                                                  "E_psidot, psiddot] (Table 2)")
+    mimo_R_diag: list[float] = _weight("mimo", 1, "MIMO control weights on [flywheel, decoupler] (Table 2)")
+    siso_Q_diag: list[float] = _weight("siso", 0, "decoupler-only state weights on [E_psi, E_psidot, psiddot] "
+                                                  "(Table 2)")
+    siso_R_diag: list[float] = _weight("siso", 1, "decoupler-only control weight (Table 2)")
+    elevation_Q_diag: list[float] = _weight("elevation", 0, "elevation state weights on [E_phi, E_phidot, "
+                                                            "phiddot] (chosen in the Table 2 chapter)")
+    elevation_R_diag: list[float] = _weight("elevation", 1, "elevation control weight (chosen in the Table 2 "
+                                                            "chapter)")
+
+    @property
+    def weights(self) -> dict:
+        """``{design loop: (Q_diag, R_diag)}`` for ``"mimo"``, ``"siso"`` and ``"elevation"``."""
+        return {loop: (getattr(self, f"{loop}_Q_diag"), getattr(self, f"{loop}_R_diag")) for loop in study.WEIGHTS}

@@ -32,6 +32,7 @@ __all__ = [
     "frequency_grid",
     "MIN_POINTS_PER_DECADE",
     "min_grid_points",
+    "check_frequency_grid",
     "loop_response",
     "singular_values",
     "return_difference_sv",
@@ -48,7 +49,13 @@ __all__ = [
 
 
 def db(x):
-    """Magnitude in decibels, ``20 log10 x``."""
+    """Magnitude in decibels, ``20 log10 x``.
+
+    Examples
+    --------
+    >>> float(db(10.0)), round(float(db(0.5)), 4)
+    (20.0, -6.0206)
+    """
     return 20.0 * np.log10(x)
 
 
@@ -57,6 +64,15 @@ def check_omega(omega) -> np.ndarray:
 
     ω = 0 is refused because the design loops contain integrators, so
     ``(jωI - A)`` is singular there and L is infinite.
+
+    Examples
+    --------
+    >>> check_omega(2.0).tolist()
+    [2.0]
+    >>> check_omega([0.0, 1.0])
+    Traceback (most recent call last):
+    ...
+    ValueError: omega must be > 0, got 0.0: at ω = 0 the loop's integrators make (jωI - A) singular and L infinite
     """
     try:
         w = np.asarray(omega, dtype=float)
@@ -83,6 +99,15 @@ def frequency_grid(omega_min: float, omega_max: float, n: int) -> np.ndarray:
     ------
     ValueError
         Unless ``0 < omega_min < omega_max`` are finite and ``n >= 2`` is an integer.
+
+    Examples
+    --------
+    >>> frequency_grid(1.0, 100.0, 3).tolist()
+    [1.0, 10.0, 100.0]
+    >>> frequency_grid(10.0, 1.0, 3)
+    Traceback (most recent call last):
+    ...
+    ValueError: omega_max must exceed omega_min, got 1.0 <= 10.0
     """
     for name, v in (("omega_min", omega_min), ("omega_max", omega_max)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
@@ -112,9 +137,46 @@ def min_grid_points(omega_min: float, omega_max: float) -> int:
 
     :data:`MIN_POINTS_PER_DECADE` per decade, plus one; the frequencies are
     checked as by :func:`frequency_grid`.
+
+    Examples
+    --------
+    >>> min_grid_points(1e-4, 1e3)   # seven decades
+    351
     """
     frequency_grid(omega_min, omega_max, 2)
     return int(math.ceil(MIN_POINTS_PER_DECADE * math.log10(omega_max / omega_min))) + 1
+
+
+def check_frequency_grid(omega_min: float, omega_max: float, n_omega: int, name: str = "n_omega") -> None:
+    """Refuse a log grid too coarse to find the minimum of σ(I + L).
+
+    The ends are checked as by :func:`frequency_grid`; ``n_omega`` (the
+    parameter ``name``) must reach :func:`min_grid_points`, or the narrow dip
+    of the MIMO loops' return difference falls between two frequencies.
+
+    Raises
+    ------
+    ValueError
+        Naming the end or ``name = n_omega`` and the fewest frequencies that work.
+
+    Examples
+    --------
+    >>> check_frequency_grid(1e-4, 1e3, 4000)
+    >>> check_frequency_grid(1e-4, 1e3, 100)
+    Traceback (most recent call last):
+    ...
+    ValueError: n_omega = 100: too coarse a grid: at least 351 frequencies are needed from 0.0001 to 1000 rad/s (50 per decade over 7 decades), or the narrow dip of σ(I + L) is missed (at 5 per decade its minimum comes out up to 0.25 dB too high)
+    """
+    need = min_grid_points(omega_min, omega_max)
+    if isinstance(n_omega, bool) or not isinstance(n_omega, (int, np.integer)):
+        raise ValueError(f"{name} = {n_omega!r}: must be an integer number of frequencies")
+    if n_omega < need:
+        decades = math.log10(omega_max / omega_min)
+        raise ValueError(
+            f"{name} = {n_omega!r}: too coarse a grid: at least {need} frequencies are needed from "
+            f"{omega_min:g} to {omega_max:g} rad/s ({MIN_POINTS_PER_DECADE} per decade over {decades:.3g} "
+            "decades), or the narrow dip of σ(I + L) is missed (at 5 per decade its minimum comes out "
+            "up to 0.25 dB too high)")
 
 
 def _pencil(A, w):
@@ -211,6 +273,14 @@ def loop_response(A, B, K, omega) -> np.ndarray:
     Returns
     -------
     ndarray, shape (nω, m, m)
+
+    Examples
+    --------
+    A first-order loop, ``L(s) = 2/(s + 1)``, so ``L(j) = 1 - j``:
+
+    >>> L = loop_response([[-1.0]], [[1.0]], [[2.0]], [1.0])
+    >>> L.shape, complex(np.round(L[0, 0, 0], 12))
+    ((1, 1, 1), (1-1j))
     """
     A, B, K = _check_loop(A, B, K)
     w = check_omega(omega)
@@ -227,6 +297,11 @@ def singular_values(M) -> np.ndarray:
 
     1×1 and 2×2 stacks use a closed form (the eigenvalues of the 2×2 MᴴM),
     larger ones a batched SVD.
+
+    Examples
+    --------
+    >>> singular_values(np.array([[[3.0, 0.0], [0.0, 4.0j]]])).tolist()
+    [[4.0, 3.0]]
     """
     M = np.asarray(M)
     if M.shape[-2:] == (1, 1):
@@ -249,13 +324,31 @@ def singular_values(M) -> np.ndarray:
 
 
 def return_difference_sv(L) -> np.ndarray:
-    """Singular values of the return difference ``I + L(jω)``, Eq. (44). Shape (nω, m)."""
+    """Singular values of the return difference ``I + L(jω)``, Eq. (44). Shape (nω, m).
+
+    Examples
+    --------
+    ``|1 + L(j)| = |2 - j| = √5`` for ``L(s) = 2/(s + 1)``:
+
+    >>> L = loop_response([[-1.0]], [[1.0]], [[2.0]], [1.0])
+    >>> round(float(return_difference_sv(L)[0, 0]) ** 2, 12)
+    5.0
+    """
     m = L.shape[-1]
     return singular_values(np.eye(m) + L)
 
 
 def inverse_return_difference_sv(L) -> np.ndarray:
-    """Singular values of the inverse return difference ``T = I + L(jω)⁻¹``, Eq. (45)."""
+    """Singular values of the inverse return difference ``T = I + L(jω)⁻¹``, Eq. (45).
+
+    Examples
+    --------
+    ``|1 + 1/L(j)| = |1.5 + 0.5j|`` for ``L(s) = 2/(s + 1)``:
+
+    >>> L = loop_response([[-1.0]], [[1.0]], [[2.0]], [1.0])
+    >>> round(float(inverse_return_difference_sv(L)[0, 0]) ** 2, 12)
+    2.5
+    """
     m = L.shape[-1]
     try:
         Linv = np.linalg.inv(L)
@@ -265,7 +358,13 @@ def inverse_return_difference_sv(L) -> np.ndarray:
 
 
 def min_singular_value(sv, omega):
-    """The smallest singular value over the grid and the frequency where it occurs."""
+    """The smallest singular value over the grid and the frequency where it occurs.
+
+    Examples
+    --------
+    >>> min_singular_value([[3.0, 2.0], [3.0, 1.0], [3.0, 1.5]], [1.0, 2.0, 3.0])
+    (1.0, 2.0)
+    """
     w = check_omega(omega)
     smin = np.asarray(sv)[:, -1]
     k = int(np.argmin(smin))
@@ -316,6 +415,18 @@ def lehtomaki_margins(s: float) -> Margins:
     ----------
     s : float
         Minimum singular value of ``I + L``, > 0.
+
+    Examples
+    --------
+    The classical guarantees of an LQR loop with ``R = rI`` (s = 1), and the
+    Sec. V minimum of -0.9 dB:
+
+    >>> m = lehtomaki_margins(1.0)
+    >>> round(m.gain_margin_db[0], 2), m.gain_margin_db[1], round(m.phase_margin_deg, 6)
+    (-6.02, inf, 60.0)
+    >>> m = lehtomaki_margins(10 ** (-0.9 / 20))
+    >>> [round(x, 2) for x in (*m.gain_margin_db, m.phase_margin_deg)]
+    [-5.58, 20.14, 53.59]
     """
     s = float(s)
     if not np.isfinite(s) or s <= 0:
@@ -351,6 +462,15 @@ def multiplicative_error(A, B, K, dA, dB, omega) -> np.ndarray:
     Returns
     -------
     ndarray, shape (nω, m, m)
+
+    Examples
+    --------
+    Halving the input matrix of ``L(s) = 2/(s + 1)`` (``ΔB = B/2``) halves
+    the plant at every frequency, ``L_p = -1/2``:
+
+    >>> Lp = multiplicative_error([[-1.0]], [[1.0]], [[2.0]], [[0.0]], [[0.5]], [0.1, 10.0])
+    >>> np.round(Lp.real.ravel(), 12).tolist()
+    [-0.5, -0.5]
     """
     A, B, K = _check_loop(A, B, K)
     dA, dB = _check_delta(A, B, dA, dB)
@@ -367,7 +487,14 @@ def multiplicative_error(A, B, K, dA, dB, omega) -> np.ndarray:
 
 
 def multiplicative_error_direct(A, B, K, A_star, B_star, omega) -> np.ndarray:
-    """``G_p⁻¹ G_p* - I`` from the perturbed plant directly, for checking Eq. (51)."""
+    """``G_p⁻¹ G_p* - I`` from the perturbed plant directly, for checking Eq. (51).
+
+    Examples
+    --------
+    >>> Lp = multiplicative_error_direct([[-1.0]], [[1.0]], [[2.0]], [[-1.0]], [[0.5]], [1.0])
+    >>> round(float(Lp.real[0, 0, 0]), 12)
+    -0.5
+    """
     A, B, K = _check_loop(A, B, K)
     A_star, B_star = _check_loop(A_star, B_star, K)[:2]
     w = check_omega(omega)
@@ -405,6 +532,12 @@ def robustness_test(sv_T, sv_Lp, omega) -> RobustnessTest:
         Singular values of L_p, descending.
     omega : array_like
         The grid.
+
+    Examples
+    --------
+    >>> t = robustness_test([[2.0], [1.0]], [[0.5], [0.5]], [1.0, 2.0])
+    >>> t.passed, round(t.min_gap_db, 2), t.omega_at_min_gap
+    (True, 6.02, 2.0)
     """
     w = check_omega(omega)
     gap = db(np.asarray(sv_T)[:, -1]) - db(np.asarray(sv_Lp)[:, 0])

@@ -10,10 +10,9 @@ varied by relative amounts ``(δ_f, δ_k)``:
   eigenvalue, vectorised over a grid of variations (:func:`max_real_eigenvalue`,
   :func:`stability_map`);
 * the Eq. (46) test at each point of a grid (:func:`eq46_map`);
-* a linear fractional transformation (LFT) of the loop with the variations as
-  real uncertain parameters, and the upper bound of its structured singular
-  value μ from SLICOT's AB13MD (``slycot.ab13md``, Fan, Tits and Doyle, 1991)
-  over frequency (:func:`mu_upper_bound`);
+* the affine form of the perturbed loop (:func:`parametric_loop`), whose
+  linear fractional transformation :mod:`balloonlqr.design.mu` bounds the
+  structured singular value μ of;
 * the boxes ``|δ_f| <= k, |δ_k| <= k`` that each certifies: ``k_mu`` (μ),
   ``k_eq46`` (Eq. (46) on a grid of the box) and ``k_exact`` (eigenvalues on a
   grid of the box), :func:`certified_boxes`.
@@ -28,50 +27,35 @@ where ``j`` runs over the parameters of each motor (the friction and the motor
 constant of the decoupler, and of the flywheel in the MIMO loop).  Each
 ``E_j`` has rank one, ``E_j = u_j v_jᵀ``, and the LFT is
 ``M(s) = V (sI - A_0)⁻¹ U`` with ``Δ = diag(δ_j)``: ``A_cl = A_0 + U Δ V``.
+Each motor's parameter is its own block (see :mod:`balloonlqr.design.mu`);
+:func:`k_exact_independent` is the exact box of the set μ then certifies.
 
-The paper's variations change all motors by the same fraction, so the
-friction (or motor-constant) parameter of the decoupler and the flywheel are
-one repeated scalar.  AB13MD takes real uncertainty only as 1×1 blocks, so
-each motor's parameter is its own block here: μ then certifies the larger set
-in which every motor's friction and motor constant vary independently within
-``±k``.  What that costs is measured by :func:`k_exact_independent`, the
-exact box for that larger set.
+Every function takes either the loop's :class:`ParametricLoop` and arrays of
+variations, or a batch of plants (:func:`closed_loop_max_real`,
+:func:`eq46_plant_gaps`), as the Monte Carlo study's samples are.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
 from ..model import design_models as models
 from . import robustness as rb
 from .loops import LoopTransfer
+from .mu import MU_COMPLEX_FRACTION, k_mu, lft_response, mu_peak, mu_upper_bound
 from ..model.params import MOTORS, BalloonParams
 
 __all__ = [
-    "PARAMETERS",
-    "BISECTION_TOL",
-    "ParametricLoop",
-    "parametric_loop",
-    "closed_loop_matrix",
-    "max_real_eigenvalue",
-    "check_grid",
-    "variation_grid",
-    "stability_map",
-    "eq46_gaps",
-    "eq46_map",
-    "lft_response",
-    "MU_COMPLEX_FRACTION",
-    "mu_upper_bound",
-    "mu_peak",
-    "bisect_box",
-    "k_exact",
-    "k_exact_independent",
-    "k_eq46",
-    "k_mu",
-    "certified_boxes",
+    "PARAMETERS", "BISECTION_TOL", "per_decade_grid", "ParametricLoop", "parametric_loop",
+    "closed_loop_matrices", "spectral_abscissa", "closed_loop_max_real", "closed_loop_matrix",
+    "max_real_eigenvalue", "check_grid", "variation_grid", "stability_map", "eq46_plant_gaps", "varied_plants",
+    "eq46_gaps", "eq46_map", "lft_response", "MU_COMPLEX_FRACTION", "mu_upper_bound", "mu_peak", "bisect_box",
+    "k_exact", "k_exact_independent", "k_eq46", "k_mu", "certified_boxes",
 ]
 
 #: The uncertain parameters, as relative variations (see :meth:`BalloonParams.varied`).
@@ -81,6 +65,26 @@ PARAMETERS = ("friction", "motor_constant")
 #: absolute accuracy, and is reported as the lower end of the bracket, rounded
 #: down to 4 decimals.
 BISECTION_TOL = 1e-4
+
+
+def per_decade_grid(omega_min: float, omega_max: float, points_per_decade: int) -> np.ndarray:
+    """Log-spaced frequencies from ``omega_min`` to ``omega_max`` (rad/s), ``points_per_decade`` a decade.
+
+    The grid of the μ bound and of the Monte Carlo study's Eq. (46) test:
+    ``round(points_per_decade · log10(omega_max / omega_min)) + 1`` points, both
+    ends included (checked as by :func:`~balloonlqr.design.robustness.frequency_grid`).
+
+    Examples
+    --------
+    >>> w = per_decade_grid(1e-2, 1e2, 5)
+    >>> w.size, float(w[0]), float(w[-1])
+    (21, 0.01, 100.0)
+    >>> float(w[5])
+    0.1
+    """
+    rb.frequency_grid(omega_min, omega_max, 2)
+    n = int(round(points_per_decade * math.log10(omega_max / omega_min))) + 1
+    return rb.frequency_grid(omega_min, omega_max, n)
 
 
 @dataclass(frozen=True)
@@ -112,17 +116,68 @@ class ParametricLoop:
     blocks: tuple
 
     def block_parameter(self) -> np.ndarray:
-        """Index into :data:`PARAMETERS` of each block, shape (q,)."""
+        """Index into :data:`PARAMETERS` of each block, shape (q,).
+
+        Examples
+        --------
+        >>> from balloonlqr.design import loops, study
+        >>> p = BalloonParams()
+        >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+        >>> parametric_loop(lp, p).block_parameter().tolist()
+        [0, 1]
+        """
         return np.array([PARAMETERS.index(p) for p, _ in self.blocks])
 
 
-def _closed_loop(lp: LoopTransfer, params: BalloonParams) -> np.ndarray:
-    """``A* - B* K`` of the loop's model built from ``params``, with the loop's nominal gain."""
-    sys_ = models.design_model(lp.loop, params, motor=lp.loop_model != "design")
-    A, B = np.asarray(sys_.A), np.asarray(sys_.B)
-    if A.shape != lp.A.shape or B.shape != lp.B.shape:
-        raise ValueError("the loop's plant does not match its design model")
-    return A - B @ lp.K
+def closed_loop_matrices(lp: LoopTransfer, plants: Sequence[BalloonParams]) -> np.ndarray:
+    """``A* - B* K`` for each plant: the loop's model built from the plant, with the loop's nominal gain.
+
+    The design model (Eqs. (38)-(40)) of the loop's kind, with motors unless
+    the loop is the motor-free ``design`` model; shape (N, n, n).
+
+    Examples
+    --------
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> A = closed_loop_matrices(lp, [p, p.varied(friction=1.0)])
+    >>> A.shape, bool(np.array_equal(A[0], lp.A - lp.B @ lp.K))
+    ((2, 4, 4), True)
+    """
+    motor = lp.loop_model != "design"
+    out = np.empty((len(plants), *lp.A.shape))
+    for i, p in enumerate(plants):
+        sys_ = models.design_model(lp.loop, p, motor=motor)
+        A, B = np.asarray(sys_.A), np.asarray(sys_.B)
+        if A.shape != lp.A.shape or B.shape != lp.B.shape:
+            raise ValueError("the loop's plant does not match its design model")
+        out[i] = A - B @ lp.K
+    return out
+
+
+def spectral_abscissa(A) -> np.ndarray:
+    """Largest real part of the eigenvalues of each matrix of a stack ``A`` (..., n, n): stable where < 0.
+
+    Examples
+    --------
+    >>> spectral_abscissa(np.array([[[-1.0, 5.0], [0.0, -2.0]], [[0.0, 1.0], [-1.0, 0.0]]])).tolist()
+    [-1.0, 0.0]
+    """
+    return np.linalg.eigvals(A).real.max(axis=-1)
+
+
+def closed_loop_max_real(lp: LoopTransfer, plants: Sequence[BalloonParams]) -> np.ndarray:
+    """Largest real part of the eigenvalues of ``A* - B* K`` (:func:`closed_loop_matrices`), per plant.
+
+    Examples
+    --------
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("mimo", "motor", p, *study.weights("mimo"))
+    >>> bool(closed_loop_max_real(lp, [p])[0] < 0)
+    True
+    """
+    return spectral_abscissa(closed_loop_matrices(lp, plants))
 
 
 def parametric_loop(lp: LoopTransfer, params: BalloonParams) -> ParametricLoop:
@@ -144,17 +199,28 @@ def parametric_loop(lp: LoopTransfer, params: BalloonParams) -> ParametricLoop:
     Returns
     -------
     ParametricLoop
+
+    Examples
+    --------
+    The decoupler-only loop has one motor, so two 1×1 blocks:
+
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> pl = parametric_loop(lp, p)
+    >>> pl.blocks, pl.U.shape
+    ((('friction', 'D'), ('motor_constant', 'D')), (4, 2))
     """
     if not isinstance(lp, LoopTransfer):
         raise TypeError(f"lp must be a LoopTransfer, got {type(lp).__name__}")
-    A0 = _closed_loop(lp, params)
+    A0 = closed_loop_matrices(lp, [params])[0]
     if not np.allclose(A0, lp.A - lp.B @ lp.K, rtol=1e-12, atol=0):
         raise ValueError("params is not the plant the loop was built with")
     scale = np.linalg.norm(A0)
     E, U, V, blocks = np.zeros((2, *A0.shape)), [], [], []
     for i, name in enumerate(PARAMETERS):
         for m in MOTORS:
-            Ej = _closed_loop(lp, params.varied(**{name: 1.0}, motors=m)) - A0
+            Ej = closed_loop_matrices(lp, [params.varied(**{name: 1.0}, motors=m)])[0] - A0
             E[i] += Ej
             u, s, vt = np.linalg.svd(Ej)
             for r in np.flatnonzero(s > 1e-13 * scale):
@@ -165,7 +231,20 @@ def parametric_loop(lp: LoopTransfer, params: BalloonParams) -> ParametricLoop:
 
 
 def closed_loop_matrix(pl: ParametricLoop, friction, motor_constant) -> np.ndarray:
-    """``A_cl(δ_f, δ_k) = A_0 + δ_f E_f + δ_k E_k`` for arrays of variations (broadcast), shape (..., n, n)."""
+    """``A_cl(δ_f, δ_k) = A_0 + δ_f E_f + δ_k E_k`` for arrays of variations (broadcast), shape (..., n, n).
+
+    Examples
+    --------
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> pl = parametric_loop(lp, p)
+    >>> bool(np.allclose(closed_loop_matrix(pl, 1.0, -0.5), closed_loop_matrices(lp, [p.varied(friction=1.0,
+    ...      motor_constant=-0.5)])[0], rtol=0, atol=1e-12))
+    True
+    >>> closed_loop_matrix(pl, [0.0, 1.0], 0.0).shape
+    (2, 4, 4)
+    """
     f = np.asarray(friction, dtype=float)[..., None, None]
     k = np.asarray(motor_constant, dtype=float)[..., None, None]
     return pl.A0 + f * pl.E[0] + k * pl.E[1]
@@ -176,8 +255,18 @@ def max_real_eigenvalue(pl: ParametricLoop, friction, motor_constant) -> np.ndar
 
     The loop is stable where it is negative.  Arrays broadcast; the result has
     their broadcast shape.
+
+    Examples
+    --------
+    The decoupler-only loop with its motor constant cut by 99 % is unstable:
+
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> (max_real_eigenvalue(parametric_loop(lp, p), 0.0, [0.0, -0.99]) < 0).tolist()
+    [True, False]
     """
-    return np.linalg.eigvals(closed_loop_matrix(pl, friction, motor_constant)).real.max(axis=-1)
+    return spectral_abscissa(closed_loop_matrix(pl, friction, motor_constant))
 
 
 def check_grid(name: str, spec, lower: float, closed: bool) -> np.ndarray:
@@ -186,6 +275,15 @@ def check_grid(name: str, spec, lower: float, closed: bool) -> np.ndarray:
     Raises ValueError naming ``name`` unless ``start < stop`` are finite, ``n >= 2``
     is an integer and ``start`` is within the variation's range (``>= lower`` or
     ``> lower``, as ``closed``).
+
+    Examples
+    --------
+    >>> check_grid("friction grid", [-1.0, 1.0, 5], -1.0, True).tolist()
+    [-1.0, -0.5, 0.0, 0.5, 1.0]
+    >>> check_grid("motor-constant grid", [-1.0, 1.0, 5], -1.0, False)
+    Traceback (most recent call last):
+    ...
+    ValueError: motor-constant grid = [-1.0, 1.0, 5]: start must be > -1 (a relative variation)
     """
     if not isinstance(spec, (list, tuple)) or len(spec) != 3:
         raise ValueError(f"{name} = {spec!r}: must be [start, stop, number of points]")
@@ -204,46 +302,105 @@ def check_grid(name: str, spec, lower: float, closed: bool) -> np.ndarray:
 
 
 def variation_grid(friction_spec, motor_constant_spec) -> tuple[np.ndarray, np.ndarray]:
-    """The friction and motor-constant axes of a stability map, from ``[start, stop, n]`` each."""
+    """The friction and motor-constant axes of a stability map, from ``[start, stop, n]`` each.
+
+    Examples
+    --------
+    >>> f, k = variation_grid([-1.0, 4.0, 51], [-0.99, 2.01, 61])
+    >>> f.size, float(f[1]), k.size, float(k[0])
+    (51, -0.9, 61, -0.99)
+    """
     return (check_grid("friction grid", friction_spec, -1.0, True),
             check_grid("motor-constant grid", motor_constant_spec, -1.0, False))
 
 
 def stability_map(pl: ParametricLoop, friction, motor_constant) -> np.ndarray:
-    """Largest real eigenvalue over a grid: rows by friction, columns by motor constant."""
+    """Largest real eigenvalue over a grid: rows by friction, columns by motor constant.
+
+    Examples
+    --------
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> m = stability_map(parametric_loop(lp, p), [0.0, 1.0], [-0.99, 0.0, 1.0])
+    >>> m.shape, (m < 0).tolist()
+    ((2, 3), [[False, True, True], [False, True, True]])
+    """
     f = np.asarray(friction, dtype=float)
     k = np.asarray(motor_constant, dtype=float)
     return max_real_eigenvalue(pl, f[:, None], k[None, :])
 
 
-def _error_model_gap(lp: LoopTransfer, params: BalloonParams, points, omega, sv_T_min):
-    """Smallest Eq. (46) gap in dB at each ``(δ_f, δ_k)`` of ``points``.
+def eq46_plant_gaps(lp: LoopTransfer, plants: Sequence[BalloonParams], omega) -> np.ndarray:
+    """The margin of the test of Eq. (46) for each plant, in dB; the test certifies the plant where it is > 0.
 
-    ``L_p`` is computed as ``G_p⁻¹ G_p* - I`` (Eqs. (48)-(49)), with both loop
-    responses from the Hessenberg solve of
-    :func:`~balloonlqr.design.robustness.loop_response`: the same matrix as Eq. (51)
-    (``tests/test_robustness.py`` checks the two against each other), ten
-    times faster than the dense solves of
+    ``min_ω [20 log10 σ(T) - 20 log10 σ̄(L_p)]`` with ``T`` of Eq. (45) of the
+    nominal loop ``lp`` and ``L_p = G⁻¹ G* - I`` of Eqs. (48)-(51) for the
+    plant's design model (the same model kind as ``lp``), with the nominal
+    gain.  Both loop responses come from the Hessenberg solve of
+    :func:`~balloonlqr.design.robustness.loop_response`: the same matrix as
+    Eq. (51) (``tests/test_robustness.py`` checks the two against each other),
+    ten times faster than the dense solves of
     :func:`~balloonlqr.design.robustness.multiplicative_error`.
+
+    Parameters
+    ----------
+    lp : LoopTransfer
+        The nominal loop.
+    plants : sequence of BalloonParams
+        The perturbed plants.
+    omega : array_like
+        The frequency grid, rad/s.
+
+    Examples
+    --------
+    The decoupler-only loop with twice the friction is certified; with four
+    times the friction and a fifth of the motor constant it is not:
+
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> w = per_decade_grid(1e-3, 1e2, 10)
+    >>> g = eq46_plant_gaps(lp, [p.varied(friction=1.0), p.varied(friction=3.0, motor_constant=-0.8)], w)
+    >>> (g > 0).tolist()
+    [True, False]
     """
+    w = rb.check_omega(omega)
+    G = rb.loop_response(lp.A, lp.B, lp.K, w)
+    sv_T = rb.db(rb.inverse_return_difference_sv(G)[:, -1])
     motor = lp.loop_model != "design"
-    G = rb.loop_response(lp.A, lp.B, lp.K, omega)
-    gaps = np.empty(len(points))
-    for i, (f, k) in enumerate(points):
-        star = models.design_model(lp.loop, params.varied(friction=float(f), motor_constant=float(k)),
-                                   motor=motor)
-        Lp = np.linalg.solve(G, rb.loop_response(np.asarray(star.A), np.asarray(star.B), lp.K, omega))
-        Lp -= np.eye(G.shape[-1])
-        gaps[i] = np.min(rb.db(sv_T_min) - rb.db(rb.singular_values(Lp)[:, 0]))
+    eye = np.eye(G.shape[-1])
+    gaps = np.empty(len(plants))
+    for i, p in enumerate(plants):
+        star = models.design_model(lp.loop, p, motor=motor)
+        Lp = np.linalg.solve(G, rb.loop_response(np.asarray(star.A), np.asarray(star.B), lp.K, w)) - eye
+        with np.errstate(divide="ignore"):                  # L_p = 0 (the nominal plant): no error, gap +inf
+            gaps[i] = np.min(sv_T - rb.db(rb.singular_values(Lp)[:, 0]))
     return gaps
+
+
+def varied_plants(params: BalloonParams, points) -> list[BalloonParams]:
+    """``params`` with the friction and motor constants of all motors varied by each ``(δ_f, δ_k)`` of ``points``.
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> q = varied_plants(p, [(1.0, -0.5)])[0]
+    >>> bool(np.isclose(q.mu_D, 2 * p.mu_D)), bool(np.isclose(q.K_W, 0.5 * p.K_W))
+    (True, True)
+    """
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points must be (friction, motor_constant) pairs, got shape {pts.shape}")
+    return [params.varied(friction=float(f), motor_constant=float(k)) for f, k in pts]
 
 
 def eq46_gaps(lp: LoopTransfer, params: BalloonParams, points, omega) -> np.ndarray:
     """The margin of the test of Eq. (46) at each variation of ``points``, in dB.
 
-    ``min_ω 20 log10(σ(T)/σ̄(L_p))`` with ``L_p`` of Eq. (51) for the plant varied
-    by ``(δ_f, δ_k)`` (all motors), ``T`` of Eq. (45) of the nominal loop; the
-    test passes where it is positive.
+    :func:`eq46_plant_gaps` for the plants :func:`varied_plants` of ``params``:
+    ``L_p`` of Eq. (51) for the plant varied by ``(δ_f, δ_k)`` (all motors),
+    ``T`` of Eq. (45) of the nominal loop; the test passes where it is positive.
 
     Parameters
     ----------
@@ -251,108 +408,38 @@ def eq46_gaps(lp: LoopTransfer, params: BalloonParams, points, omega) -> np.ndar
         ``(friction, motor_constant)`` variations.
     omega : array_like
         The frequency grid, rad/s.
+
+    Examples
+    --------
+    Sec. V's P case (friction doubled, motor constants halved) passes the test
+    on the MIMO loop with motors; a motor constant cut by 80 % does not:
+
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("mimo", "motor", p, *study.weights("mimo"))
+    >>> (eq46_gaps(lp, p, [(1.0, -0.5), (1.0, -0.8)], per_decade_grid(1e-4, 1e3, 10)) > 0).tolist()
+    [True, False]
     """
     w = rb.check_omega(omega)
-    pts = np.atleast_2d(np.asarray(points, dtype=float))
-    if pts.shape[1] != 2:
-        raise ValueError(f"points must be (friction, motor_constant) pairs, got shape {pts.shape}")
-    sv_T = rb.inverse_return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))[:, -1]
-    return _error_model_gap(lp, params, pts, w, sv_T)
+    return eq46_plant_gaps(lp, varied_plants(params, points), w)
 
 
 def eq46_map(lp: LoopTransfer, params: BalloonParams, friction, motor_constant, omega) -> np.ndarray:
-    """The Eq. (46) margin (dB) over a grid: rows by friction, columns by motor constant."""
+    """The Eq. (46) margin (dB) over a grid: rows by friction, columns by motor constant.
+
+    Examples
+    --------
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> m = eq46_map(lp, p, [0.0, 1.0], [-0.5, 0.5], per_decade_grid(1e-3, 1e2, 5))
+    >>> m.shape, bool(np.all(m > 0))
+    ((2, 2), True)
+    """
     f = np.asarray(friction, dtype=float)
     k = np.asarray(motor_constant, dtype=float)
     F, K = np.meshgrid(f, k, indexing="ij")
     return eq46_gaps(lp, params, np.column_stack([F.ravel(), K.ravel()]), omega).reshape(F.shape)
-
-
-def lft_response(pl: ParametricLoop, omega) -> np.ndarray:
-    """``M(jω) = V (jωI - A_0)⁻¹ U``, the LFT seen by ``Δ = diag(δ_j)``; shape (nω, q, q).
-
-    ``omega`` may include 0 (the nominal closed loop is stable, so
-    ``jωI - A_0`` is regular on the whole axis).
-    """
-    w = np.atleast_1d(np.asarray(omega, dtype=float))
-    if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w < 0):
-        raise ValueError("omega must be a 1-D array of finite frequencies >= 0")
-    if np.max(np.linalg.eigvals(pl.A0).real) >= 0:
-        raise ValueError("the nominal closed loop is not stable: μ analysis needs a stable M")
-    n = pl.A0.shape[0]
-    P = 1j * w[:, None, None] * np.eye(n) - pl.A0
-    return pl.V @ np.linalg.solve(P, np.broadcast_to(pl.U.astype(complex), (w.size, *pl.U.shape)))
-
-
-#: Complex part given to each real parameter for the μ bound, as a fraction of its range.
-#: Real μ is discontinuous in frequency: for the decoupler-only loop it is
-#: 0.06-1.3 within ±10 % of the crossing frequency, so a frequency grid misses
-#: its peak and certifies an unstable box (the chapter shows it).  Giving every
-#: real δ_j a complex companion ``ε c_j``, ``|c_j| <= |δ_j|`` bound, makes the
-#: bound continuous; it then bounds μ of a set that contains the real one, so
-#: it stays a valid bound for the real parameters, at a cost of about ε.
-MU_COMPLEX_FRACTION = 0.05
-
-
-def mu_upper_bound(pl: ParametricLoop, omega, complex_fraction: float = MU_COMPLEX_FRACTION) -> np.ndarray:
-    """Upper bound of μ of ``M(jω)`` for real 1×1 blocks ``Δ = diag(δ_j)``, by ``slycot.ab13md``.
-
-    If ``μ(M(jω)) <= β`` at every ω, the loop is stable for every
-    ``|δ_j| < 1/β`` (the small-μ theorem).  With ``complex_fraction = ε > 0``
-    each real block ``δ_j`` is joined by a complex 1×1 block acting on ``ε``
-    times the same channel, ``w_j = (δ_j + ε c_j) z_j``: the LFT becomes
-    ``[[M, M], [εM, εM]]`` with q real and q complex blocks (see
-    :data:`MU_COMPLEX_FRACTION`).
-
-    Returns
-    -------
-    ndarray, shape (nω,)
-    """
-    from slycot import ab13md
-
-    eps = float(complex_fraction)
-    if not np.isfinite(eps) or eps < 0:
-        raise ValueError(f"complex_fraction must be finite and >= 0, got {complex_fraction!r}")
-    M = lft_response(pl, omega)
-    q = M.shape[-1]
-    itype = np.ones(q, dtype=np.int64)
-    if eps > 0:
-        M = np.block([[M, M], [eps * M, eps * M]])
-        itype = np.concatenate([itype, np.full(q, 2, dtype=np.int64)])
-    nblock = np.ones(itype.size, dtype=np.int64)
-    if itype.size == 1:  # AB13MD returns 0 for one real scalar
-        raise ValueError("one real parameter: μ is |M| at the frequencies where M is real")
-    # No warm start (ab13md's x argument): with it, slycot 0.7.1 can fail to return.
-    return np.array([ab13md(Z, nblock, itype)[0] for Z in M])
-
-
-def mu_peak(pl: ParametricLoop, omega, complex_fraction: float = MU_COMPLEX_FRACTION,
-            refine: int = 2) -> tuple[float, float, np.ndarray, np.ndarray]:
-    """The peak of :func:`mu_upper_bound` over ω = 0 and ``omega``, refined around the grid's maximum.
-
-    Each of ``refine`` passes evaluates 21 frequencies between the neighbours
-    of the current maximum.
-
-    Returns
-    -------
-    peak, omega_at_peak : float
-    omega_all, mu_all : ndarray
-        Every frequency evaluated (sorted) and the bound there.
-    """
-    w = np.concatenate([[0.0], rb.check_omega(omega)])
-    mu = mu_upper_bound(pl, w, complex_fraction)
-    for _ in range(refine):
-        order = np.argsort(w)
-        w, mu = w[order], mu[order]
-        i = int(np.argmax(mu))
-        lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
-        extra = np.linspace(lo, hi, 23)[1:-1]
-        w = np.concatenate([w, extra])
-        mu = np.concatenate([mu, mu_upper_bound(pl, extra, complex_fraction)])
-    order = np.argsort(w)
-    w, mu = w[order], mu[order]
-    i = int(np.argmax(mu))
-    return float(mu[i]), float(w[i]), w, mu
 
 
 def bisect_box(stable, upper: float = 1.0, tol: float = BISECTION_TOL) -> float:
@@ -362,6 +449,13 @@ def bisect_box(stable, upper: float = 1.0, tol: float = BISECTION_TOL) -> float:
     (width <= ``tol``), rounded down to the decimals of ``tol``, so that it
     is the same on any machine unless a bisection decision is within
     round-off of its threshold.
+
+    Examples
+    --------
+    >>> bisect_box(lambda k: k <= 0.123456)
+    0.1234
+    >>> bisect_box(lambda k: True, 0.5)
+    0.5
     """
     lo, hi = 0.0, float(upper)
     if stable(hi):
@@ -387,6 +481,14 @@ def k_exact(pl: ParametricLoop, n_box: int = 41, tol: float = BISECTION_TOL) -> 
     """Largest ``k`` with the closed loop stable on an ``n_box × n_box`` grid of ``|δ_f|, |δ_k| <= k``.
 
     By bisection (:func:`bisect_box`) on the largest real eigenvalue over the grid.
+
+    Examples
+    --------
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> k_exact(parametric_loop(lp, p))
+    0.754
     """
     def stable(k):
         p = _box_points(k, n_box)
@@ -400,33 +502,45 @@ def k_exact_independent(pl: ParametricLoop, n_box: int = 7, tol: float = BISECTI
     The uncertainty set that μ with 1×1 blocks certifies: each motor's
     friction and motor constant on its own.  Checked on an ``n_box^q`` grid of
     the q-dimensional box, by bisection.
+
+    Examples
+    --------
+    One motor: its friction and motor constant are the two axes of the box, so
+    this is :func:`k_exact` (on a coarser grid):
+
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> k_exact_independent(parametric_loop(lp, p))
+    0.754
     """
     q = pl.U.shape[1]
     def stable(k):
         d = _box_points(k, n_box, q)
         A = pl.A0 + np.einsum("iq,pq,qj->pij", pl.U, d, pl.V)
-        return bool(np.all(np.linalg.eigvals(A).real.max(axis=-1) < 0))
+        return bool(np.all(spectral_abscissa(A) < 0))
     return bisect_box(stable, K_UPPER, tol)
 
 
 def k_eq46(lp: LoopTransfer, params: BalloonParams, omega, n_box: int = 3,
            tol: float = BISECTION_TOL) -> float:
-    """Largest ``k`` with the Eq. (46) test passing on an ``n_box × n_box`` grid of ``|δ_f|, |δ_k| <= k``."""
+    """Largest ``k`` with the Eq. (46) test passing on an ``n_box × n_box`` grid of ``|δ_f|, |δ_k| <= k``.
+
+    Examples
+    --------
+    The test is sufficient only: its box is smaller than the exact one (0.754).
+
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> k_eq46(lp, p, per_decade_grid(1e-3, 1e2, 5))
+    0.6579
+    """
     w = rb.check_omega(omega)
-    sv_T = rb.inverse_return_difference_sv(rb.loop_response(lp.A, lp.B, lp.K, w))[:, -1]
+
     def passes(k):
-        return bool(np.all(_error_model_gap(lp, params, _box_points(k, n_box), w, sv_T) > 0))
+        return bool(np.all(eq46_plant_gaps(lp, varied_plants(params, _box_points(k, n_box)), w) > 0))
     return bisect_box(passes, K_UPPER, tol)
-
-
-def k_mu(mu_peak: float) -> float:
-    """The box size certified by a μ peak: ``1/μ``, rounded down to 4 decimals (as the bisections)."""
-    mu_peak = float(mu_peak)
-    if not np.isfinite(mu_peak) or mu_peak < 0:
-        raise ValueError(f"mu_peak must be finite and >= 0, got {mu_peak!r}")
-    if mu_peak == 0:
-        return np.inf
-    return float(np.floor(1e4 / mu_peak) / 1e4)
 
 
 def certified_boxes(lp: LoopTransfer, params: BalloonParams, omega, mu_omega, *,
@@ -454,6 +568,18 @@ def certified_boxes(lp: LoopTransfer, params: BalloonParams, omega, mu_omega, *,
         ``k_exact_independent``, ``k_eq46``, ``omega_mu`` and ``mu`` (every
         frequency evaluated and the bound there), ``parametric``
         (:class:`ParametricLoop`).
+
+    Examples
+    --------
+    μ certifies less than the exact box, and more than Eq. (46):
+
+    >>> from balloonlqr.design import loops, study
+    >>> p = BalloonParams()
+    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
+    >>> w = per_decade_grid(1e-3, 1e2, 5)
+    >>> b = certified_boxes(lp, p, w, w)
+    >>> b["k_mu"], b["k_exact"], b["k_eq46"]
+    (0.6982, 0.754, 0.6579)
     """
     pl = parametric_loop(lp, params)
     peak, w_peak, wm, mu = mu_peak(pl, mu_omega, complex_fraction)

@@ -1,7 +1,7 @@
 """The study's setup, in one place: LQR weights per loop, the P and M cases, run settings.
 
-The chapters' parameter cells repeat these values as literals (papermill needs literals
-there); ``tests/test_study.py`` checks that every such default equals the value here.
+The chapters' ``Params`` (:mod:`balloonlqr.chapters`) take their defaults from here, and each
+notebook's parameters cell is generated from those defaults.
 
 * :data:`WEIGHTS`: the LQR weights of each loop on its motor-free states.  The azimuth
   weights are Table 2's; the paper gives none for elevation, so those are *chosen here*
@@ -12,7 +12,7 @@ there); ``tests/test_study.py`` checks that every such default equals the value 
 * :data:`RUN`: the sample interval, the step command, the flywheel speed, the lengths of
   the runs of Figs. 6–8, and the two controller choices the text leaves open, where the
   command enters (``command_entry``) and what the amplifiers deliver (``drive``; see
-  :mod:`balloonlqr.sim.simulate` and the time-response chapter).
+  :mod:`balloonlqr.sim.closed_loop` and the time-response chapter).
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ class Variation:
 WEIGHTS = MappingProxyType({
     "mimo": LoopWeights(tuple(TABLE2["mimo"]["Q_diag"]), tuple(TABLE2["mimo"]["R_diag"]), "Table 2"),
     "siso": LoopWeights(tuple(TABLE2["siso"]["Q_diag"]), tuple(TABLE2["siso"]["R_diag"]), "Table 2"),
-    "elevation": LoopWeights((1.0, 10.0, 0.0), (10.0,),
+    "elevation": LoopWeights((1, 10, 0), (10,),
                              "chosen here: the paper gives no elevation weights (see the Table 2 chapter)"),
 })
 

@@ -9,18 +9,27 @@ Continuous gains come from :func:`control.lqr`; discrete gains from
 weights (:func:`dlqr_zoh`) or, as MATLAB's ``lqrd`` does, with the cost
 integral discretised as well (:func:`lqrd`).  The solver method is always
 named, so that results do not depend on whether slycot is installed.
+
+:func:`zoh` is the one home of the zero-order-hold block exponential.  The
+checks of a loop's weights and sample interval that the chapters' parameters
+use (:func:`check_weights`, :func:`check_sample_interval`) live here; the
+matrix-level checks, the Van Loan weights and the Riccati residuals are
+:mod:`balloonlqr.design.problem`'s, re-exported.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Mapping
 
 import control as ct
 import numpy as np
 import scipy.linalg as sla
 
-from ..model.design_models import design_model, pbh_test
+from ..model.design_models import LOOP_NAMES, design_model, pbh_test
+from .problem import (R_COND_MAX, as_interval, as_matrix, as_weight, care_residual, check_detectable, check_dt,
+                      check_problem, dare_residual, vanloan_weights)
 
 __all__ = [
     "padded_lqr",
@@ -29,6 +38,10 @@ __all__ = [
     "R_COND_MAX",
     "check_problem",
     "check_detectable",
+    "check_dt",
+    "check_weights",
+    "check_sample_interval",
+    "check_loop_weights",
     "lqr",
     "dlqr",
     "zoh",
@@ -45,178 +58,6 @@ __all__ = [
 
 #: Riccati solver used by python-control, named explicitly.
 METHOD = "scipy"
-
-_SYM_RTOL = 1e-10
-
-#: Largest condition number accepted for R.  The Riccati solvers invert R;
-#: with ``cond(R) = 1e12`` about four of the sixteen significant digits are
-#: left for the gain, and by ``1e14`` SciPy's solvers already fail
-#: ("symplectic pencil"), at ``1e16`` R is numerically singular.
-R_COND_MAX = 1e12
-
-#: Relative tolerance of the detectability test of ``(A, Q)``.
-_DETECT_RTOL = 1e-10
-
-
-def _matrix(name, M):
-    try:
-        M = np.asarray(M, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real matrix, got {M!r}") from None
-    if M.ndim == 0:
-        M = M.reshape(1, 1)
-    if M.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D matrix, got an array of shape {M.shape}")
-    if not np.all(np.isfinite(M)):
-        raise ValueError(f"{name} must be finite, got {M.tolist()}")
-    return M
-
-
-def as_weight(name: str, W, size: int | None = None) -> np.ndarray:
-    """A weighting matrix from a matrix, a diagonal given as a 1-D sequence, or a scalar.
-
-    Parameters
-    ----------
-    name : str
-        Name used in error messages (``"Q"``, ``"R"``).
-    W : array_like
-        Square matrix, 1-D diagonal, or scalar.
-    size : int, optional
-        Required dimension.
-
-    Raises
-    ------
-    ValueError
-        If ``W`` is not numeric and finite, not square, or of the wrong size.
-    """
-    arr = np.asarray(W, dtype=object)
-    if arr.ndim == 1:
-        W = np.diag(_matrix(name, [list(arr)])[0])
-    W = _matrix(name, W)
-    if W.shape[0] != W.shape[1]:
-        raise ValueError(f"{name} must be square, got shape {W.shape}")
-    if size is not None and W.shape[0] != size:
-        raise ValueError(
-            f"{name} must be {size}x{size} to match the system, got shape {W.shape}"
-        )
-    return W
-
-
-def _check_symmetric(name, M, definite):
-    scale = max(1.0, float(np.max(np.abs(M))))
-    asym = float(np.max(np.abs(M - M.T)))
-    if asym > _SYM_RTOL * scale:
-        raise ValueError(f"{name} must be symmetric, but max |{name} - {name}ᵀ| = {asym:.3g}")
-    Ms = 0.5 * (M + M.T)
-    lam_min = float(np.min(np.linalg.eigvalsh(Ms)))
-    if definite and lam_min <= 0.0:
-        raise ValueError(
-            f"{name} must be positive definite, but its smallest eigenvalue is {lam_min:.6g}"
-        )
-    if not definite and lam_min < -_SYM_RTOL * scale:
-        raise ValueError(
-            f"{name} must be positive semidefinite, but its smallest eigenvalue is {lam_min:.6g}"
-        )
-    return Ms
-
-
-def check_problem(A, B, Q, R, N=None, *, require_controllable: bool = True):
-    """Validate an LQR problem and return ``(A, B, Q, R, N)`` as float arrays.
-
-    Checks that A is square, B has as many rows as A, Q (n×n) is symmetric
-    positive semidefinite, R (m×m) symmetric positive definite, N is n×m, and
-    (A, B) is controllable by the PBH test.  R's condition number must not
-    exceed :data:`R_COND_MAX`.  ``Q`` and ``R`` are returned exactly symmetric.
-
-    Raises
-    ------
-    ValueError
-        Naming the offending matrix and what is wrong with it.
-    """
-    A = _matrix("A", A)
-    B = _matrix("B", B)
-    n = A.shape[0]
-    if A.shape != (n, n):
-        raise ValueError(f"A must be square, got shape {A.shape}")
-    if B.shape[0] != n:
-        raise ValueError(f"B must have {n} rows to match A ({n}x{n}), got shape {B.shape}")
-    m = B.shape[1]
-    Q = _check_symmetric("Q", as_weight("Q", Q, n), definite=False)
-    R = _check_symmetric("R", as_weight("R", R, m), definite=True)
-    lam_R = np.linalg.eigvalsh(R)
-    if lam_R[-1] / lam_R[0] > R_COND_MAX:
-        raise ValueError(
-            f"R is too ill-conditioned: its condition number {lam_R[-1] / lam_R[0]:.3g} exceeds "
-            f"{R_COND_MAX:.0e}, beyond which the Riccati solution cannot be computed reliably"
-        )
-    if N is None:
-        N = np.zeros((n, m))
-    else:
-        N = _matrix("N", N)
-        if N.shape != (n, m):
-            raise ValueError(f"N must be {n}x{m} to match A and B, got shape {N.shape}")
-    if require_controllable:
-        pbh = pbh_test(A, B)
-        if not pbh.controllable:
-            raise ValueError(
-                "(A, B) is not controllable: the PBH test gives "
-                f"min σ([λI - A, B]) = {pbh.min_sigma:.3g} at λ = {pbh.worst_eigenvalue:.6g}"
-            )
-    return A, B, Q, R, N
-
-
-def check_detectable(A, Q, *, discrete: bool = False) -> None:
-    """Refuse a state weight that leaves an unstable or marginal mode of A unweighted.
-
-    The LQR problem has a stabilising solution only if ``(A, Q)`` is
-    detectable: every mode of A with ``Re λ >= 0`` (continuous time) or
-    ``|λ| >= 1`` (discrete time) must be seen by ``Q``.  By the PBH test,
-    ``[λI - A; Q^½]`` must have full column rank at each such λ, judged by
-    its smallest singular value against ``1e-10 · max(1, ||[A; Q^½]||₂)``.
-    Without the check the Riccati solver fails with a message about a
-    symplectic pencil or a Hamiltonian.
-
-    Parameters
-    ----------
-    A : array_like (n, n)
-        State matrix.
-    Q : array_like (n, n)
-        Symmetric positive semidefinite state weight.
-    discrete : bool
-        Judge the modes for a discrete-time system.
-
-    Raises
-    ------
-    ValueError
-        Naming the unweighted mode.
-    """
-    A = _matrix("A", A)
-    Q = _matrix("Q", Q)
-    n = A.shape[0]
-    w, V = np.linalg.eigh(0.5 * (Q + Q.T))
-    Qh = (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
-    tol = _DETECT_RTOL * max(1.0, float(np.linalg.norm(np.vstack([A, Qh]), 2)))
-    for lam in np.linalg.eigvals(A):
-        marginal = abs(lam) >= 1.0 - 1e-12 if discrete else lam.real >= -1e-12 * max(1.0, abs(lam))
-        if not marginal:
-            continue
-        sig = np.linalg.svd(np.vstack([lam * np.eye(n) - A, Qh]), compute_uv=False)[-1]
-        if sig <= tol:
-            kind = "|λ| >= 1" if discrete else "Re λ >= 0"
-            raise ValueError(
-                f"Q leaves the mode of A at λ = {complex(lam).real:.6g}"
-                + (f"{complex(lam).imag:+.6g}j" if abs(complex(lam).imag) > 0 else "")
-                + f" unweighted ((A, Q) is not detectable): every mode with {kind} must be "
-                "weighted, or the LQR problem has no stabilising solution"
-            )
-
-
-def _check_dt(dt):
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (
-        math.isfinite(dt) and dt > 0
-    ):
-        raise ValueError(f"sample interval dt must be a finite number > 0, got {dt!r}")
-    return float(dt)
 
 
 def _ab(sys_or_A, B):
@@ -254,6 +95,20 @@ def lqr(sys, Q, R, N=None, *, B=None):
         Riccati solution.
     E : ndarray
         Closed-loop eigenvalues of ``A - BK``.
+
+    Examples
+    --------
+    The integrator ``ẋ = v`` with ``Q = R = 1``: ``S = 1``, ``K = 1``, the closed loop at -1.
+
+    >>> K, S, E = lqr([[0.0]], [1], [1], B=[[1.0]])
+    >>> np.allclose([K[0, 0], S[0, 0], E[0]], [1, 1, -1])
+    True
+
+    The double integrator with its position weighted: ``K = [1, √2]``.
+
+    >>> K, _, _ = lqr([[0, 1], [0, 0]], [1, 0], [1], B=[[0], [1]])
+    >>> np.allclose(K, [[1, np.sqrt(2)]])
+    True
     """
     A, B = _ab(sys, B)
     A, B, Q, R, N = check_problem(A, B, Q, R, N)
@@ -282,6 +137,15 @@ def padded_lqr(sys, Q_diag, R):
     -------
     K, S, E : ndarray
         As :func:`lqr`.
+
+    Examples
+    --------
+    The double integrator with only its position weighted, as :func:`lqr`'s example:
+
+    >>> sys = ct.ss([[0, 1], [0, 0]], [[0], [1]], np.eye(2), 0)
+    >>> K, _, _ = padded_lqr(sys, [1], [1])
+    >>> np.allclose(K, [[1, np.sqrt(2)]])
+    True
     """
     n = sys.nstates
     q = as_weight("Q", Q_diag)
@@ -293,7 +157,7 @@ def padded_lqr(sys, Q_diag, R):
 
 
 def dlqr(Ad, Bd, Q, R, N=None):
-    """Discrete-time LQR gain for ``x[k+1] = Ad x[k] + Bd v[k]``.
+    """Discrete-time LQR gain for ``x[k+1] = Ad x[k] + Bd v[k]``: the discrete form of Eqs. (41)-(43).
 
     Minimises ``Σ (xᵀQx + vᵀRv + 2xᵀNv)``; ``v[k] = -K x[k]``.  The weights
     are symmetrised before they reach :func:`control.dlqr`, whose symmetry
@@ -303,6 +167,16 @@ def dlqr(Ad, Bd, Q, R, N=None):
     -------
     K, S, E : ndarray
         Gain, Riccati solution, and closed-loop eigenvalues (z-plane).
+
+    Examples
+    --------
+    ``x[k+1] = x[k] + v[k]`` with ``Q = R = 1``: S is the golden ratio φ, ``K = 1/φ`` and
+    the closed loop ``1 - K = 1/φ²``.
+
+    >>> phi = (1 + np.sqrt(5)) / 2
+    >>> K, S, E = dlqr([[1.0]], [[1.0]], [1], [1])
+    >>> np.allclose([S[0, 0], K[0, 0], E[0]], [phi, 1 / phi, 1 / phi**2])
+    True
     """
     Ad, Bd, Q, R, N = check_problem(Ad, Bd, Q, R, N)
     check_detectable(Ad - Bd @ np.linalg.solve(R, N.T), Q - N @ np.linalg.solve(R, N.T), discrete=True)
@@ -313,11 +187,32 @@ def dlqr(Ad, Bd, Q, R, N=None):
 def zoh(A, B, dt):
     """Zero-order-hold discretisation: ``Φ = e^{AΔt}``, ``Γ = ∫₀^Δt e^{As} ds B``.
 
-    Computed from one matrix exponential of ``[[A, B], [0, 0]] Δt``.
+    Computed from one matrix exponential of ``[[A, B], [0, 0]] Δt``; this is the one
+    discretisation of the package (the simulation and the kernels use it too).
+
+    Parameters
+    ----------
+    A : array_like (n, n)
+    B : array_like (n, m)
+    dt : float
+        Sample interval, s (> 0).
+
+    Returns
+    -------
+    Phi : ndarray (n, n)
+    Gamma : ndarray (n, m)
+
+    Examples
+    --------
+    The double integrator held for 0.1 s: ``Φ = [[1, Δt], [0, 1]]``, ``Γ = [Δt²/2, Δt]``.
+
+    >>> Phi, Gam = zoh([[0, 1], [0, 0]], [[0], [1]], 0.1)
+    >>> np.allclose(Phi, [[1, 0.1], [0, 1]]), np.allclose(Gam, [[0.005], [0.1]])
+    (True, True)
     """
-    dt = _check_dt(dt)
-    A = _matrix("A", A)
-    B = _matrix("B", B)
+    dt = as_interval(dt)
+    A = as_matrix("A", A)
+    B = as_matrix("B", B)
     n, m = B.shape
     M = np.zeros((n + m, n + m))
     M[:n, :n] = A
@@ -336,48 +231,19 @@ def dlqr_zoh(sys, Q, R, dt, *, B=None):
     -------
     K, S, E : ndarray
         Gain (``v[k] = -K x[k]``), Riccati solution, z-plane eigenvalues.
+
+    Examples
+    --------
+    The integrator sampled every second is ``x[k+1] = x[k] + v[k]`` (see :func:`dlqr`):
+
+    >>> K, _, _ = dlqr_zoh([[0.0]], [1], [1], 1.0, B=[[1.0]])
+    >>> np.allclose(K, [[2 / (1 + np.sqrt(5))]])
+    True
     """
     A, B = _ab(sys, B)
     A, B, Q, R, _ = check_problem(A, B, Q, R)
     Phi, Gam = zoh(A, B, dt)
     return dlqr(Phi, Gam, Q, R)
-
-
-def vanloan_weights(A, B, Q, R, N, dt):
-    """Discrete equivalent of the continuous cost over one ZOH interval (Van Loan, 1978).
-
-    With the input held constant over ``[0, Δt)`` and ``z = [x; v]``,
-    ``ż = Ā z`` for ``Ā = [[A, B], [0, 0]]``, and the cost of one interval is
-    ``z₀ᵀ W z₀`` with ``W = ∫₀^Δt e^{Āᵀt} Q̄ e^{Āt} dt`` and
-    ``Q̄ = [[Q, N], [Nᵀ, R]]``.  Van Loan's method reads W off one matrix
-    exponential: ``expm([[-Āᵀ, Q̄], [0, Ā]] Δt) = [[·, F₁₂], [0, F₂₂]]`` gives
-    ``W = F₂₂ᵀ F₁₂``, and ``F₂₂ = e^{ĀΔt}`` holds the ZOH plant.
-
-    Returns
-    -------
-    Phi, Gamma : ndarray
-        ZOH plant.
-    Qd, Rd, Nd : ndarray
-        Blocks of W, exactly symmetrised: the discrete cost is
-        ``Σ (xᵀQd x + vᵀRd v + 2xᵀNd v)``.
-    """
-    dt = _check_dt(dt)
-    n, m = B.shape
-    nz = n + m
-    Abar = np.zeros((nz, nz))
-    Abar[:n, :n] = A
-    Abar[:n, n:] = B
-    Qbar = np.block([[Q, N], [N.T, R]])
-    C = np.zeros((2 * nz, 2 * nz))
-    C[:nz, :nz] = -Abar.T
-    C[:nz, nz:] = Qbar
-    C[nz:, nz:] = Abar
-    F = sla.expm(C * dt)
-    F12 = F[:nz, nz:]
-    F22 = F[nz:, nz:]
-    W = F22.T @ F12
-    W = 0.5 * (W + W.T)
-    return F22[:n, :n], F22[:n, n:], W[:n, :n], W[n:, n:], W[:n, n:]
 
 
 def lqrd(sys, Q, R, dt, N=None, *, B=None):
@@ -403,36 +269,22 @@ def lqrd(sys, Q, R, dt, N=None, *, B=None):
     -------
     K, S, E : ndarray
         Gain (``v[k] = -K x[k]``), Riccati solution, z-plane eigenvalues.
+
+    Examples
+    --------
+    The integrator over one-second holds, with the weights of :func:`vanloan_weights`'s
+    example: the discrete Riccati equation reduces to ``S² = 13/12`` and
+    ``K = (S + 1/2)/(S + 4/3)``.
+
+    >>> K, S, _ = lqrd([[0.0]], [1], [1], 1.0, B=[[1.0]])
+    >>> s = np.sqrt(13 / 12)
+    >>> np.allclose([S[0, 0], K[0, 0]], [s, (s + 0.5) / (s + 4 / 3)])
+    True
     """
     A, B = _ab(sys, B)
     A, B, Q, R, N = check_problem(A, B, Q, R, N)
     Phi, Gam, Qd, Rd, Nd = vanloan_weights(A, B, Q, R, N, dt)
     return dlqr(Phi, Gam, Qd, Rd, Nd)
-
-
-def care_residual(A, B, Q, R, S, N=None) -> float:
-    """Relative residual of the continuous Riccati equation.
-
-    ``AᵀS + SA - (SB + N)R⁻¹(BᵀS + Nᵀ) + Q``, in max-abs norm, divided by
-    ``max(1, ||Q||, ||AᵀS||)``.
-    """
-    A, B, Q, R, N = check_problem(A, B, Q, R, N, require_controllable=False)
-    SBN = S @ B + N
-    res = A.T @ S + S @ A - SBN @ np.linalg.solve(R, SBN.T) + Q
-    scale = max(1.0, np.max(np.abs(Q)), np.max(np.abs(A.T @ S)))
-    return float(np.max(np.abs(res)) / scale)
-
-
-def dare_residual(Ad, Bd, Q, R, S, N=None) -> float:
-    """Relative residual of the discrete Riccati equation.
-
-    ``AᵀSA - S - (AᵀSB + N)(R + BᵀSB)⁻¹(BᵀSA + Nᵀ) + Q``, in max-abs norm,
-    divided by ``max(1, ||S||)``.
-    """
-    Ad, Bd, Q, R, N = check_problem(Ad, Bd, Q, R, N, require_controllable=False)
-    G = Ad.T @ S @ Bd + N
-    res = Ad.T @ S @ Ad - S - G @ np.linalg.solve(R + Bd.T @ S @ Bd, G.T) + Q
-    return float(np.max(np.abs(res)) / max(1.0, np.max(np.abs(S))))
 
 
 @dataclass(frozen=True)
@@ -497,7 +349,15 @@ class LQRDesign:
 
 
 def sort_eigenvalues(E):
-    """Eigenvalues in a fixed order: by real part descending, then imaginary part."""
+    """Eigenvalues in a fixed order: by real part descending, then imaginary part descending.
+
+    Imaginary parts below 1e-14 of the modulus are set to zero.
+
+    Examples
+    --------
+    >>> sort_eigenvalues([-2 - 1j, -1, -2 + 1j, 0]).tolist()
+    [0j, (-1+0j), (-2+1j), (-2-1j)]
+    """
     E = np.asarray(E, dtype=complex)
     E = np.where(np.abs(E.imag) < 1e-14 * np.maximum(1.0, np.abs(E)), E.real + 0j, E)
     return E[np.lexsort((-E.imag, -np.round(E.real, 12)))]
@@ -518,10 +378,21 @@ def design(model: ct.StateSpace, Q, R, dt: float) -> LQRDesign:
     Returns
     -------
     LQRDesign
+
+    Examples
+    --------
+    The integrator ``ẋ = v`` with ``Q = R = 1`` sampled every second: the continuous gain 1,
+    the ZOH gain ``2/(1 + √5)`` (see :func:`dlqr`), and the ``lqrd`` gain of :func:`lqrd`.
+
+    >>> d = design(ct.ss([[0.0]], [[1.0]], [[1.0]], 0), [1], [1], 1.0)
+    >>> np.allclose([d.K_continuous[0, 0], d.K_discrete_zoh[0, 0]], [1, 2 / (1 + np.sqrt(5))])
+    True
+    >>> bool(np.isclose(d.closed_loop_eigenvalues[0], -1)), d.care_residual < 1e-14
+    (True, True)
     """
     if not isinstance(model, ct.StateSpace):
         raise TypeError(f"model must be a control.StateSpace, got {type(model).__name__}")
-    dt = _check_dt(dt)
+    dt = as_interval(dt)
     A, B, Q, R, _ = check_problem(model.A, model.B, Q, R)
     K, S, E = lqr(A, Q, R, B=B)
     Phi, Gam = zoh(A, B, dt)
@@ -565,8 +436,153 @@ def design_loops(params, weights, dt: float, *, motor: bool = False) -> dict[str
     Returns
     -------
     dict of LQRDesign, by loop
+
+    Examples
+    --------
+    The decoupler-only loop of Table 2: its integral gain is ``√(Q₁₁/R) = √2`` (the
+    return-difference identity at s → 0).
+
+    >>> from balloonlqr.model.params import BalloonParams
+    >>> d = design_loops(BalloonParams(), {"siso": ([2, 20, 0], [1])}, 0.1)["siso"]
+    >>> bool(np.isclose(abs(d.K_continuous[0, 0]), np.sqrt(2)))
+    True
     """
     return {
         loop: design(design_model(loop, params, motor=motor), Q, R, dt)
         for loop, (Q, R) in weights.items()
     }
+
+
+# -- the checks of a loop's weights and sample interval (the chapters' parameter validators) --
+
+
+def check_weights(loop: str, Q, R, params, *, q_name: str | None = None, r_name: str | None = None):
+    """One loop's diagonal LQR weights checked against its motor-free design model, Eq. (41).
+
+    The diagonals must have one finite entry per state and per control of the model of
+    Eqs. (38)-(40) without motor states, the state weights must be >= 0 and leave no
+    marginal mode unweighted (:func:`check_detectable`), the control weights > 0 with a
+    ratio below :data:`R_COND_MAX`, and the continuous design (:func:`lqr`) must exist.
+
+    Parameters
+    ----------
+    loop : {"mimo", "siso", "elevation"}
+        The loop (``"siso"`` is the decoupler-only loop).
+    Q, R : list of float
+        The diagonals of the state and control weights.
+    params : BalloonParams
+        The plant.
+    q_name, r_name : str, optional
+        The parameter names the messages give (default ``{loop}_Q_diag``, ``{loop}_R_diag``).
+
+    Returns
+    -------
+    control.StateSpace
+        The motor-free design model.
+
+    Raises
+    ------
+    ValueError
+        ``name = value: why``, naming the weight that cannot work.
+
+    Examples
+    --------
+    >>> from balloonlqr.model.params import BalloonParams
+    >>> check_weights("siso", [2, 20, 0], [1], BalloonParams()).nstates
+    3
+    >>> check_weights("siso", [2, 20, 0], [0], BalloonParams())
+    Traceback (most recent call last):
+    ...
+    ValueError: siso_R_diag = [0]: control weights must be > 0 (R must be positive definite)
+    """
+    q_name = q_name or f"{loop}_Q_diag"
+    r_name = r_name or f"{loop}_R_diag"
+    model = design_model(loop, params, motor=False)
+    for name, value, labels in ((q_name, Q, model.state_labels), (r_name, R, model.input_labels)):
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{name} = {value!r}: must be a list of {len(labels)} numbers")
+        if len(value) != len(labels):
+            kind = "state" if name == q_name else "control"
+            raise ValueError(f"{name} = {value!r}: must have {len(labels)} entries, one per {kind} of the "
+                             f"{LOOP_NAMES[loop]} loop [{', '.join(labels)}], got {len(value)}")
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value):
+            raise ValueError(f"{name} = {value!r}: must hold finite numbers")
+    if any(q < 0 for q in Q):
+        raise ValueError(f"{q_name} = {Q!r}: state weights must be >= 0")
+    if any(r <= 0 for r in R):
+        raise ValueError(f"{r_name} = {R!r}: control weights must be > 0 (R must be positive definite)")
+    if max(R) / min(R) > R_COND_MAX:
+        raise ValueError(f"{r_name} = {R!r}: the ratio of the largest to the smallest control weight, "
+                         f"{max(R) / min(R):.3g}, exceeds {R_COND_MAX:.0e}: beyond it the Riccati equation "
+                         "cannot be solved reliably in double precision")
+    try:
+        check_detectable(model.A, np.diag(np.asarray(Q, dtype=float)))
+    except ValueError as exc:
+        raise ValueError(f"{q_name} = {Q!r}: on [{', '.join(model.state_labels)}]: {exc}") from None
+    try:
+        lqr(model, Q, R)
+    except ValueError as exc:
+        raise ValueError(f"{q_name} = {Q!r}, {r_name} = {R!r}: no {LOOP_NAMES[loop]} LQR design "
+                         f"exists: {exc}") from None
+    return model
+
+
+def check_sample_interval(loop: str, Q, R, params, dt, *, name: str = "dt") -> None:
+    """The sampled designs of one loop exist at the interval ``dt``: the ZOH model is controllable.
+
+    Call after :func:`check_weights`.  Sampling can make a controllable model uncontrollable
+    (an oscillatory mode sampled at a multiple of its half period) or numerically so; then no
+    discrete gain exists.
+
+    Raises
+    ------
+    ValueError
+        ``name = dt: why``.
+
+    Examples
+    --------
+    >>> from balloonlqr.model.params import BalloonParams
+    >>> check_sample_interval("siso", [2, 20, 0], [1], BalloonParams(), 0.1)
+    >>> check_sample_interval("siso", [2, 20, 0], [1], BalloonParams(), 1e6)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: dt = 1000000.0: the decoupler-only design model sampled every 1e+06 s (zero-order hold) is not controllable to working precision (PBH min σ = ...), so no discrete gain exists; use a shorter sample interval (Table 2: 0.1 s)
+    """
+    model = design_model(loop, params, motor=False)
+    Phi, Gam = zoh(model.A, model.B, dt)
+    pbh = pbh_test(Phi, Gam)
+    if not pbh.controllable:
+        raise ValueError(f"{name} = {dt!r}: the {LOOP_NAMES[loop]} design model sampled every {dt:g} s "
+                         f"(zero-order hold) is not controllable to working precision (PBH min "
+                         f"σ = {pbh.min_sigma:.3g}), so no discrete gain exists; use a shorter "
+                         "sample interval (Table 2: 0.1 s)")
+    try:
+        design(model, Q, R, dt)
+    except ValueError as exc:
+        raise ValueError(f"{name} = {dt!r}: the sampled {LOOP_NAMES[loop]} design fails at this "
+                         f"interval: {exc}") from None
+
+
+def check_loop_weights(params, weights: Mapping[str, tuple], dt=None, *, dt_name: str = "dt") -> None:
+    """:func:`check_weights` for each loop of ``weights``, then :func:`check_sample_interval` unless ``dt`` is None.
+
+    Parameters
+    ----------
+    params : BalloonParams
+    weights : mapping
+        ``{loop: (Q_diag, R_diag)}``; the messages name ``{loop}_Q_diag`` and ``{loop}_R_diag``.
+    dt : float, optional
+        The sample interval of the discrete designs, s.
+
+    Examples
+    --------
+    >>> from balloonlqr.model.params import BalloonParams
+    >>> check_loop_weights(BalloonParams(), {"mimo": ([1, 0, 50, 1000, 0], [1])})
+    Traceback (most recent call last):
+    ...
+    ValueError: mimo_R_diag = [1]: must have 2 entries, one per control of the MIMO loop [di_W, di_D], got 1
+    """
+    for loop, (Q, R) in weights.items():
+        check_weights(loop, Q, R, params)
+        if dt is not None:
+            check_sample_interval(loop, Q, R, params, dt, name=dt_name)

@@ -31,8 +31,11 @@ from .params import BalloonParams
 
 __all__ = [
     "LOOPS",
+    "LOOP_NAMES",
+    "EQUATIONS",
+    "INTEGRATOR_STATES",
     "elevation_design",
-    "siso_azimuth_design",
+    "decoupler_only_design",
     "mimo_azimuth_design",
     "design_model",
     "PBHResult",
@@ -44,8 +47,19 @@ __all__ = [
     "modes",
 ]
 
-#: Loop names accepted by :func:`design_model`.
+#: Loop names accepted by :func:`design_model`.  ``"siso"`` is the decoupler-only azimuth loop
+#: (the elevation loop has one input too); the key stays ``"siso"`` because the chapters'
+#: parameter names (``siso_Q_diag``) and results keys use it.
 LOOPS = ("mimo", "siso", "elevation")
+
+#: The loops as the text and the messages name them.
+LOOP_NAMES = {"mimo": "MIMO", "siso": "decoupler-only", "elevation": "elevation"}
+
+#: The equation of the paper that prints each loop's design model.
+EQUATIONS = {"mimo": "40", "siso": "39", "elevation": "38"}
+
+#: The states of each loop that integrate a tracking error (Eqs. (32)-(34)).
+INTEGRATOR_STATES = {"mimo": ("E_thetadot", "E_psi"), "siso": ("E_psi",), "elevation": ("E_phi",)}
 
 
 def _params(params: BalloonParams | None) -> BalloonParams:
@@ -119,6 +133,17 @@ def elevation_design(params: BalloonParams | None = None, *, motor: bool = True)
     Returns
     -------
     control.StateSpace
+
+    Examples
+    --------
+    Without the motor states the payload's open-loop pole is the bearing's ``-gμ_E/I_E``:
+
+    >>> p = BalloonParams()
+    >>> m = elevation_design(p, motor=False)
+    >>> m.state_labels, m.input_labels
+    (['E_phi', 'E_phidot', 'phiddot'], ['di_E'])
+    >>> bool(np.isclose(m.A[2, 2], -p.g * p.mu_E / p.I_E))
+    True
     """
     p = _params(params)
     A, B = _one_motor_axis(p.g, p.mu_E, p.K_E, p.I_E, p.Kb_E, p.L_E, p.R_E, sign=+1)
@@ -126,7 +151,7 @@ def elevation_design(params: BalloonParams | None = None, *, motor: bool = True)
     return _build(A, B, states, ["du_E"], 1, motor, "elevation")
 
 
-def siso_azimuth_design(params: BalloonParams | None = None, *, motor: bool = True) -> ct.StateSpace:
+def decoupler_only_design(params: BalloonParams | None = None, *, motor: bool = True) -> ct.StateSpace:
     """Decoupler-only (backup) azimuth design model, Eq. (39).
 
     Built from Eqs. (28), (30), (31), (33) and (36), differentiated once, in
@@ -145,11 +170,20 @@ def siso_azimuth_design(params: BalloonParams | None = None, *, motor: bool = Tr
     Returns
     -------
     control.StateSpace
+
+    Examples
+    --------
+    The open-loop eigenvalues are 0, 0 and ``-gμ_D/I_G``; with ``g = 32.2`` the last is
+    Table 2's printed -0.00008014:
+
+    >>> m = decoupler_only_design(BalloonParams().replace(g=32.2), motor=False)
+    >>> round(float(np.linalg.eigvals(m.A).real.min()), 8)
+    -8.014e-05
     """
     p = _params(params)
     A, B = _one_motor_axis(p.g, p.mu_D, p.K_D, p.I_G, p.Kb_D, p.L_D, p.R_D, sign=-1)
     states = ["E_psi", "E_psidot", "psiddot", "di_D"]
-    return _build(A, B, states, ["du_D"], 1, motor, "siso_azimuth")
+    return _build(A, B, states, ["du_D"], 1, motor, "decoupler_only")
 
 
 def mimo_azimuth_design(params: BalloonParams | None = None, *, motor: bool = True) -> ct.StateSpace:
@@ -177,6 +211,15 @@ def mimo_azimuth_design(params: BalloonParams | None = None, *, motor: bool = Tr
     Returns
     -------
     control.StateSpace
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> m = mimo_azimuth_design(p)
+    >>> m.nstates, m.ninputs, bool(m.B[6, 1] == 1 / p.L_D)
+    (7, 2, True)
+    >>> mimo_azimuth_design(p, motor=False).input_labels
+    ['di_W', 'di_D']
     """
     p = _params(params)
     g = p.g
@@ -199,7 +242,7 @@ def mimo_azimuth_design(params: BalloonParams | None = None, *, motor: bool = Tr
 
 _BUILDERS = {
     "mimo": mimo_azimuth_design,
-    "siso": siso_azimuth_design,
+    "siso": decoupler_only_design,
     "elevation": elevation_design,
 }
 
@@ -211,6 +254,15 @@ def design_model(loop: str, params: BalloonParams | None = None, *, motor: bool 
     ------
     ValueError
         If ``loop`` is not one of :data:`LOOPS`.
+
+    Examples
+    --------
+    >>> [design_model(loop, motor=False).nstates for loop in LOOPS]
+    [5, 3, 3]
+    >>> design_model("pitch")
+    Traceback (most recent call last):
+    ...
+    ValueError: loop must be one of ('mimo', 'siso', 'elevation'), got 'pitch'
     """
     try:
         builder = _BUILDERS[loop]
@@ -269,6 +321,15 @@ def pbh_test(A, B=None, *, rtol: float = 1e-10) -> PBHResult:
     Returns
     -------
     PBHResult
+
+    Examples
+    --------
+    A double integrator is controllable from its second state, not from its first:
+
+    >>> pbh_test([[0, 1], [0, 0]], [[0], [1]]).controllable
+    True
+    >>> pbh_test([[0, 1], [0, 0]], [[1], [0]]).controllable
+    False
     """
     if isinstance(A, ct.StateSpace):
         if B is not None:
@@ -312,12 +373,25 @@ LABELS_TEX = {
 
 
 def tex_labels(names) -> list[str]:
-    """LaTeX labels for state or input names (see :data:`LABELS_TEX`)."""
+    r"""LaTeX labels for state or input names (see :data:`LABELS_TEX`); unknown names are kept.
+
+    Examples
+    --------
+    >>> tex_labels(["E_psi", "x"])
+    ['$E_\\psi$', 'x']
+    """
     return [LABELS_TEX.get(n, n) for n in names]
 
 
 def ctrb_matrix(sys: ct.StateSpace) -> np.ndarray:
-    """The controllability matrix ``[B, AB, ..., A^{n-1}B]`` (for illustration only)."""
+    """The controllability matrix ``[B, AB, ..., A^{n-1}B]`` (for illustration only).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> ctrb_matrix(ct.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0)).tolist()
+    [[0.0, 1.0], [1.0, 0.0]]
+    """
     return np.asarray(ct.ctrb(sys.A, sys.B))
 
 
@@ -327,12 +401,25 @@ def ctrb_rank(sys: ct.StateSpace) -> int:
     Shown only to illustrate why this package does not use it: with modes
     spanning six decades the matrix is so badly scaled that NumPy's default
     rank tolerance misjudges it.  Use :func:`pbh_test` instead.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> ctrb_rank(ct.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0))
+    2
     """
     return int(np.linalg.matrix_rank(ctrb_matrix(sys)))
 
 
 def modes(eigenvalues) -> list[dict]:
-    """Natural frequency ``ω_n = |λ|`` and damping ratio ``ζ = -Re λ / |λ|`` of each eigenvalue."""
+    """Natural frequency ``ω_n = |λ|`` and damping ratio ``ζ = -Re λ / |λ|`` of each eigenvalue.
+
+    Examples
+    --------
+    >>> m = modes([-1 + 1j])[0]
+    >>> bool(np.isclose(m["wn"], np.sqrt(2)) and np.isclose(m["zeta"], 1 / np.sqrt(2)))
+    True
+    """
     out = []
     for lam in np.asarray(eigenvalues, dtype=complex):
         wn = abs(lam)

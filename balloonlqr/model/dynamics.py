@@ -14,7 +14,8 @@ energy checks simple::
 
 with inputs ``u = [u_W, u_D]`` (motor voltages).  The paper's variables
 ``σ = q_D - q_B``, ``δ = q_G - q_D``, ``β = q_BH - q_G``, ``ψ = q_G``,
-``θ = q_W`` are a linear change of coordinates (:func:`paper_coordinates`).
+``θ = q_W`` are a linear change of coordinates; the equations in those variables are
+:mod:`balloonlqr.model.paper_variables`'s.
 
 Units are the paper's: an angular acceleration is ``g · torque / inertia``
 with torques in lbf·ft and inertias in lbm·ft².
@@ -30,37 +31,32 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .params import BalloonParams
+from .params import BalloonParams, check_positive
 
 __all__ = [
     "AZ_STATES",
     "AZ_INPUTS",
     "EL_STATES",
-    "PAPER_STATES",
     "suspension_torques",
     "absolute_accelerations",
-    "relative_accelerations",
     "azimuth_rhs",
     "elevation_rhs",
     "azimuth_linear",
     "elevation_linear",
     "spring_residual_map",
     "twist_matrix",
-    "paper_coordinates",
-    "paper_linear_model",
     "angular_momentum",
     "kinetic_and_spring_energy",
     "azimuth_equilibrium",
     "torsional_modes",
     "back_emf_damping",
     "free_motion",
+    "check_t_final",
 ]
 
 AZ_STATES = ("q_B", "q_D", "q_G", "q_W", "q_BH", "qd_B", "qd_D", "qd_G", "qd_W", "qd_BH", "i_W", "i_D")
 AZ_INPUTS = ("u_W", "u_D")
 EL_STATES = ("phi", "phid", "i_E")
-PAPER_STATES = ("sigma", "sigmad", "delta", "deltad", "beta", "betad", "psi", "psid", "theta", "thetad",
-                "i_W", "i_D")
 
 # indices into the absolute azimuth state (AZ_STATES), its inputs (AZ_INPUTS) and the elevation state (EL_STATES)
 QB, QD, QG, QW, QBH, VB, VD, VG, VW, VBH, IW, ID = range(len(AZ_STATES))
@@ -80,6 +76,15 @@ def suspension_torques(p: BalloonParams, q):
     -------
     T_BD, T_GBH : ndarray (...)
         lbf·ft.
+
+    Examples
+    --------
+    A quarter turn of the upper suspension gives its full stiffness as torque:
+
+    >>> p = BalloonParams()
+    >>> T_BD, T_GBH = suspension_torques(p, [0, np.pi / 2, 0, 0, 0])
+    >>> float(T_BD), float(T_GBH)
+    (123.75, 0.0)
     """
     q = np.asarray(q, dtype=float)
     return p.k_BD * np.sin(q[..., QD] - q[..., QB]), p.k_GBH * np.sin(q[..., QBH] - q[..., QG])
@@ -99,6 +104,16 @@ def absolute_accelerations(p: BalloonParams, q, qd, T_D, T_W):
     Returns
     -------
     ndarray (..., 5), rad/s²
+
+    Examples
+    --------
+    At rest, a flywheel torque of 1 lbf·ft accelerates the wheel by ``g/I_W`` (Eq. (9)) and
+    the gondola body back by ``g/I_G'`` (Eq. (8)):
+
+    >>> p = BalloonParams()
+    >>> a = absolute_accelerations(p, np.zeros(5), np.zeros(5), 0.0, 1.0)
+    >>> bool(np.isclose(a[3], p.g / p.I_W) and np.isclose(a[2], -p.g / p.I_G_body))
+    True
     """
     qd = np.asarray(qd, dtype=float)
     T_BD, T_GBH = suspension_torques(p, q)                        # Eqs. (1)-(2)
@@ -112,28 +127,6 @@ def absolute_accelerations(p: BalloonParams, q, qd, T_D, T_W):
         g * (T_W - T_GW) / p.I_W,                                 # Eq. (9)
         -g * T_GBH / p.I_BH,                                      # Eq. (10)
     ], axis=-1)
-
-
-def relative_accelerations(p: BalloonParams, sigma, deltad, beta, psid, thetad, T_D, T_W):
-    """``σ̈, δ̈, β̈, ψ̈, θ̈`` in the paper's variables, Eqs. (12), (13), (15), (17), (19), as derived.
-
-    Derived again from Eqs. (6)-(10) with ``σ = q_D - q_B``, ``δ = q_G - q_D``,
-    ``β = q_BH - q_G``, ``ψ = q_G``, ``θ = q_W``.  Differences from the
-    printed text: Eq. (13) carries no factor ``k_D`` on its ``T_D`` term;
-    Eq. (17)'s ``k_GRH`` is ``k_GBH``.  Here ``I_G`` is the gondola body
-    (``I_G - I_BH``) and every term carries the factor g.
-    """
-    g, IG = p.g, p.I_G_body
-    sb, sg = np.sin(sigma), np.sin(beta)
-    sigma_dd = g * (-p.k_BD * (1 / p.I_B + 1 / p.I_D) * sb + p.mu_D / p.I_D * deltad + T_D / p.I_D)
-    delta_dd = g * (p.k_BD / p.I_D * sb - p.mu_D * (1 / p.I_D + 1 / IG) * deltad + p.k_GBH / IG * sg
-                    - p.mu_W / IG * psid + p.mu_W / IG * thetad - (1 / IG + 1 / p.I_D) * T_D - T_W / IG)
-    beta_dd = g * (p.mu_D / IG * deltad - p.k_GBH * (1 / p.I_BH + 1 / IG) * sg + p.mu_W / IG * psid
-                   - p.mu_W / IG * thetad + T_W / IG + T_D / IG)
-    psi_dd = g * (-p.mu_D / IG * deltad + p.k_GBH / IG * sg - p.mu_W / IG * psid + p.mu_W / IG * thetad
-                  - T_D / IG - T_W / IG)
-    theta_dd = g * (p.mu_W / p.I_W * psid - p.mu_W / p.I_W * thetad + T_W / p.I_W)
-    return sigma_dd, delta_dd, beta_dd, psi_dd, theta_dd
 
 
 def _motor_speeds(x, relative_emf):
@@ -157,6 +150,20 @@ def azimuth_rhs(p: BalloonParams, x, u, *, relative_emf: bool = True):
     relative_emf : bool
         Back-emf from the flywheel's speed relative to the gondola (physical,
         default) or from its absolute speed (the paper's design assumption).
+
+    Returns
+    -------
+    ndarray (..., 12)
+
+    Examples
+    --------
+    At the equilibrium of :func:`azimuth_equilibrium` only the flywheel's angle moves:
+
+    >>> p = BalloonParams()
+    >>> x0, u0 = azimuth_equilibrium(p, 60.0)
+    >>> xd = azimuth_rhs(p, x0, u0)
+    >>> bool(np.isclose(xd[3], 2 * np.pi)), bool(np.allclose(np.delete(xd, 3), 0, atol=1e-12))
+    (True, True)
     """
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
@@ -170,7 +177,17 @@ def azimuth_rhs(p: BalloonParams, x, u, *, relative_emf: bool = True):
 
 
 def elevation_rhs(p: BalloonParams, x, u):
-    """Elevation axis, Eqs. (20), (21), (30), (31): ``x = [φ, φ̇, i_E]``, ``u = u_E``."""
+    """Elevation axis, Eqs. (20), (21), (30), (31): ``x = [φ, φ̇, i_E]``, ``u = u_E``.
+
+    Examples
+    --------
+    One ampere accelerates the payload by ``g K_E / I_E`` (Eqs. (21), (30)):
+
+    >>> p = BalloonParams()
+    >>> xd = elevation_rhs(p, [0.0, 0.0, 1.0], [0.0])
+    >>> bool(np.isclose(xd[1], p.g * p.K_E / p.I_E))
+    True
+    """
     x = np.asarray(x, dtype=float)
     phid, i = x[..., 1], x[..., 2]
     phidd = p.g * (-p.mu_E * phid + p.K_E * i) / p.I_E
@@ -187,6 +204,13 @@ def azimuth_linear(p: BalloonParams, *, relative_emf: bool = True):
     -------
     A : ndarray (12, 12)
     B : ndarray (12, 2)
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> A, B = azimuth_linear(p)
+    >>> A.shape, bool(B[IW, 0] == 1 / p.L_W), bool(A[ID, ID] == -p.R_D / p.L_D)
+    ((12, 12), True, True)
     """
     g, IG = p.g, p.I_G_body
     A = np.zeros((12, 12))
@@ -221,7 +245,16 @@ def azimuth_linear(p: BalloonParams, *, relative_emf: bool = True):
 
 
 def elevation_linear(p: BalloonParams):
-    """Eqs. (20), (21), (30), (31) as ``ẋ = Ax + Bu`` with ``x = [φ, φ̇, i_E]``."""
+    """Eqs. (20), (21), (30), (31) as ``ẋ = Ax + Bu`` with ``x = [φ, φ̇, i_E]``.
+
+    Examples
+    --------
+    The elevation angle is a free integrator, one eigenvalue at 0:
+
+    >>> A, B = elevation_linear(BalloonParams())
+    >>> int(np.sum(np.abs(np.linalg.eigvals(A)) < 1e-12)), B.ravel().tolist()[:2]
+    (1, [0.0, 0.0])
+    """
     A = np.array([
         [0, 1, 0],
         [0, -p.g * p.mu_E / p.I_E, p.g * p.K_E / p.I_E],
@@ -235,7 +268,14 @@ def spring_residual_map(p: BalloonParams):
     """Where the springs' nonlinearity enters: ``ẋ = Ax + Bu + F r(x)``.
 
     ``r = [k_BD (sin σ - σ), k_GBH (sin β - β)]`` (lbf·ft), with the twists
-    from :func:`twist_matrix`, and F (12×2) maps those torques to accelerations.
+    from :func:`twist_matrix`, and F (12×2) maps those torques to accelerations (Eqs. (6)-(10)).
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> F = spring_residual_map(p)
+    >>> F.shape, bool(F[VB, 0] == p.g / p.I_B)
+    ((12, 2), True)
     """
     g, IG = p.g, p.I_G_body
     F = np.zeros((12, 2))
@@ -245,89 +285,49 @@ def spring_residual_map(p: BalloonParams):
 
 
 def twist_matrix() -> np.ndarray:
-    """S (2×12) with ``S x = [q_D - q_B, q_BH - q_G]``: the suspension twists σ and β."""
+    """S (2×12) with ``S x = [q_D - q_B, q_BH - q_G]``: the suspension twists σ and β (Eqs. (1)-(2)).
+
+    Examples
+    --------
+    >>> x = np.zeros(12)
+    >>> x[QD], x[QBH] = 0.2, 0.1
+    >>> (twist_matrix() @ x).tolist()
+    [0.2, 0.1]
+    """
     S = np.zeros((2, 12))
     S[0, QD], S[0, QB], S[1, QBH], S[1, QG] = 1, -1, 1, -1
     return S
 
 
-def paper_coordinates() -> np.ndarray:
-    """T (12×12) with ``x_paper = T x``: ``[σ, σ̇, δ, δ̇, β, β̇, ψ, ψ̇, θ, θ̇, i_W, i_D]``."""
-    T = np.zeros((12, 12))
-    rows = {0: (QD, QB), 2: (QG, QD), 4: (QBH, QG)}
-    for r, (a, b) in rows.items():
-        T[r, a], T[r, b] = 1, -1
-        T[r + 1, a + 5], T[r + 1, b + 5] = 1, -1
-    T[6, QG] = T[7, VG] = T[8, QW] = T[9, VW] = 1
-    T[10, IW] = T[11, ID] = 1
-    return T
-
-
-def paper_linear_model(p: BalloonParams, *, relative_emf: bool = True):
-    """Eqs. (22)-(31) as derived, in the paper's variables (:data:`PAPER_STATES`).
-
-    Written out term by term from Eqs. (23), (24), (26), (28) and (29), with
-    the corrections listed in the errata: Eq. (24) carries ``μ_D`` on its
-    ``δ̇`` term; Eq. (28) is the equation for ``ψ̈`` (printed "ψ̇ ="); Eq. (26)
-    is the β̈ equation whose lines the print interleaves with Eq. (28).
-    """
-    g, IG, ID_, IB, IBH, IW_ = p.g, p.I_G_body, p.I_D, p.I_B, p.I_BH, p.I_W
-    kb, kh, mD, mW = p.k_BD, p.k_GBH, p.mu_D, p.mu_W
-    S, Sd, Dd, Be, Bd, Pd, Th, Td, iW, iD = 0, 1, 3, 4, 5, 7, 8, 9, 10, 11
-    A = np.zeros((12, 12))
-    A[0, 1] = A[2, 3] = A[4, 5] = A[6, 7] = A[8, 9] = 1      # Eqs. (22), (25), (27), ...
-    # Eq. (23)
-    A[Sd, S] = -g * kb * (1 / IB + 1 / ID_)
-    A[Sd, Dd] = g * mD / ID_
-    A[Sd, iD] = g * p.K_D / ID_
-    # Eq. (24)
-    A[Dd, S] = g * kb / ID_
-    A[Dd, Dd] = -g * mD * (1 / ID_ + 1 / IG)
-    A[Dd, Be] = g * kh / IG
-    A[Dd, Pd] = -g * mW / IG
-    A[Dd, Td] = g * mW / IG
-    A[Dd, iD] = -g * p.K_D * (1 / IG + 1 / ID_)
-    A[Dd, iW] = -g * p.K_W / IG
-    # Eq. (26)
-    A[Bd, Be] = -g * kh * (1 / IBH + 1 / IG)
-    A[Bd, Dd] = g * mD / IG
-    A[Bd, Td] = -g * mW / IG
-    A[Bd, Pd] = g * mW / IG
-    A[Bd, iD] = g * p.K_D / IG
-    A[Bd, iW] = g * p.K_W / IG
-    # Eq. (28)
-    A[Pd, Dd] = -g * mD / IG
-    A[Pd, Be] = g * kh / IG
-    A[Pd, Pd] = -g * mW / IG
-    A[Pd, Td] = g * mW / IG
-    A[Pd, iW] = -g * p.K_W / IG
-    A[Pd, iD] = -g * p.K_D / IG
-    # Eq. (29)
-    A[Td, Pd] = g * mW / IW_
-    A[Td, Td] = -g * mW / IW_
-    A[Td, iW] = g * p.K_W / IW_
-    # Eqs. (30)-(31): ω_D = -δ̇, ω_W = θ̇ - ψ̇ (or θ̇)
-    A[iW, Td] = -p.Kb_W / p.L_W
-    if relative_emf:
-        A[iW, Pd] = p.Kb_W / p.L_W
-    A[iW, iW] = -p.R_W / p.L_W
-    A[iD, Dd] = p.Kb_D / p.L_D
-    A[iD, iD] = -p.R_D / p.L_D
-    B = np.zeros((12, 2))
-    B[iW, 0] = 1 / p.L_W
-    B[iD, 1] = 1 / p.L_D
-    return A, B
-
-
 def angular_momentum(p: BalloonParams, x):
-    """Total azimuth angular momentum ``Σ I_i q̇_i / g``, lbf·ft·s.  Internal torques conserve it."""
+    """Total azimuth angular momentum ``Σ I_i q̇_i / g``, lbf·ft·s.  Internal torques conserve it.
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> x = np.zeros(12)
+    >>> x[VW] = 2 * np.pi
+    >>> bool(np.isclose(angular_momentum(p, x), p.I_W * 2 * np.pi / p.g))
+    True
+    """
     x = np.asarray(x, dtype=float)
     I = np.array([p.I_B, p.I_D, p.I_G_body, p.I_W, p.I_BH])
     return x[..., 5:10] @ I / p.g
 
 
 def kinetic_and_spring_energy(p: BalloonParams, x):
-    """Mechanical energy ``Σ ½ I_i q̇_i²/g + k_BD (1 - cos σ) + k_GBH (1 - cos β)``, lbf·ft."""
+    """Mechanical energy ``Σ ½ I_i q̇_i²/g + k_BD (1 - cos σ) + k_GBH (1 - cos β)``, lbf·ft.
+
+    The springs' potential is the integral of the torques of Eqs. (1)-(2).
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> x = np.zeros(12)
+    >>> x[QD] = np.pi / 2
+    >>> bool(np.isclose(kinetic_and_spring_energy(p, x), p.k_BD))
+    True
+    """
     x = np.asarray(x, dtype=float)
     I = np.array([p.I_B, p.I_D, p.I_G_body, p.I_W, p.I_BH])
     kin = 0.5 * (x[..., 5:10] ** 2) @ I / p.g
@@ -339,14 +339,24 @@ def kinetic_and_spring_energy(p: BalloonParams, x):
 def azimuth_equilibrium(p: BalloonParams, flywheel_rpm: float, *, relative_emf: bool = True):
     """Steady state with the flywheel spinning and everything else at rest.
 
-    The flywheel motor supplies the friction torque ``μ_W θ̇``; its voltage
-    also covers the back-emf.
+    The flywheel motor supplies the friction torque ``μ_W θ̇`` of Eq. (4) through Eq. (30);
+    by Eq. (31) its voltage also covers the back-emf.
 
     Returns
     -------
     x0 : ndarray (12,)
     u0 : ndarray (2,)
         Voltages ``[u_W, u_D]`` that hold it.
+
+    Examples
+    --------
+    The flywheel voltage is ``R_W μ_W ω / K_W + K_bW ω`` (Eqs. (30)-(31) in steady state):
+
+    >>> p = BalloonParams()
+    >>> x0, u0 = azimuth_equilibrium(p, 60.0)
+    >>> w = 2 * np.pi
+    >>> bool(np.isclose(u0[0], p.R_W * p.mu_W * w / p.K_W + p.Kb_W * w)), float(u0[1])
+    (True, 0.0)
     """
     omega = float(flywheel_rpm) * 2 * np.pi / 60
     x0 = np.zeros(12)
@@ -369,6 +379,12 @@ def back_emf_damping(p: BalloonParams) -> dict:
     -------
     dict
         ``{"W": ..., "D": ..., "E": ...}`` for the flywheel, decoupler and elevation motors.
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> bool(np.isclose(back_emf_damping(p)["W"], p.K_W * p.Kb_W / p.R_W))
+    True
     """
     return {m: getattr(p, f"K_{m}") * getattr(p, f"Kb_{m}") / getattr(p, f"R_{m}") for m in ("W", "D", "E")}
 
@@ -377,7 +393,16 @@ def torsional_modes(p: BalloonParams):
     """Open-loop modes of the linear azimuth model (motor circuits open): frequencies and damping.
 
     Returns a list of dicts ``{"eigenvalue", "wn", "zeta"}`` for the
-    oscillatory modes, sorted by frequency.
+    oscillatory modes, sorted by frequency (Eqs. (22)-(29) with the currents held at zero).
+
+    Examples
+    --------
+    The gondola-hopper twist has ``ω² = g k_GBH (1/I_BH + 1/I_G')``:
+
+    >>> p = BalloonParams()
+    >>> m = torsional_modes(p)
+    >>> bool(np.isclose(m[0]["wn"], np.sqrt(p.g * p.k_GBH * (1 / p.I_BH + 1 / p.I_G_body))))
+    True
     """
     A, _ = azimuth_linear(p)
     lam = np.linalg.eigvals(A[:10, :10])
@@ -401,9 +426,18 @@ def free_motion(p: BalloonParams, y0, t_final: float, n_out: int = 1001, *, rtol
     t : ndarray (n_out,)
     x : ndarray (n_out, 12)
         States with zero motor currents appended.
+
+    Examples
+    --------
+    Without friction the angular momentum stays:
+
+    >>> p = BalloonParams().replace(mu_D=0.0, mu_W=0.0)
+    >>> t, x = free_motion(p, [0, 0.2, -0.1, 0.3, 0.25, 0.001, -0.05, 0.02, 6.28, -0.03], 10.0, 11)
+    >>> H = angular_momentum(p, x)
+    >>> bool(np.max(np.abs(H / H[0] - 1)) < 1e-12)
+    True
     """
-    if not (np.isfinite(t_final) and t_final > 0):
-        raise ValueError(f"t_final must be finite and > 0, got {t_final!r}")
+    check_t_final("t_final", t_final)
 
     def f(t, y):
         return np.concatenate([y[5:], absolute_accelerations(p, y[:5], y[5:], 0.0, 0.0)])
@@ -414,3 +448,23 @@ def free_motion(p: BalloonParams, y0, t_final: float, n_out: int = 1001, *, rtol
     x = np.zeros((n_out, 12))
     x[:, :10] = sol.y.T
     return sol.t, x
+
+
+def check_t_final(name: str, t_final, what: str = "the length of the run, s") -> float:
+    """A run length: a finite number > 0 (the validator of the chapters' run-length parameters).
+
+    Raises
+    ------
+    ValueError
+        ``name = t_final: must be > 0 (what)``.
+
+    Examples
+    --------
+    >>> check_t_final("friction_t_final", 300.0)
+    300.0
+    >>> check_t_final("conservation_t_final", -1000, "the length of the frictionless run, s")
+    Traceback (most recent call last):
+    ...
+    ValueError: conservation_t_final = -1000: must be > 0 (the length of the frictionless run, s)
+    """
+    return check_positive(name, t_final, what)

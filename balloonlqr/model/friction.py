@@ -3,8 +3,8 @@
 The paper keeps only viscous bearing friction (Eqs. (3), (4), (21)) and names
 the transition from static to kinetic friction as the nonlinearity that
 "will ultimately limit" the backup mode (Sec. II).  This module describes
-that friction; :mod:`balloonlqr.sim.sdengine` and
-:func:`balloonlqr.studies.pointing.simulate_events` step it.
+that friction; :mod:`balloonlqr.sim.stickslip` and
+:func:`balloonlqr.sim.stickslip_reference.simulate_events` step it.
 
 The model: hybrid stick/slip (Karnopp's idea, with an exact stuck state)
 --------------------------------------------------------------------------
@@ -26,7 +26,7 @@ Why this model rather than the alternatives:
 * Karnopp's model holds a stuck bearing with a velocity dead band, which
   needs a small band and small steps to be accurate at transitions.
 * The state machine holds exactly (the stuck relative rate is held at 0 by
-  the constraint, see :mod:`balloonlqr.sim.sdengine`) and has no tuning
+  the constraint, see :mod:`balloonlqr.sim.stickslip`) and has no tuning
   parameter besides the physical T_C, T_S and v_S.
 """
 
@@ -75,7 +75,13 @@ class Bearing:
 
     @property
     def breakaway(self) -> float:
-        """The static (breakaway) torque ``T_S = ratio · T_C``, lbf·ft."""
+        """The static (breakaway) torque ``T_S = ratio · T_C``, lbf·ft.
+
+        Examples
+        --------
+        >>> Bearing("D", coulomb=0.02, static_ratio=1.5, stribeck_velocity=1e-3).breakaway
+        0.03
+        """
         return self.static_ratio * self.coulomb
 
 
@@ -84,6 +90,13 @@ def kinetic(v, T_C: float, T_S: float, v_S: float):
 
     It acts against the side the bearing slips on (see :func:`stribeck`); at
     v = 0 that side is the direction of the torque that broke it away.
+
+    Examples
+    --------
+    From the breakaway torque at rest down to the Coulomb torque at speed:
+
+    >>> kinetic([0.0, 1.0], 1.0, 1.5, 0.01).tolist()
+    [1.5, 1.0]
     """
     v = np.asarray(v, dtype=float)
     return T_C + (T_S - T_C) * np.exp(-(v / v_S) ** 2)
@@ -93,5 +106,10 @@ def stribeck(v, T_C: float, T_S: float, v_S: float):
     """The slipping bearing's dry-friction torque at relative rate v (0 at v = 0; stuck is separate).
 
     ``τ(v) = sgn(v) [T_C + (T_S - T_C) exp(-(v/v_S)²)]``, lbf·ft.
+
+    Examples
+    --------
+    >>> stribeck([-1.0, 0.0, 1.0], 1.0, 1.5, 0.01).tolist()
+    [-1.0, 0.0, 1.0]
     """
     return np.sign(np.asarray(v, dtype=float)) * kinetic(v, T_C, T_S, v_S)

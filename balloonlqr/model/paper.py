@@ -35,14 +35,14 @@ __all__ = [
 #: ``G_printed = PRINTED_SIGN * K`` for K in the convention v = -K x.
 PRINTED_SIGN = -1.0
 
-#: Table 2, as printed (gains are the paper's G).  Columns follow Eq. (40)
+#: Table 2, as printed (gains are the paper's G; the weights as the integers it prints).  Columns follow Eq. (40)
 #: ``[E_θ̇, θ̈, E_ψ, Ė_ψ, ψ̈, d/dt(i_W), d/dt(i_D)]`` for the MIMO loop and
 #: Eq. (39) ``[E_ψ, Ė_ψ, ψ̈, d/dt(i_D)]`` for the decoupler-only loop.  Rows
 #: of the MIMO gains are ``[u̇_W, u̇_D]``.
 TABLE2 = {
     "mimo": {
-        "Q_diag": [1.0, 0.0, 50.0, 1000.0, 0.0],
-        "R_diag": [1.0, 10.0],
+        "Q_diag": [1, 0, 50, 1000, 0],
+        "R_diag": [1, 10],
         "G_continuous": [
             [0.4931, -0.8570, -6.1516, -68.8725, 294.7756, 0.0, 0.0],
             [-0.2751, 3.8795, -1.1026, -25.8651, 308.4734, 0.0, 0.0],
@@ -62,8 +62,8 @@ TABLE2 = {
         ],
     },
     "siso": {
-        "Q_diag": [2.0, 20.0, 0.0],
-        "R_diag": [1.0],
+        "Q_diag": [2, 20, 0],
+        "R_diag": [1],
         "G_continuous": [[-1.4142, -32.2130, 359.6423, 0.0]],
         "G_discrete": [[-1.40, -32.00, 358.04, 0.0]],
         "dt": 0.10,
@@ -102,6 +102,13 @@ def table2_gain(loop: str, kind: str = "continuous", *, motor_states: bool = Fal
     kind : {"continuous", "discrete"}
     motor_states : bool
         Keep the printed zero gains on the motor-current-rate states.
+
+    Examples
+    --------
+    >>> table2_gain("siso").tolist()
+    [[-1.4142, -32.213, 359.6423]]
+    >>> table2_gain("mimo", "discrete", motor_states=True).shape
+    (2, 7)
     """
     if kind not in ("continuous", "discrete"):
         raise ValueError(f"kind must be 'continuous' or 'discrete', got {kind!r}")
@@ -113,12 +120,24 @@ def table2_gain(loop: str, kind: str = "continuous", *, motor_states: bool = Fal
 
 
 def table2_K(loop: str, kind: str = "continuous", *, motor_states: bool = False) -> np.ndarray:
-    """Table 2 gains in this package's convention, ``v = -K x`` (``K = -G``)."""
+    """Table 2 gains in this package's convention, ``v = -K x`` of Eq. (43) (``K = -G``).
+
+    Examples
+    --------
+    >>> table2_K("siso").tolist()
+    [[1.4142, 32.213, -359.6423]]
+    """
     return PRINTED_SIGN * table2_gain(loop, kind, motor_states=motor_states)
 
 
 def table2_eigenvalues(loop: str, which: str = "closed") -> np.ndarray:
-    """Printed open- or closed-loop s-plane eigenvalues (motor dynamics omitted)."""
+    """Printed open- or closed-loop s-plane eigenvalues (motor dynamics omitted).
+
+    Examples
+    --------
+    >>> table2_eigenvalues("siso", "open").real.tolist()
+    [0.0, 0.0, -8.014e-05]
+    """
     if which not in ("open", "closed"):
         raise ValueError(f"which must be 'open' or 'closed', got {which!r}")
     return np.array(_loop(loop)[f"{which}_loop_eigenvalues"], dtype=complex)
@@ -132,7 +151,13 @@ RECONSTRUCTED_PLANT = {"g": 32.2, "K_D": 0.3105}
 
 
 def printed_decimals(x: float) -> int:
-    """Decimals of an eigenvalue as printed in Table 2: 4, or 8 for -0.00008014."""
+    """Decimals of an eigenvalue as printed in Table 2: 4, or 8 for -0.00008014.
+
+    Examples
+    --------
+    >>> printed_decimals(-0.2547), printed_decimals(-0.00008014)
+    (4, 8)
+    """
     return 8 if x != 0 and abs(x) < 1e-4 else 4
 
 

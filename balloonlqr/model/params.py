@@ -24,11 +24,12 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import numbers
 import os
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
-__all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation",
+__all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation", "check_positive",
            "PERTURB_ENV", "MAX_PERTURBATION", "perturbation_from_env", "check_perturbation"]
 
 #: Motor labels used in field names: elevation, decoupler, flywheel.
@@ -150,6 +151,16 @@ class BalloonParams:
         inductance, resistance or ``g`` is not finite and > 0, a friction
         coefficient is not finite and >= 0, or ``I_BH >= I_G``.  The message
         names the field and the value.
+
+    Examples
+    --------
+    >>> p = BalloonParams()
+    >>> p.I_G, p.K_D, p.g
+    (20090.28, 0.31, 32.174)
+    >>> BalloonParams(I_BH=30000.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: BalloonParams.I_BH (ballast hopper inertia, part of I_G) must be less than I_G = 20090.28, got 30000.0
     """
 
     W_gondola: float = _p(2500.0, "W_G", "lbm", "gondola weight", "weight")
@@ -228,13 +239,25 @@ class BalloonParams:
 
     @property
     def I_G_body(self) -> float:
-        """Inertia of the gondola body alone, ``I_G - I_BH`` (nonlinear model), lbm·ft²."""
+        """Inertia of the gondola body alone, ``I_G - I_BH`` (nonlinear model, Eq. (8)), lbm·ft².
+
+        Examples
+        --------
+        >>> BalloonParams().I_G_body
+        18090.28
+        """
         return self.I_G - self.I_BH
 
     # ------------------------------------------------------------------
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
-        """Names of all parameters, in declaration order."""
+        """Names of all parameters, in declaration order.
+
+        Examples
+        --------
+        >>> BalloonParams.field_names()[:4]
+        ('W_gondola', 'W_payload', 'W_ballast', 'I_G')
+        """
         return tuple(f.name for f in dataclasses.fields(cls))
 
     def replace(self, **changes: Any) -> "BalloonParams":
@@ -249,6 +272,15 @@ class BalloonParams:
         ------
         ValueError
             If a name is not a parameter, or a value is invalid.
+
+        Examples
+        --------
+        >>> BalloonParams().replace(g=32.2).g
+        32.2
+        >>> BalloonParams().replace(K_Q=1.0)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: unknown balloon parameter(s) 'K_Q'; known parameters are: W_gondola, ...
         """
         unknown = sorted(set(changes) - set(self.field_names()))
         if unknown:
@@ -260,7 +292,15 @@ class BalloonParams:
 
     @classmethod
     def from_overrides(cls, overrides: Mapping[str, Any] | None = None) -> "BalloonParams":
-        """Nominal Table 1 values with ``overrides`` applied (see :meth:`replace`)."""
+        """Nominal Table 1 values with ``overrides`` applied (see :meth:`replace`).
+
+        Examples
+        --------
+        >>> BalloonParams.from_overrides({"g": 32.2, "K_D": 0.3105}).K_D
+        0.3105
+        >>> BalloonParams.from_overrides(None) == BalloonParams()
+        True
+        """
         if overrides is None:
             return cls()
         if not isinstance(overrides, Mapping):
@@ -309,6 +349,16 @@ class BalloonParams:
         ValueError
             If a variation is not finite or out of range, or a motor label is
             unknown.
+
+        Examples
+        --------
+        The P case of the MIMO loop doubles the friction and halves the motor constants:
+
+        >>> P = BalloonParams().varied(friction=1.0, motor_constant=-0.5)
+        >>> P.mu_D, P.K_D, P.Kb_D
+        (0.1, 0.155, 0.42)
+        >>> BalloonParams().varied(motor_constant=-0.2, motors="D").K_W
+        0.996
         """
         for name, value, lower, closed in (
             ("friction", friction, -1.0, True),
@@ -332,12 +382,26 @@ class BalloonParams:
         return self.replace(**changes)
 
     def as_dict(self) -> dict[str, float]:
-        """All parameter values, by field name, in declaration order."""
+        """All parameter values, by field name, in declaration order.
+
+        Examples
+        --------
+        >>> d = BalloonParams().as_dict()
+        >>> len(d), d["I_W"]
+        (27, 260.42)
+        """
         return {name: getattr(self, name) for name in self.field_names()}
 
 
 def parameter_table(params: BalloonParams | None = None) -> list[dict[str, Any]]:
-    """Rows (name, symbol, value, unit, description, source) for every field."""
+    """Rows (name, symbol, value, unit, description, source) for every field.
+
+    Examples
+    --------
+    >>> row = parameter_table()[3]
+    >>> row["name"], row["value"], row["unit"], row["source"]
+    ('I_G', 20090.28, 'lbm·ft²', 'Table 1')
+    """
     params = BalloonParams() if params is None else params
     return [
         {
@@ -378,6 +442,12 @@ def assumed_parameter_derivation(a: dict | None = None) -> list[dict]:
       ``W r² sin θ / L`` (for small twists), so ``k = W r²/L``.  The upper
       suspension carries gondola, payload and ballast (Table 1's weights,
       5500 lbf); the lower one carries the ballast.
+
+    Examples
+    --------
+    >>> rows = {r["name"]: r for r in assumed_parameter_derivation()}
+    >>> rows["I_B"]["value"], rows["k_BD"]["value"], rows["k_BD"]["formula"]
+    (39200000.0, 123.75, 'W r² / L, W = 5500 lbf')
     """
     a = dict(ASSUMED if a is None else a)
     W_upper = BalloonParams.W_gondola + BalloonParams.W_payload + BalloonParams.W_ballast
@@ -391,3 +461,37 @@ def assumed_parameter_derivation(a: dict | None = None) -> list[dict]:
          a["hopper_mass_lbm"] * a["lower_suspension_radius_ft"] ** 2 / a["lower_suspension_length_ft"]),
     ]
     return [{"name": n, "formula": f, "value": float(v)} for n, f, v in rows]
+
+
+def check_positive(name: str, value, what: str) -> float:
+    """``value`` as a float if it is a finite number > 0; the shared rule of intervals and lengths.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : float
+    what : str
+        What the value is, with its unit, for the message.
+
+    Raises
+    ------
+    ValueError
+        ``name = value: must be > 0 (what)``, or ``must be a (finite) number``.
+
+    Examples
+    --------
+    >>> check_positive("t_final", 300, "the length of the run, s")
+    300.0
+    >>> check_positive("t_final", float("inf"), "the length of the run, s")
+    Traceback (most recent call last):
+    ...
+    ValueError: t_final = inf: must be a finite number
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} = {value!r}: must be a number")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r}: must be a finite number")
+    if value <= 0:
+        raise ValueError(f"{name} = {value!r}: must be > 0 ({what})")
+    return float(value)

@@ -10,7 +10,8 @@ computation matches it, by criteria stated here in advance:
   the last printed digit;
 * Sec. V margins matched when they round to the quoted digits (:func:`compare_margins`);
 * the Sec. V claims about Figs. 6-8 by :func:`sec5_response_claims`;
-* every claim of the summary chapter by :func:`summary`, with the thresholds named below.
+* the thresholds of the summary chapter's claims, named below (its table is built by
+  :mod:`balloonlqr.chapters.summary`).
 """
 
 from __future__ import annotations
@@ -20,19 +21,22 @@ import math
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..model import dynamics, design_models as models
-from ..design import loops, robustness as rb, study, synthesis
-from ..book import report
-from ..sim import simulate as sm
-from ..model.paper import RECONSTRUCTED_PLANT, SEC5, TABLE2, PRINTED_SIGN, printed_decimals, table2_eigenvalues, table2_gain
+from ..design import study, synthesis
+from ..model import design_models as models
+from ..sim.closed_loop import COMMAND_ENTRIES, DRIVES, azimuth_loop
+from ..sim.engine import simulate
+from ..sim.metrics import step_metrics
+from ..model.paper import SEC5, TABLE2, PRINTED_SIGN, printed_decimals, table2_eigenvalues, table2_gain
 from ..model.params import BalloonParams
 
 __all__ = [
     "CONTINUOUS_GAIN_RTOL", "EIGENVALUE_ATOL", "MOTOR_GAIN_RATIO_MAX",
     "INTEGRAL_WEIGHT_PROBE", "INTEGRAL_GAIN_MAX", "FINAL_ERROR_MAX_DEG", "SUMMARY_GRID", "SHARED_PERTURBATIONS",
     "rounding_tolerance", "compare_gains", "compare_eigenvalues", "agreement", "compare_margins",
-    "sensitivity_runs", "sec5_response_claims", "motor_dynamics_cost", "fig7_overspeed", "summary", "counts",
+    "SEC5_CLAIMS", "FLYWHEEL_RETURN_RPM", "DEGRADED_RATIO", "sensitivity_runs", "sec5_figures",
+    "sec5_response_claims", "motor_dynamics_cost", "fig7_overspeed",
 ]
+
 
 def rounding_tolerance(printed, decimals: int = 2, rel: float = 0.002) -> np.ndarray:
     """Tolerance for comparing with a rounded printed value: ``half a unit in the
@@ -204,22 +208,31 @@ def compare_margins(min_sv_db: float, gain_margin_db, phase_margin_deg: float) -
 #: The one-at-a-time perturbations that :func:`sensitivity_runs` applies to both loops alike.
 SHARED_PERTURBATIONS = ("friction", "motor_constant", "decoupler_constant", "mimo_P")
 
+#: The Sec. V claims about Figs. 6-8 that :func:`sec5_response_claims` judges, in order.
+SEC5_CLAIMS = ("the flywheel returns to its commanded speed", "MIMO not seriously degraded by P or M",
+               "decoupler-only is poorer than MIMO", "decoupler-only is more sensitive, above all to a lower K_D",
+               "both loops less sensitive to friction than to motor constants")
+#: "Returns to its commanded speed": the final wheel speed within this of the command, rpm.
+FLYWHEEL_RETURN_RPM = 0.01
+#: "Seriously degraded": the overshoot or the IAE grows by this factor.
+DEGRADED_RATIO = 2.0
+
 
 def sensitivity_runs(params: BalloonParams, gains: dict, *, friction: float, motor_constant: float,
                      decoupler_constant: float, command_deg: float, flywheel_rpm: float, t_final: float,
-                     siso_t_final: float, dt: float, mode: str = "sampled", command_entry: str = "error") -> dict:
+                     siso_t_final: float, dt: float, sampling: str = "sampled", command_entry: str = "error") -> dict:
     """The same perturbations on both azimuth loops, with both drives, for the Sec. V sensitivity claims.
 
     Parameters
     ----------
     params : BalloonParams
     gains : dict
-        ``{"mimo": K, "siso": K}``, the gains of ``mode``.
+        ``{"mimo": K, "siso": K}``, the gains of ``sampling``.
     friction, motor_constant : float
         Relative changes of all friction coefficients and of all motor constants (the MIMO P case's).
     decoupler_constant : float
         Relative change of the decoupler motor constant alone (the decoupler-only P case's).
-    command_deg, flywheel_rpm, t_final, siso_t_final, dt, mode, command_entry
+    command_deg, flywheel_rpm, t_final, siso_t_final, dt, sampling, command_entry
         The runs of the chapter (the decoupler-only loop with its flywheel at rest).
 
     Returns
@@ -227,26 +240,21 @@ def sensitivity_runs(params: BalloonParams, gains: dict, *, friction: float, mot
     dict
         ``{drive: {name: (mimo_metrics, siso_metrics)}}`` for both drives and the names
         ``"nominal"`` and :data:`SHARED_PERTURBATIONS` (``"mimo_P"``: friction and motor
-        constants changed together), each a :func:`balloonlqr.sim.simulate.step_metrics` dict.
+        constants changed together), each a :func:`balloonlqr.sim.metrics.step_metrics` dict.
     """
     plants = {"nominal": params, "friction": params.varied(friction=friction),
               "motor_constant": params.varied(motor_constant=motor_constant),
               "decoupler_constant": params.varied(motor_constant=decoupler_constant, motors="D"),
               "mimo_P": params.varied(friction=friction, motor_constant=motor_constant)}
     out = {}
-    for drive in sm.DRIVES:
+    for drive in DRIVES:
         per_loop = []
         for loop, T, rpm in (("mimo", t_final, flywheel_rpm), ("siso", siso_t_final, 0.0)):
-            lp = sm.azimuth_loop(loop, list(plants.values()), gains[loop], command_deg=command_deg,
-                                 flywheel_rpm=rpm, command_entry=command_entry, drive=drive)
-            per_loop.append(sm.step_metrics(sm.simulate(lp, T, dt, mode=mode), command_deg))
+            lp = azimuth_loop(loop, list(plants.values()), gains[loop], command_deg=command_deg,
+                              flywheel_rpm=rpm, command_entry=command_entry, drive=drive)
+            per_loop.append(step_metrics(simulate(lp, T, dt, sampling=sampling), command_deg))
         out[drive] = {name: (per_loop[0][j], per_loop[1][j]) for j, name in enumerate(plants)}
     return out
-
-
-def _iae_change(m: dict, base: dict) -> float:
-    """Relative change of the IAE of step metrics ``m`` from ``base``."""
-    return _rel(m["iae_deg_s"], base["iae_deg_s"])
 
 
 def _rel(a: float, b: float) -> float:
@@ -254,43 +262,66 @@ def _rel(a: float, b: float) -> float:
     return a / b - 1.0
 
 
-def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_rpm: float, drive: str,
-                         damping: dict, changes: dict) -> list[dict]:
-    """Check the Sec. V claims about Figs. 6-8 against computed step metrics.
+def _friction_smaller(table: dict) -> bool:
+    """For both loops, the friction change moves the overshoot and the IAE less than the motor-constant change."""
+    fr, mc, nom = table["friction"], table["motor_constant"], table["nominal"]
+    return all(abs(fr[i][k] - nom[i][k]) < abs(mc[i][k] - nom[i][k])
+               for i in (0, 1) for k in ("overshoot_deg", "iae_deg_s"))
 
-    Settling times are not used to decide: the 2 % settling time jumps where a
-    late excursion grazes the band (``settling_time_2pct_spread_s`` of
-    :func:`balloonlqr.sim.simulate.step_metrics`), so every comparison of speed is
-    made on the integral of the absolute error (IAE), which changes
-    continuously, next to the overshoot.
+
+def sec5_figures(mimo: dict, siso: dict, sensitivity: dict, drive: str) -> dict:
+    """The numbers the Sec. V claims are judged on (:func:`sec5_response_claims`).
 
     Parameters
     ----------
     mimo, siso : dict
-        ``{"nominal": m, "P": m, "M": m}`` of :func:`balloonlqr.sim.simulate.step_metrics` dicts.
+        ``{"nominal": m, "P": m, "M": m}`` of :func:`balloonlqr.sim.metrics.step_metrics` dicts.
     sensitivity : dict
         From :func:`sensitivity_runs`.
-    flywheel_rpm : float
-        Commanded wheel speed.
     drive : {"voltage", "current"}
-        The chapter's drive: its claims are judged on it; the other drive is shown as context.
-    damping : dict
-        ``{"W": r, "D": r}``: the back-emf damping ``K K_b/R`` of each motor over its
-        bearing friction (:func:`balloonlqr.model.dynamics.back_emf_damping`).
-    changes : dict
-        The relative changes behind ``sensitivity``: ``friction``, ``motor_constant``,
-        ``decoupler_constant``.
+        The drive the claims are judged on; the other drive's figures are kept as context.
+
+    Returns
+    -------
+    dict
+        ``mimo``, ``siso`` (the case metrics), ``drive``, ``other`` (the other drive),
+        ``ratio[case][key]`` (P or M over nominal, MIMO, for the overshoot and the IAE),
+        ``iae_change[drive][name]`` (``(mimo, siso)`` relative IAE changes of each shared
+        perturbation) and ``friction_smaller[drive]``.
+    """
+    n = mimo["nominal"]
+    keys = ("overshoot_deg", "iae_deg_s")
+    return {
+        "mimo": mimo, "siso": siso, "drive": drive, "other": next(d for d in DRIVES if d != drive),
+        "ratio": {c: {k: mimo[c][k] / n[k] if n[k] else math.inf for k in keys} for c in ("P", "M")},
+        "iae_change": {d: {name: tuple(_rel(pair[i]["iae_deg_s"], table["nominal"][i]["iae_deg_s"]) for i in (0, 1))
+                           for name, pair in table.items() if name != "nominal"}
+                       for d, table in sensitivity.items()},
+        "friction_smaller": {d: _friction_smaller(table) for d, table in sensitivity.items()},
+    }
+
+
+def sec5_response_claims(figures: dict, *, flywheel_rpm: float) -> list[dict]:
+    """Judge the Sec. V claims about Figs. 6-8 (:data:`SEC5_CLAIMS`) on :func:`sec5_figures`.
+
+    Settling times are not used to decide: the 2 % settling time jumps where a
+    late excursion grazes the band (``settling_time_2pct_spread_s`` of
+    :func:`balloonlqr.sim.metrics.step_metrics`), so every comparison of speed is
+    made on the integral of the absolute error (IAE), which changes
+    continuously, next to the overshoot.
 
     Returns
     -------
     list of dict
-        ``claim``, ``evidence`` (the numbers, as text) and ``holds``.
+        ``claim`` and ``holds``, in the order of :data:`SEC5_CLAIMS`.
 
     Notes
     -----
     Criteria, stated in advance:
 
-    * "not seriously degraded": neither the overshoot nor the IAE doubles in P or M;
+    * "returns to its commanded speed": every case ends within :data:`FLYWHEEL_RETURN_RPM`;
+    * "not seriously degraded": neither the overshoot nor the IAE grows by
+      :data:`DEGRADED_RATIO` in P or M;
     * "poorer": a larger overshoot and a larger IAE;
     * "more sensitive": for each perturbation applied alike to both loops (the
       decoupler-only P case, K_D alone, and the MIMO P case, friction and all motor
@@ -298,55 +329,17 @@ def sec5_response_claims(mimo: dict, siso: dict, sensitivity: dict, *, flywheel_
     * "less sensitive to friction": for both loops, the friction change moves the
       overshoot and the IAE less than the motor-constant change.
     """
-    n, s = mimo["nominal"], siso["nominal"]
-    sens = sensitivity[drive]
-    other = next(d for d in sm.DRIVES if d != drive)
-
-    def ratio(case, key, base):
-        return case[key] / base[key] if base[key] else math.inf
-
-    def rel_iae(pair):
-        return [abs(_rel(pair[i]["iae_deg_s"], base["iae_deg_s"])) for i, base in enumerate(sens["nominal"])]
-
-    def friction_smaller(table):
-        fr, mc, nom = table["friction"], table["motor_constant"], table["nominal"]
-        return all(abs(fr[i][k] - nom[i][k]) < abs(mc[i][k] - nom[i][k])
-                   for i in (0, 1) for k in ("overshoot_deg", "iae_deg_s"))
-
-    shared = {"decoupler_constant": f"K_D {report.signed_pct(changes['decoupler_constant'])}",
-              "mimo_P": f"μ {report.signed_pct(changes['friction'])} with K {report.signed_pct(changes['motor_constant'])}"}
-    more = {k: rel_iae(sens[k]) for k in shared}
-    fr, mc = sens["friction"], sens["motor_constant"]
-    return [
-        {"claim": "the flywheel returns to its commanded speed",
-         "evidence": f"final {n['final_flywheel_rpm']:.3f} rpm (P {mimo['P']['final_flywheel_rpm']:.3f}, "
-                     f"M {mimo['M']['final_flywheel_rpm']:.3f})",
-         "holds": all(abs(v["final_flywheel_rpm"] - flywheel_rpm) < 0.01 for v in mimo.values())},
-        {"claim": "MIMO not seriously degraded by P or M",
-         "evidence": f"overshoot ×{ratio(mimo['P'], 'overshoot_deg', n):.2f} (P), "
-                     f"×{ratio(mimo['M'], 'overshoot_deg', n):.2f} (M); IAE ×{ratio(mimo['P'], 'iae_deg_s', n):.2f} (P), "
-                     f"×{ratio(mimo['M'], 'iae_deg_s', n):.2f} (M)",
-         "holds": all(ratio(mimo[c], k, n) < 2 for c in ("P", "M") for k in ("overshoot_deg", "iae_deg_s"))},
-        {"claim": "decoupler-only is poorer than MIMO",
-         "evidence": f"overshoot {s['overshoot_deg']:.2f} vs {n['overshoot_deg']:.2f} deg; "
-                     f"IAE {s['iae_deg_s']:.1f} vs {n['iae_deg_s']:.1f} deg·s",
-         "holds": s["overshoot_deg"] > n["overshoot_deg"] and s["iae_deg_s"] > n["iae_deg_s"]},
-        {"claim": "decoupler-only is more sensitive, above all to a lower K_D",
-         "evidence": "; ".join(f"{label} on both loops: IAE {report.signed_pct(_iae_change(sens[k][1], sens['nominal'][1]), 1)} "
-                               f"decoupler-only vs {report.signed_pct(_iae_change(sens[k][0], sens['nominal'][0]), 1)} MIMO"
-                               for k, label in shared.items()),
-         "holds": all(v[1] > v[0] for v in more.values())},
-        {"claim": "both loops less sensitive to friction than to motor constants",
-         "evidence": f"μ {report.signed_pct(changes['friction'])}: IAE {report.signed_pct(_iae_change(fr[0], sens['nominal'][0]), 1)} MIMO, "
-                     f"{report.signed_pct(_iae_change(fr[1], sens['nominal'][1]), 1)} decoupler-only; K {report.signed_pct(changes['motor_constant'])}: "
-                     f"{report.signed_pct(_iae_change(mc[0], sens['nominal'][0]), 1)}, {report.signed_pct(_iae_change(mc[1], sens['nominal'][1]), 1)} "
-                     f"({drive} drive). Context: the back-emf damping K·K_b/R is {damping['W']:.1f}× the flywheel's "
-                     f"and {damping['D']:.1f}× the decoupler's bearing friction with voltage drive; with {other} "
-                     f"drive the claim {'holds too' if friction_smaller(sensitivity[other]) else 'fails'} "
-                     f"(IAE {report.signed_pct(_iae_change(sensitivity[other]['friction'][0], sensitivity[other]['nominal'][0]), 1)} "
-                     f"vs {report.signed_pct(_iae_change(sensitivity[other]['motor_constant'][0], sensitivity[other]['nominal'][0]), 1)} MIMO)",
-         "holds": friction_smaller(sens)},
-    ]
+    f = figures
+    mimo, n, s = f["mimo"], f["mimo"]["nominal"], f["siso"]["nominal"]
+    change = f["iae_change"][f["drive"]]
+    holds = (
+        all(abs(v["final_flywheel_rpm"] - flywheel_rpm) < FLYWHEEL_RETURN_RPM for v in mimo.values()),
+        all(r < DEGRADED_RATIO for case in f["ratio"].values() for r in case.values()),
+        s["overshoot_deg"] > n["overshoot_deg"] and s["iae_deg_s"] > n["iae_deg_s"],
+        all(abs(change[k][1]) > abs(change[k][0]) for k in ("decoupler_constant", "mimo_P")),
+        f["friction_smaller"][f["drive"]],
+    )
+    return [{"claim": c, "holds": bool(h)} for c, h in zip(SEC5_CLAIMS, holds)]
 
 
 def motor_dynamics_cost(params: BalloonParams, K_table2, *, command_deg: float, flywheel_rpm: float,
@@ -360,16 +353,16 @@ def motor_dynamics_cost(params: BalloonParams, K_table2, *, command_deg: float, 
     -------
     dict
         ``{command_entry: {"omitted": m, "kept": m, "overshoot_change": r, "iae_change": r}}``
-        with :func:`balloonlqr.sim.simulate.step_metrics` dicts and the relative changes of
+        with :func:`balloonlqr.sim.metrics.step_metrics` dicts and the relative changes of
         omitted over kept.
     """
     Q, R = study.weights("mimo")
     K7, _, _ = synthesis.padded_lqr(models.design_model("mimo", params, motor=True), Q, R)
     out = {}
-    for entry in sm.COMMAND_ENTRIES:
-        a, b = (sm.step_metrics(sm.simulate(sm.azimuth_loop("mimo", params, K, command_deg=command_deg,
-                                                            flywheel_rpm=flywheel_rpm, command_entry=entry),
-                                            t_final, dt, mode="continuous"), command_deg)[0]
+    for entry in COMMAND_ENTRIES:
+        a, b = (step_metrics(simulate(azimuth_loop("mimo", params, K, command_deg=command_deg,
+                                                   flywheel_rpm=flywheel_rpm, command_entry=entry),
+                                      t_final, dt, sampling="continuous"), command_deg)[0]
                 for K in (K_table2, K7[:, :5]))
         out[entry] = {"omitted": a, "kept": b, "overshoot_change": _rel(a["overshoot_deg"], b["overshoot_deg"]),
                       "iae_change": _rel(a["iae_deg_s"], b["iae_deg_s"])}
@@ -377,7 +370,7 @@ def motor_dynamics_cost(params: BalloonParams, K_table2, *, command_deg: float, 
 
 
 def fig7_overspeed(params: BalloonParams, K, *, command_deg: float, flywheel_rpm: float, t_final: float,
-                   dt: float, mode: str = "sampled", drive: str = "voltage") -> dict:
+                   dt: float, sampling: str = "sampled", drive: str = "voltage") -> dict:
     """The flywheel's speed range in the nominal and P MIMO steps, for both command-entry structures.
 
     Fig. 7's surviving axis labels (65.0 and 70.1 rpm) are set against it: they can tell the
@@ -390,10 +383,10 @@ def fig7_overspeed(params: BalloonParams, K, *, command_deg: float, flywheel_rpm
     """
     plants = [params, study.case_params(params, "mimo", "P")]
     out = {}
-    for entry in sm.COMMAND_ENTRIES:
-        lp = sm.azimuth_loop("mimo", plants, K, command_deg=command_deg, flywheel_rpm=flywheel_rpm,
-                             command_entry=entry, drive=drive)
-        ms = sm.step_metrics(sm.simulate(lp, t_final, dt, mode=mode), command_deg)
+    for entry in COMMAND_ENTRIES:
+        lp = azimuth_loop("mimo", plants, K, command_deg=command_deg, flywheel_rpm=flywheel_rpm,
+                          command_entry=entry, drive=drive)
+        ms = step_metrics(simulate(lp, t_final, dt, sampling=sampling), command_deg)
         out[entry] = {c: (m["min_flywheel_rpm"], m["max_flywheel_rpm"]) for c, m in zip(("nominal", "P"), ms)}
     return out
 
@@ -411,169 +404,3 @@ INTEGRAL_GAIN_MAX = 2e-3
 FINAL_ERROR_MAX_DEG = 0.01
 #: Frequency grid of the summary's singular-value claims: ω_min, ω_max (rad/s), points.
 SUMMARY_GRID = (1e-4, 1e3, 4000)
-
-
-def _verdict(ok: bool, detail: str = "") -> str:
-    return ("matched" if ok else "differs") + (f" ({detail})" if detail else "")
-
-
-def _table2_claims(params: BalloonParams, designs: dict) -> list[dict]:
-    rows = []
-    for loop, name in (("mimo", "MIMO"), ("siso", "decoupler-only")):
-        d = designs[loop]
-        for kind, K, label in (("continuous", d.K_continuous, f"{name} continuous gains"),
-                               ("discrete", d.K_discrete_zoh, f"{name} discrete gains, Δt = 0.1 s")):
-            digits = 4 if kind == "continuous" else 2
-            cmp = compare_gains(loop, kind, K)
-            for i, row_name in enumerate(["u̇_W", "u̇_D"] if loop == "mimo" else ["u̇_D"]):
-                r = [x for x in cmp if x["row"] == i]
-                rows.append(_row("Table 2", f"{label}, row {row_name}",
-                                 ", ".join(report.num(x["printed"], digits) for x in r),
-                                 ", ".join(report.num(x["computed"], digits) for x in r),
-                                 _verdict(all(x["within"] for x in r),
-                                          f"largest error {report.pct(max(x['rel_error'] for x in r), 2)}")))
-        for which in ("open", "closed"):
-            E = d.open_loop_eigenvalues if which == "open" else d.closed_loop_eigenvalues
-            r = compare_eigenvalues(loop, which, E)
-            rows.append(_row("Table 2", f"{name} {which}-loop eigenvalues",
-                             ", ".join(report.cnum(x["printed"], printed_decimals(x["printed"].real)) for x in r),
-                             ", ".join(report.cnum(x["computed"], max(4, printed_decimals(x["printed"].real))) for x in r),
-                             _verdict(all(x["within"] for x in r),
-                                      f"largest distance {report.sci(max(x['abs_error'] for x in r), 1)}")))
-    recon = agreement(BalloonParams().replace(**RECONSTRUCTED_PLANT))
-    worst = max(recon["mimo"]["continuous_max_rel_error"], recon["siso"]["continuous_max_rel_error"])
-    rows.append(_row("Table 2", "all gains, with g = 32.2 and K_D = 0.3105", "as printed",
-                     f"largest error {report.pct(worst, 3)}",
-                     _verdict(recon["discrete_all_within"] and recon["eigenvalues_all_within"])))
-    return rows
-
-
-def _sec3_claims(params: BalloonParams, designs: dict) -> list[dict]:
-    rows = []
-    for loop, name in (("elevation", "elevation"), ("siso", "decoupler-only"), ("mimo", "MIMO")):
-        p = models.pbh_test(models.design_model(loop, params, motor=True))
-        rows.append(_row("III.A", f"{name} state space controllable", "yes", f"PBH min σ {report.sci(p.min_sigma, 2)}",
-                         _verdict(p.controllable)))
-    Q, R = study.weights("mimo")
-    K7, _, _ = synthesis.padded_lqr(models.design_model("mimo", params, motor=True), Q, R)
-    ratio = np.abs(K7[:, 5:]).max() / np.abs(K7[:, :5]).max()
-    rows.append(_row("III.B", "gains on the motor-current states extremely small", "negligible",
-                     f"largest {report.sci(np.abs(K7[:, 5:]).max(), 1)}, {report.sci(ratio, 1)} of the largest gain",
-                     _verdict(ratio < MOTOR_GAIN_RATIO_MAX)))
-    run = study.RUN
-    cost = motor_dynamics_cost(params, designs["mimo"].K_continuous, command_deg=run["command_deg"],
-                               flywheel_rpm=run["flywheel_rpm"], t_final=run["t_final"], dt=run["dt"])
-    text = "; ".join(
-        f"{e} entry: overshoot {report.num(c['omitted']['overshoot_deg'], 2)} vs "
-        f"{report.num(c['kept']['overshoot_deg'], 2)} deg ({report.signed_pct(c['overshoot_change'])}), IAE "
-        f"{report.signed_pct(c['iae_change'])}" for e, c in cost.items())
-    rows.append(_row("III.B", "removing the motor dynamics costs little or no performance", "little or none",
-                     f"{text} (gains with the motor omitted vs kept, continuous)",
-                     "differs (\"little\" is not quantified; the overshoot grows by "
-                     f"{report.signed_pct(cost[run['command_entry']]['overshoot_change'])})"))
-    Qs, Rs = study.weights("siso")
-    Ks = synthesis.lqr(models.design_model("siso", params, motor=False), [INTEGRAL_WEIGHT_PROBE, *Qs[1:]], Rs)[0]
-    rows.append(_row("III.B", "integral gain → 0 as the integrator weight → 0", "→ 0",
-                     f"|K₁| = {report.num(abs(Ks[0, 0]), 4)} at Q₁₁ = 1e{round(math.log10(INTEGRAL_WEIGHT_PROBE))}",
-                     _verdict(abs(Ks[0, 0]) < INTEGRAL_GAIN_MAX)))
-    return rows
-
-
-def _robustness_claims(params: BalloonParams) -> list[dict]:
-    rows = []
-    w = rb.frequency_grid(*SUMMARY_GRID)
-    Q, R = study.weights("mimo")
-    P = study.case_params(params, "mimo", "P")
-    lp = loops.build_loop("mimo", "motor", params, Q, R)
-    mot = loops.analyse(lp, w, P)
-    m = mot["margins"]
-    # the Table 2 gains on the same voltage-input plant: a second model whose minimum rounds alike
-    other = loops.analyse(loops.build_loop("mimo", "design_gains_on_motor", params, Q, R), w)
-    for x in compare_margins(rb.db(mot["min_sv"]), m.gain_margin_db, m.phase_margin_deg):
-        verdict = "matched" if x["matched"] else f"differs by {report.num(x['computed'] - x['printed'], 2)}"
-        if x["matched"] and x["quantity"].startswith("min σ"):
-            verdict += (f" by rounding; consistent with a voltage-input loop, not a unique model: the Table 2 "
-                        f"gains on the 7-state plant give {report.num(rb.db(other['min_sv']), 2)} dB, which rounds alike")
-        rows.append(_row("V", x["quantity"] + " (7-state loop)", report.num(x["printed"], 1), report.num(x["computed"], 2),
-                         verdict))
-    equal_R = [float(np.mean(R))] * len(R)
-    eq = loops.analyse(loops.build_loop("mimo", "design", params, Q, equal_R), w)
-    rows.append(_row("IV", "equal control weights give min σ(I+L) ≥ 0 dB, (−6, ∞) dB, ±60°", "0 dB",
-                     f"{report.num(rb.db(eq['min_sv']), 2)} dB, PM {report.num(eq['margins'].phase_margin_deg, 1)}°",
-                     _verdict(eq["min_sv"] >= 1 - 1e-9)))
-    rows.append(_row("V", "Fig. 10: σ̄(L_p) < σ(T) for the P case", "holds",
-                     f"smallest gap {report.num(mot['test'].min_gap_db, 2)} dB", _verdict(mot["test"].passed)))
-    v = study.CASES["mimo"]["P"]
-    g_f = loops.analyse(lp, w, params.varied(friction=v.friction))["test"].min_gap_db
-    g_k = loops.analyse(lp, w, params.varied(motor_constant=v.motor_constant))["test"].min_gap_db
-    rows.append(_row("V", "more sensitive to motor constants than to friction (singular values)", "yes",
-                     f"gap {report.num(g_k, 2)} dB (K {report.signed_pct(v.motor_constant)}) vs {report.num(g_f, 2)} dB "
-                     f"(μ {report.signed_pct(v.friction)})", _verdict(g_k < g_f)))
-    return rows
-
-
-def _response_claims(params: BalloonParams, designs: dict) -> list[dict]:
-    run = study.RUN
-    gm, gs = designs["mimo"].K_discrete_zoh, designs["siso"].K_discrete_zoh
-    entry, drive = run["command_entry"], run["drive"]
-
-    def steps(loop, plants):
-        K, t_final = (gm, run["t_final"]) if loop == "mimo" else (gs, run["siso_t_final"])
-        rpm = run["flywheel_rpm"] if loop == "mimo" else 0.0
-        lp = sm.azimuth_loop(loop, plants, K, command_deg=run["command_deg"], flywheel_rpm=rpm,
-                             command_entry=entry, drive=drive)
-        return sm.step_metrics(sm.simulate(lp, t_final, run["dt"]), run["command_deg"])
-
-    cm, cs = study.cases(params, "mimo"), study.cases(params, "siso")
-    rm, rs = dict(zip(cm, steps("mimo", list(cm.values())))), dict(zip(cs, steps("siso", list(cs.values()))))
-    v = study.CASES["mimo"]["P"]
-    changes = {"friction": v.friction, "motor_constant": v.motor_constant,
-               "decoupler_constant": study.CASES["siso"]["P"].motor_constant}
-    sens = sensitivity_runs(params, {"mimo": gm, "siso": gs}, **changes, command_deg=run["command_deg"],
-                            flywheel_rpm=run["flywheel_rpm"], t_final=run["t_final"],
-                            siso_t_final=run["siso_t_final"], dt=run["dt"], command_entry=entry)
-    damp = dynamics.back_emf_damping(params)
-    rows = [_row("V", c["claim"], "yes", c["evidence"], _verdict(c["holds"]))
-            for c in sec5_response_claims(rm, rs, sens, flywheel_rpm=run["flywheel_rpm"], drive=drive,
-                                          damping={"W": damp["W"] / params.mu_W, "D": damp["D"] / params.mu_D},
-                                          changes=changes)]
-    final = max(abs(x["final_error_deg"]) for x in (*rm.values(), *rs.values()))
-    rows.append(_row("V", "zero steady-state error under parameter changes (integral action)", "yes",
-                     f"largest final error {report.num(final, 4)} deg", _verdict(final < FINAL_ERROR_MAX_DEG)))
-    over = fig7_overspeed(params, gm, command_deg=run["command_deg"], flywheel_rpm=run["flywheel_rpm"],
-                          t_final=run["t_final"], dt=run["dt"], drive=drive)
-    rows.append(_row("V", "Fig. 7 speed axis labels 65.0 and 70.1 rpm", "65.0, 70.1 (axis ticks)",
-                     "; ".join(f"{e} entry: {report.num(r['nominal'][0], 1)} to {report.num(r['nominal'][1], 1)} rpm "
-                               f"(P to {report.num(r['P'][1], 1)})" for e, r in over.items()),
-                     "not checkable (figure lost); not diagnostic: axis ticks bound the plot, not the "
-                     "curve, and both command-entry structures fit under them"))
-    rows.append(_row("VI", "pointing accuracy of 0.1 deg or better", "potential",
-                     "needs all the nonlinearities (friction stiction, pendulum modes)", "not checkable yet"))
-    return rows
-
-
-def _row(section, claim, printed, ours, verdict) -> dict:
-    return {"section": section, "claim": claim, "paper": printed, "ours": ours, "verdict": verdict}
-
-
-def summary(params: BalloonParams) -> list[dict]:
-    """Every quantitative claim of Secs. III-VI with the paper's value, this study's and a verdict.
-
-    Designs, simulations and singular values are computed on ``params`` with the setup of
-    :mod:`balloonlqr.design.study`.  A verdict is ``"matched"`` (within the stated tolerance or the
-    paper's rounding), ``"differs"`` (with by how much) or ``"not checkable"``.
-
-    Returns
-    -------
-    list of dict
-        ``section``, ``claim``, ``paper``, ``ours`` (formatted text), ``verdict``.
-    """
-    designs = {loop: synthesis.design(models.design_model(loop, params, motor=False), *study.weights(loop),
-                                      study.RUN["dt"]) for loop in ("mimo", "siso")}
-    return [*_table2_claims(params, designs), *_sec3_claims(params, designs), *_robustness_claims(params),
-            *_response_claims(params, designs)]
-
-
-def counts(rows: list[dict]) -> dict[str, int]:
-    """How many verdicts are matched, differ, and not checkable."""
-    return {k: sum(r["verdict"].startswith(k) for r in rows) for k in ("matched", "differs", "not checkable")}

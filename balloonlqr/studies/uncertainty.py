@@ -35,10 +35,10 @@ import numpy as np
 from scipy import stats
 
 from ..model.params import BalloonParams
-from ..book.report import sig
+from ..model.torsion import k_BD_for_period
 
 __all__ = ["KINDS", "Distribution", "Spec", "DEFAULT_SPEC", "STRESS_DISTRIBUTIONS", "REASONS", "TORSION_PERIOD_RANGE_S",
-           "default_spec", "parse_spec", "factors", "params_from_factors", "spec_rows"]
+           "default_spec", "parse_spec", "factors", "params_from_factors"]
 
 #: Kinds of distribution and the keys each takes (required, optional with default).
 KINDS = {
@@ -125,7 +125,6 @@ class Spec:
 
 def _k_bd_range(nominal: BalloonParams) -> tuple[float, float]:
     """Factors of k_BD that give the locked-decoupler torsion periods of :data:`TORSION_PERIOD_RANGE_S`."""
-    from .pointing import k_BD_for_period
     lo = k_BD_for_period(nominal, TORSION_PERIOD_RANGE_S[1]) / nominal.k_BD
     hi = k_BD_for_period(nominal, TORSION_PERIOD_RANGE_S[0]) / nominal.k_BD
     return float(f"{lo:.4g}"), float(f"{hi:.4g}")
@@ -322,16 +321,3 @@ def params_from_factors(spec: Spec, F: np.ndarray, nominal: BalloonParams | None
                     changes[f"Kb_{m}"] = base[f"Kb_{m}"] * changes[f"K_{m}"] / base[f"K_{m}"]
         out.append(nominal.replace(**changes))
     return out
-
-
-def spec_rows(spec: Spec, nominal: BalloonParams | None = None) -> list[list]:
-    """Rows (parameter, nominal, distribution, range, reason) for the chapter's table."""
-    nominal = BalloonParams() if nominal is None else nominal
-    rows = []
-    for name, d in spec.distributions.items():
-        lo, hi = d.support
-        v = getattr(nominal, name)
-        unit = BalloonParams.__dataclass_fields__[name].metadata["unit"]
-        rows.append([name, f"{sig(v)} {unit}", d.describe(), f"{sig(lo * v)} … {sig(hi * v)}",
-                     REASONS.get(name, "given by the user")])
-    return rows

@@ -1,0 +1,267 @@
+"""Execute one chapter notebook with papermill, and install its files into the output folder.
+
+The notebook runs in a temporary directory outside the output folder, with its kernel's stderr
+and nbclient's log lines sent to a log file there.  Only when it has finished and written its
+results JSON is the output folder created and are the files moved in (:func:`install`), so a
+failure, an interrupt or a kill never leaves anything there.
+
+The round-off check (``--perturb δ``) reaches the kernel through its environment only:
+:func:`kernel_manager` starts the kernel with ``BALLOONLQR_PERTURB`` set to δ (and removes it
+otherwise), and :mod:`balloonlqr.model.params` reads it once, when the kernel imports it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import nbformat
+import papermill as pm
+from jupyter_client.manager import AsyncKernelManager
+from nbclient.exceptions import DeadKernelError
+
+from ..model.params import PERTURB_ENV
+from .common import NotebookFailed, UsageError
+
+__all__ = ["KERNEL", "NotebookFailed", "check_out_dir", "kernel_manager", "execute", "install"]
+
+KERNEL = "python3"
+#: Seconds papermill waits for a started kernel to answer: a guard against a hang, never a verdict.
+KERNEL_START_GUARD_S = 3600
+
+
+def check_out_dir(out: str | os.PathLike) -> Path:
+    """Refuse an output directory that cannot be created or written, before anything runs.
+
+    Nothing is created: the nearest existing ancestor must be a directory in
+    which a directory can be made (probed with a temporary one, removed at
+    once), and ``out`` itself, if it exists, must be a writable directory.
+
+    Raises
+    ------
+    UsageError
+        Naming ``--out`` and the path.
+    """
+    text = os.fspath(out)
+    if text.strip() == "":
+        raise UsageError("--out '' is empty; name an output directory (default: runs)")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"--out {text}: exists and is not a directory")
+    probe = path
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UsageError(f"--out {text}: cannot be a directory, because {probe} is a file")
+    try:
+        tempfile.TemporaryDirectory(prefix=".balloonlqr-probe-", dir=probe).cleanup()
+    except OSError as exc:
+        where = "" if probe == path else f" (in {probe})"
+        raise UsageError(f"--out {text}: cannot create a directory there{where}: "
+                         f"{exc.strerror or exc}") from None
+    return path
+
+
+def _strip_execution_metadata(nb) -> float | None:
+    """Remove papermill's and nbclient's timestamps and durations; return the run time.
+
+    Consecutive pieces of one stream are joined too: the kernel splits
+    printed text into outputs wherever its flushes happen to fall, which
+    would make two executions of the same code differ.
+    """
+    duration = nb.metadata.pop("papermill", {}).get("duration")
+    for cell in nb.cells:
+        cell.metadata.pop("papermill", None)
+        cell.metadata.pop("execution", None)
+        if cell.cell_type == "code":
+            cell.outputs = _join_streams(cell.outputs)
+    return duration
+
+
+def _join_streams(outputs: list) -> list:
+    joined = []
+    for o in outputs:
+        if (o.get("output_type") == "stream" and joined and joined[-1].get("output_type") == "stream"
+                and joined[-1].get("name") == o.get("name")):
+            joined[-1]["text"] = joined[-1]["text"] + o["text"]
+        else:
+            joined.append(o)
+    return joined
+
+
+def kernel_manager(log: Path, launched: list, perturb: float = 0.0):
+    """A kernel manager class whose kernels write their stderr to ``log`` and get δ = ``perturb``.
+
+    The kernel's own warnings (transport, and the tracebacks of its message loop when it is
+    interrupted) are noise on the command line; a failing cell is reported from the notebook's
+    error output instead.  The kernel's environment holds ``BALLOONLQR_PERTURB`` = δ when
+    δ ≠ 0 and never otherwise (the command's own environment is left alone).  Each manager
+    is appended to ``launched``, so that :func:`_stop_kernels` can make sure no kernel outlives
+    the run.
+    """
+
+    class QuietKernelManager(AsyncKernelManager):
+        async def start_kernel(self, **kw: Any) -> None:
+            env = dict(kw.pop("env", None) or os.environ)
+            env.pop(PERTURB_ENV, None)
+            if perturb:
+                env[PERTURB_ENV] = repr(float(perturb))
+            launched.append(self)
+            with open(log, "ab") as fh:  # the child gets its own copy of the descriptor
+                await super().start_kernel(env=env, stderr=fh, **kw)
+
+    return QuietKernelManager
+
+
+#: The loggers through which nbclient reports: its own (traitlets') and the one papermill hands it.
+_LIBRARY_LOGGERS = ("traitlets", "papermill")
+
+
+@contextlib.contextmanager
+def _library_log(path: Path):
+    """Send the messages that nbclient logs to ``path``, not to stderr.
+
+    nbclient logs through traitlets' logger, or through papermill's when
+    papermill runs it.  The command reports a failing cell, a dead kernel and
+    an interrupt itself, in one line; nbclient's own lines (e.g. "Kernel died
+    while waiting for execute reply" after Ctrl-C) would only repeat them.
+    """
+    loggers = [logging.getLogger(name) for name in _LIBRARY_LOGGERS]
+    handler = logging.FileHandler(path, encoding="utf-8")
+    old = [lg.propagate for lg in loggers]
+    for lg in loggers:
+        lg.addHandler(handler)
+        lg.propagate = False
+    try:
+        yield
+    except BaseException:
+        # the run is ending (interrupt, failure): nbclient's cancelled tasks may still log while the
+        # exception unwinds, and the command reports it in one line, so they stay silent
+        for lg in loggers:
+            lg.removeHandler(handler)
+            lg.addHandler(logging.NullHandler())
+        handler.close()
+        raise
+    else:
+        for lg, propagate in zip(loggers, old):
+            lg.removeHandler(handler)
+            lg.propagate = propagate
+        handler.close()
+
+
+def _stop_kernels(launched: list) -> None:
+    """Kill and reap every kernel in ``launched`` that is still running.
+
+    After an interrupt, papermill may return before its kernel has exited;
+    the kernel must be gone before its working directory is removed, or it
+    could still write there.
+    """
+    for km in launched:
+        proc = getattr(getattr(km, "provisioner", None), "process", None)
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                pass
+
+
+def _papermill(path: Path, nb_tmp: Path, values: Mapping[str, Any], tmp: Path, *, progress: bool,
+               perturb: float, out_dir: Path) -> None:
+    """Run papermill in ``tmp``; a failing cell or a dead kernel becomes :class:`NotebookFailed`."""
+    launched: list = []
+    try:
+        with _library_log(tmp / "kernel.log"), contextlib.ExitStack() as cleanup:
+            cleanup.callback(_stop_kernels, launched)
+            pm.execute_notebook(str(path), str(nb_tmp), parameters=dict(values), kernel_name=KERNEL,
+                                cwd=str(tmp), progress_bar=progress, log_output=False,
+                                start_timeout=KERNEL_START_GUARD_S,
+                                kernel_manager_class=kernel_manager(tmp / "kernel.log", launched, perturb))
+    except DeadKernelError:
+        raise NotebookFailed(f"{path.name}: the kernel died during execution (see the cell that was "
+                             f"running); nothing was written to {out_dir}") from None
+    except pm.PapermillExecutionError as exc:
+        if exc.ename == "KeyboardInterrupt":
+            raise KeyboardInterrupt from None
+        raise NotebookFailed(
+            f"{path.name}: cell {exc.cell_index} (execution count {exc.exec_count}) "
+            f"failed with {exc.ename}: {exc.evalue}\n"
+            f"The failing cell:\n{exc.source}\nNothing was written to {out_dir}."
+        ) from None
+
+
+def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: bool = True,
+            hash_: str | None = None, perturb: float = 0.0) -> tuple[Path, Path, float]:
+    """Execute one notebook with papermill into ``out_dir``.
+
+    The notebook runs in a temporary directory under :func:`tempfile.gettempdir`, outside
+    ``out_dir``; only when it has finished and written its results JSON is ``out_dir`` created
+    (if need be) and are the files moved into place (:func:`install`).  A failure, an interrupt
+    or a kill therefore never leaves anything in ``out_dir``, not even the directory, and never
+    overwrites a good earlier run.  The notebook's metadata records its source, ``values``, the
+    input hash ``hash_`` (see :func:`balloonlqr.cli.build.input_hash`) and a perturbation δ ≠ 0.
+
+    Returns
+    -------
+    notebook, results : Path
+        The executed notebook and its results JSON.
+    seconds : float
+        Execution time as papermill recorded it.
+
+    Raises
+    ------
+    NotebookFailed
+        If a cell raises, naming the cell; or if no results JSON was written.
+    """
+    out_dir, stem = Path(out_dir), path.stem
+    with tempfile.TemporaryDirectory(prefix=f"balloonlqr-{stem}-") as tmp:
+        tmp = Path(tmp)
+        nb_tmp, json_tmp = tmp / f"{stem}.ipynb", tmp / f"{stem}.json"
+        _papermill(path, nb_tmp, values, tmp, progress=progress, perturb=perturb, out_dir=out_dir)
+        if not json_tmp.exists():
+            raise NotebookFailed(f"{path.name} ran but wrote no {stem}.json; nothing was written")
+        nb = nbformat.read(nb_tmp, as_version=4)
+        seconds = _strip_execution_metadata(nb) or 0.0
+        meta = {"source": f"notebooks/{path.name}", "parameters": dict(values)}
+        if hash_ is not None:
+            meta["input_hash"] = hash_
+        if perturb:
+            meta["perturbation"] = float(perturb)
+        nb.metadata["balloonlqr"] = meta
+        nbformat.write(nb, nb_tmp)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise NotebookFailed(f"{path.name} ran, but --out {out_dir} cannot be created: "
+                                 f"{exc.strerror or exc}") from None
+        for companion in sorted(tmp.glob(f"{stem}_*")):   # files the results JSON names, e.g. a samples table
+            install(companion, out_dir / companion.name)
+        install(json_tmp, out_dir / json_tmp.name)
+        install(nb_tmp, out_dir / nb_tmp.name)
+    return out_dir / nb_tmp.name, out_dir / json_tmp.name, float(seconds)
+
+
+def install(src: Path, dst: Path) -> None:
+    """Move ``src`` to ``dst`` atomically, also across file systems.
+
+    A rename when both are on one file system; otherwise a copy to a hidden
+    name beside ``dst``, then a rename over it.
+    """
+    try:
+        os.replace(src, dst)
+        return
+    except OSError:
+        pass
+    part = dst.with_name(f".{dst.name}.{os.getpid()}.part")
+    try:
+        shutil.copyfile(src, part)
+        os.replace(part, dst)
+    finally:
+        if part.exists():
+            part.unlink()

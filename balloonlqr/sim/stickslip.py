@@ -1,0 +1,352 @@
+"""The compiled stick/slip engine of the pointing study: a sampled controller on a plant whose bearings stick.
+
+One run is a plant with bearings that can stick, a sampled controller, its
+amplifiers and sensors, and the disturbances, stepped over ``nsamples``
+controller intervals of ``n_sub`` substeps each.  The physics is assembled by
+:mod:`balloonlqr.studies.pointing`; this module only steps it.  The inputs
+come grouped by concern, one :class:`typing.NamedTuple` each
+(:mod:`balloonlqr.sim.stickslip_model`: :class:`Plant`, :class:`Friction`,
+:class:`Springs`, :class:`Controller`, :class:`Amplifiers`, :class:`Sensors`,
+:class:`Disturbances`, held by a :class:`Model`; :class:`Outputs` the arrays a
+run fills).  The method:
+
+* The plant is ``ẋ = A x + B_in w``, where ``w = [u, τ, r, d]`` holds the
+  amplifier outputs u, the bearings' dry-friction torques τ, the springs'
+  residual torques r and the disturbance inputs d.  Over a substep of length
+  h, w is held at its value at the substep's start and the step is exact for
+  the linear part: ``x ← Φ_c x + Γ_c w`` (zero-order hold).  The stiff motor
+  windings therefore cost nothing.
+* ``c`` is the set of stuck bearings (a bit mask).  With bearing b stuck
+  the relative rate ``v_b = S_b x`` is held at 0 by a constraint torque, and
+  the dynamics are the projected ``ẋ = P_c (A x + B_in w)`` with
+  ``P_c = I - E_c (S_c E_c)⁻¹ S_c`` (E_c: where the friction torques act).
+  ``Φ_c``, ``Γ_c`` are computed for every c once per plant.
+* At each substep's start, each stuck bearing's constraint torque
+  ``λ = Lx_c x + Lw_c w`` is compared with its breakaway torque; above it
+  the bearing slips, with the friction torque at its static value in the
+  direction of λ.
+* A slipping bearing's friction is the Stribeck curve at its rate
+  (:func:`balloonlqr.model.friction.stribeck`); when its rate changes sign
+  over a substep, the bearing sticks if the constraint torque that would hold
+  it is within the breakaway torque (the relative rate is then set to 0 by
+  the momentum-conserving impulse ``Π_c``), and otherwise it reverses.
+* While stuck, ``Π_c`` is applied after every substep, so that the relative
+  rate is 0 to round-off and the relative angle cannot drift.
+
+The controller is the mechanized law of the sampled loops,
+``u = u0 - K_i ξ - K_p (p - p0)`` with ``ξ[k+1] = ξ[k] + Δt e[k]``, read from
+quantised, noisy measurements, limited by the amplifiers (with
+back-calculation anti-windup), optionally a sample late.
+
+:func:`simulate` runs a :class:`Model`; :func:`open_loop` builds the
+simplest one (no bearings, no feedback), which the tests use to check the
+compiled path against a plain matrix recursion.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .stickslip_model import (Amplifiers, Controller, Disturbances, Friction, Model, Outputs, Plant, Sensors,
+                              Springs, contiguous, new_outputs, open_loop)
+
+__all__ = ["Plant", "Friction", "Springs", "Controller", "Amplifiers", "Sensors", "Disturbances", "Model",
+           "Outputs", "simulate", "new_outputs", "contiguous", "open_loop", "run_kernel"]
+
+
+# -- the controller at a sample --------------------------------------------------------------
+
+
+@njit(cache=True)
+def _measure(se, k, x, y):
+    """``y = q(C x + noise[k])``."""
+    C, noise, lsb = se.C, se.noise[k], se.lsb
+    for j in range(y.shape[0]):
+        v = noise[j]
+        for i in range(x.shape[0]):
+            v += C[j, i] * x[i]
+        if lsb[j] > 0.0:
+            v = lsb[j] * np.round(v / lsb[j])
+        y[j] = v
+
+
+@njit(cache=True)
+def _signals(ct, y, e, p):
+    """The integrated error ``e = Ce y + ce`` and the proportional signals ``p = Cp y + cp - p0``."""
+    Ce, ce, Cp, cp, p0 = ct.Ce, ct.ce, ct.Cp, ct.cp, ct.p0
+    for a in range(e.shape[0]):
+        v = ce[a]
+        for j in range(y.shape[0]):
+            v += Ce[a, j] * y[j]
+        e[a] = v
+    for a in range(p.shape[0]):
+        v = cp[a] - p0[a]
+        for j in range(y.shape[0]):
+            v += Cp[a, j] * y[j]
+        p[a] = v
+
+
+@njit(cache=True)
+def _law(ct, x, xi, p, uc):
+    """The unlimited outputs ``u0 - K_i ξ - K_p p``, with the friction feed-forward by the bearing rate's sign."""
+    ctrl, u0, Ki, Kp, ff_row, ff_volts, band = ct.ctrl, ct.u0, ct.Ki, ct.Kp, ct.ff_row, ct.ff_volts, ct.ff_band
+    for a in range(uc.shape[0]):
+        i_in = ctrl[a]
+        v = u0[i_in]
+        for b in range(xi.shape[0]):
+            v -= Ki[a, b] * xi[b]
+        for b in range(p.shape[0]):
+            v -= Kp[a, b] * p[b]
+        if ff_volts[i_in] != 0.0:
+            rate = 0.0
+            for i in range(x.shape[0]):
+                rate += ff_row[i_in, i] * x[i]
+            if rate > band:
+                v += ff_volts[i_in]
+            elif rate < -band:
+                v -= ff_volts[i_in]
+        uc[a] = v
+
+
+@njit(cache=True)
+def _limit(am, ctrl, x, uc, us):
+    """``us`` = ``uc`` within the amplifiers' voltage window; return whether any output was limited."""
+    saturated = False
+    emf, vmax, R, imax = am.emf, am.vmax, am.R, am.imax
+    for a in range(uc.shape[0]):
+        v = uc[a]
+        us[a] = v
+        if am.on:
+            i_in = ctrl[a]
+            back = 0.0
+            for i in range(x.shape[0]):
+                back += emf[i_in, i] * x[i]
+            hi = min(vmax[i_in], back + R[i_in] * imax[i_in])
+            lo = max(-vmax[i_in], back - R[i_in] * imax[i_in])
+            if lo > hi:
+                lo = hi
+            if v > hi:
+                us[a] = hi
+                saturated = True
+            elif v < lo:
+                us[a] = lo
+                saturated = True
+    return saturated
+
+
+@njit(cache=True)
+def _integrate(ct, e, uc, us, xi):
+    """``ξ += Δt e``, then the back-calculation ``ξ += Kaw (uc - us)``."""
+    dt, Kaw = ct.dt, ct.Kaw
+    for a in range(xi.shape[0]):
+        xi[a] += dt * e[a]
+    if ct.antiwindup:
+        for a in range(xi.shape[0]):
+            for b in range(uc.shape[0]):
+                xi[a] += Kaw[a, b] * (uc[b] - us[b])
+
+
+@njit(cache=True)
+def _apply(ct, us, u_now, u_prev, u_apply):
+    """The outputs applied over the interval: this sample's, or (with the delay) the previous one's."""
+    u0, ctrl, delay = ct.u0, ct.ctrl, ct.delay
+    for i in range(u_now.shape[0]):
+        u_now[i] = u0[i]
+    for a in range(us.shape[0]):
+        u_now[ctrl[a]] = us[a]
+    for i in range(u_now.shape[0]):
+        if delay:
+            u_apply[i] = u_prev[i]
+            u_prev[i] = u_now[i]
+        else:
+            u_apply[i] = u_now[i]
+
+
+# -- the plant over a sample interval ----------------------------------------------------------
+
+
+@njit(cache=True)
+def _combo(stuck):
+    """The bit mask of the stuck bearings."""
+    c = 0
+    for b in range(stuck.shape[0]):
+        if stuck[b]:
+            c += 1 << b
+    return c
+
+
+@njit(cache=True)
+def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
+    """The plant over one sample interval: ``n_sub`` substeps with the outputs u held; d (n_sub, nd).
+
+    Each substep: the inputs ``w = [u, τ, r, d]`` at its start (the springs'
+    residual from the twists); the stuck bearings whose holding torque exceeds
+    breakaway slip; the slipping bearings' Stribeck torques; ``x ← Φ_c x + Γ_c
+    w``; a slipping bearing whose rate crossed 0 sticks if it would hold (else
+    it reverses); and the impulse ``Π_c`` holds the stuck rates at 0.  Written
+    as one loop on purpose: every helper call with array arguments would cost
+    their reference counts at each of the hour's 1.44 million substeps (a third
+    of the run time, measured).
+    """
+    Phi, Gam, Pimp, Sv, Tc, Ts, vs, Lx, Lw = pl.Phi, pl.Gam, fr.Pimp, fr.Sv, fr.Tc, fr.Ts, fr.vs, fr.Lx, fr.Lw
+    kk, twist, offset = sp.k, sp.twist, sp.offset
+    m, nb, n, nw = u.shape[0], stuck.shape[0], x.shape[0], w.shape[0]
+    nr, nd = kk.shape[0], d.shape[1]
+    o_tau, o_r, o_d = m, m + nb, m + nb + nr
+    for s in range(pl.n_sub):
+        for i in range(m):
+            w[i] = u[i]
+        for j in range(nd):
+            w[o_d + j] = d[s, j]
+        for a in range(nr):
+            tw = 0.0
+            for i in range(n):
+                tw += twist[a, i] * x[i]
+            for j in range(nd):
+                tw -= offset[a, j] * d[s, j]
+            w[o_r + a] = kk[a] * (np.sin(tw) - tw)
+        c = 0
+        if fr.on:                                 # breakaway, then the slipping bearings' friction
+            for b in range(nb):
+                w[o_tau + b] = 0.0
+            c = _combo(stuck)
+            if c != 0:
+                released = False
+                for b in range(nb):
+                    if stuck[b]:
+                        lam = 0.0
+                        for i in range(n):
+                            lam += Lx[c, b, i] * x[i]
+                        for i in range(nw):
+                            lam += Lw[c, b, i] * w[i]
+                        if abs(lam) > Ts[b]:
+                            stuck[b] = False
+                            dirn[b] = 1.0 if lam > 0.0 else -1.0
+                            fresh[b] = True
+                            released = True
+                if released:
+                    c = _combo(stuck)
+            for b in range(nb):
+                if not stuck[b]:
+                    v = 0.0
+                    for i in range(n):
+                        v += Sv[b, i] * x[i]
+                    if fresh[b]:                  # just broken away: its rate is 0 (to round-off),
+                        fresh[b] = False          # it slips the way the torque pushes it
+                    elif v > 0.0:
+                        dirn[b] = 1.0
+                    elif v < 0.0:
+                        dirn[b] = -1.0
+                    z = v / vs[b]
+                    w[o_tau + b] = dirn[b] * (Tc[b] + (Ts[b] - Tc[b]) * np.exp(-z * z))
+        for i in range(n):                        # the exact step of the stuck set c
+            v = 0.0
+            for j in range(n):
+                v += Phi[c, i, j] * x[j]
+            for j in range(nw):
+                v += Gam[c, i, j] * w[j]
+            xn[i] = v
+        if fr.on:                                 # a rate through 0: stick, or reverse
+            for b in range(nb):
+                if stuck[b]:
+                    continue
+                v = 0.0
+                for i in range(n):
+                    v += Sv[b, i] * xn[i]
+                if v * dirn[b] > 0.0:
+                    continue
+                c2 = c + (1 << b)                 # would it hold if stuck now?
+                wb = w[o_tau + b]
+                w[o_tau + b] = 0.0
+                lam = 0.0
+                for i in range(n):
+                    lam += Lx[c2, b, i] * xn[i]
+                for i in range(nw):
+                    lam += Lw[c2, b, i] * w[i]
+                if abs(lam) <= Ts[b]:
+                    stuck[b] = True
+                    events[b] += 1
+                    c = c2
+                else:
+                    w[o_tau + b] = wb
+                    dirn[b] = 1.0 if v > 0.0 else -1.0
+        if c != 0:                                # the impulse that holds the stuck rates at 0
+            for i in range(n):
+                v = 0.0
+                for j in range(n):
+                    v += Pimp[c, i, j] * xn[j]
+                x[i] = v
+        else:
+            for i in range(n):
+                x[i] = xn[i]
+
+
+@njit(cache=True)
+def run_kernel(pl, fr, sp, ct, am, se, di, out):
+    """Step one run (the seven parts of a :class:`Model`), fill ``out`` (:class:`Outputs`).
+
+    Returns 0, or the index of the sample where the state diverged (non-finite
+    or beyond 1e9) plus one.
+
+    Examples
+    --------
+    :func:`simulate` allocates ``out`` and calls this:
+
+    >>> md = open_loop([[0.5]], [[0.0]], [1.0], nsamples=1)
+    >>> out = new_outputs(md)
+    >>> int(run_kernel(*md, out)), out.x[:, 0].tolist()
+    (0, [1.0, 0.5])
+    """
+    n, m = pl.x0.shape[0], ct.u0.shape[0]
+    x, xn, w = pl.x0.copy(), np.empty(n), np.zeros(pl.Gam.shape[2])
+    xi, y = np.zeros(ct.Ce.shape[0]), np.empty(se.C.shape[0])
+    e, p = np.empty(ct.Ce.shape[0]), np.empty(ct.Cp.shape[0])
+    uc, us = np.empty(ct.ctrl.shape[0]), np.empty(ct.ctrl.shape[0])
+    u_apply, u_prev, u_now = ct.u0.copy(), ct.u0.copy(), ct.u0.copy()
+    stuck = fr.stuck0.copy()
+    dirn = np.zeros(stuck.shape[0])
+    fresh = np.zeros(stuck.shape[0], dtype=np.bool_)
+    for k in range(pl.nsamples + 1):
+        out.error[k] = pl.command - x[pl.angle]
+        for i in range(n):
+            out.x[k, i] = x[i]
+        if k == pl.nsamples:
+            break
+        _measure(se, k, x, y)
+        _signals(ct, y, e, p)
+        _law(ct, x, xi, p, uc)
+        out.saturated[k] = _limit(am, ct.ctrl, x, uc, us)
+        _integrate(ct, e, uc, us, xi)
+        _apply(ct, us, u_now, u_prev, u_apply)
+        for i in range(m):
+            out.u[k, i] = u_apply[i]
+        for a in range(uc.shape[0]):
+            out.u_unlimited[k, a] = uc[a]
+        _interval(pl, fr, sp, di.d[k * pl.n_sub:(k + 1) * pl.n_sub], u_apply, x, xn, w, stuck, dirn, fresh,
+                  out.stick_events)
+        for i in range(n):
+            if not np.isfinite(x[i]) or abs(x[i]) > 1e9:
+                return k + 1
+    return 0
+
+
+def simulate(model: Model) -> tuple[Outputs, int]:
+    """Run ``model`` with the compiled engine.
+
+    Returns
+    -------
+    out : Outputs
+    code : int
+        0, or the sample index where the state diverged plus one.
+
+    Examples
+    --------
+    A state halved at every substep, two substeps a sample, from x = 1:
+
+    >>> out, code = simulate(open_loop([[0.5]], [[0.0]], [1.0], nsamples=2, n_sub=2))
+    >>> code, out.x[:, 0].tolist()
+    (0, [1.0, 0.25, 0.0625])
+    """
+    out = new_outputs(model)
+    return out, int(run_kernel(*model, out))

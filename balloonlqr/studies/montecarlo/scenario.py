@@ -1,0 +1,168 @@
+"""What every sample flies: the scenario, the nominal design, and what the nominal plant gives.
+
+The controller is designed once, on the nominal plant (:func:`nominal_design`);
+each sample's plant is flown with it in the loop of :func:`azimuth_loop`.  The
+nominal plant's own figures (:func:`nominal_step`), its neutral modes
+(:func:`neutral_modes`) and the boxes that μ and the eigenvalues certify
+around it (:func:`mu_boxes`) are computed here once, for the chapter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...design import loops, stability, study, synthesis
+from ...design.loops import LoopTransfer
+from ...model.params import BalloonParams
+from ...sim import closed_loop as cl, discretize, engine, mcengine
+
+__all__ = ["GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "Scenario", "Design", "eq46_omega",
+           "azimuth_loop", "nominal_design", "nominal_step", "mu_boxes", "neutral_modes", "rerun"]
+
+#: Growth rate (1/s) below which a mode of the sampled loop counts as not growing.  The loop has
+#: neutral modes that no feedback reaches (:func:`neutral_modes`): the flywheel's angle, on which
+#: nothing depends, and the balloon turning together with the decoupler body.  No external torque
+#: acts, so the total angular momentum is conserved and that rotation is a double eigenvalue at 1
+#: (a Jordan block), which floating point splits into 1 ± O(√ε): rates of order 1e-7/s either
+#: side of 0.  An instability the controller causes grows at 1e-3/s or faster.
+GROWTH_TOLERANCE_PER_S = 1e-5
+
+#: Growth rates below this (1/s) in magnitude are counted as neutral by :func:`neutral_modes`.
+NEUTRAL_RATE_PER_S = 1e-6
+
+#: Frequency range of the Eq. (46) test and of the μ bound, rad/s (the robustness chapter's).
+OMEGA_RANGE = (1e-4, 1e3)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What each sample runs, and the specifications it is judged by.
+
+    Attributes
+    ----------
+    loop : {"mimo", "siso"}
+        The azimuth loop (Fig. 6 or Fig. 8).
+    t_final, dt, substeps : float, float, int
+        The step run: length, controller interval, engine steps per interval.
+    command_deg, flywheel_rpm : float
+        The step and the flywheel speed (Sec. V), absolute.
+    command_entry, drive : str
+        As in the time-response chapter.
+    overshoot_limit_deg : float
+        The overshoot specification, deg.
+    voltage_limit_V : float
+        The amplifier limit: the step's peak voltage must stay within it.
+    hold_samples, n_samples : int
+        ``hold_samples`` of the ``n_samples`` samples also run the pointing
+        hold, evenly spread: those with index ``⌊k n / h⌋``, k = 0 … h − 1;
+        0 runs none.
+    hold_duration_s : float
+        Length of the hold (statistics after the first 60 s).
+    hold_seed : int
+        Seed of the hold's noise, the same for every sample (common random
+        numbers: samples differ by their plant only).
+    growth_tolerance_per_s : float
+        See :data:`GROWTH_TOLERANCE_PER_S`.
+    omega : tuple
+        Frequency grid of the Eq. (46) test, rad/s.
+    """
+
+    loop: str = "mimo"
+    t_final: float = study.RUN["t_final"]
+    dt: float = study.RUN["dt"]
+    substeps: int = 1
+    command_deg: float = study.RUN["command_deg"]
+    flywheel_rpm: float = study.RUN["flywheel_rpm"]
+    command_entry: str = study.RUN["command_entry"]
+    drive: str = study.RUN["drive"]
+    overshoot_limit_deg: float = 4.0
+    voltage_limit_V: float = 24.0
+    hold_samples: int = 0
+    n_samples: int = 1
+    hold_duration_s: float = 360.0
+    hold_seed: int = 2026
+    growth_tolerance_per_s: float = GROWTH_TOLERANCE_PER_S
+    omega: tuple = field(default_factory=tuple)
+
+    @property
+    def hold_loop(self) -> str:
+        """The pointing chapter's name of the loop."""
+        return "mimo" if self.loop == "mimo" else "decoupler_only"
+
+
+@dataclass(frozen=True)
+class Design:
+    """The nominal design every sample flies: the discrete gain, and the loop of the Eq. (46) test."""
+
+    K_discrete: np.ndarray
+    loop_transfer: LoopTransfer
+
+
+def eq46_omega(points_per_decade: int) -> tuple:
+    """The Eq. (46) grid: ``points_per_decade`` log-spaced frequencies per decade over :data:`OMEGA_RANGE`."""
+    return tuple(stability.per_decade_grid(*OMEGA_RANGE, int(points_per_decade)))
+
+
+def azimuth_loop(scenario: Scenario, plants, K) -> cl.ClosedLoop:
+    """The scenario's azimuth loop for a batch of plants, with the gain ``K``."""
+    return cl.azimuth_loop(scenario.loop, plants, K, command_deg=scenario.command_deg,
+                           flywheel_rpm=scenario.flywheel_rpm, command_entry=scenario.command_entry,
+                           drive=scenario.drive)
+
+
+def nominal_design(params: BalloonParams, weights: dict, loop: str, dt: float, loop_model: str) -> Design:
+    """The design every sample flies: the nominal plant's discrete gain, and its ``loop_model`` loop."""
+    d = synthesis.design_loops(params, weights, dt)
+    return Design(d[loop].K_discrete_zoh, loops.build_loop(loop, loop_model, params, *weights[loop]))
+
+
+def nominal_step(scenario: Scenario, nominal: BalloonParams, design: Design) -> dict:
+    """The step figures of the nominal plant (one run of the same engine)."""
+    r = mcengine.step_batch(azimuth_loop(scenario, [nominal], design.K_discrete), scenario.t_final, scenario.dt,
+                            substeps=scenario.substeps)
+    return {k: float(v[0]) for k, v in r.items()}
+
+
+def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10) -> dict:
+    """The μ-certified box and the exact box, for independent friction and motor-constant changes.
+
+    ``k_mu = 1/μ_peak`` (:func:`balloonlqr.design.stability.mu_peak`, SLICOT AB13MD)
+    and ``k_exact_independent`` of the robustness chapter: every motor's
+    friction and motor constant varies on its own within ``±k``.
+    """
+    pl = stability.parametric_loop(design.loop_transfer, nominal)
+    peak, w_peak, _, _ = stability.mu_peak(pl, stability.per_decade_grid(*OMEGA_RANGE, points_per_decade))
+    return {"mu_peak": float(peak), "omega_at_peak": float(w_peak), "k_mu": stability.k_mu(peak),
+            "k_exact_independent": stability.k_exact_independent(pl),
+            "blocks": [f"{p} {m}" for p, m in pl.blocks]}
+
+
+def neutral_modes(scenario: Scenario, nominal: BalloonParams, design: Design) -> list[list[str]]:
+    """The nominal sampled loop's neutral modes: for each eigenvalue with |growth rate| below
+    :data:`NEUTRAL_RATE_PER_S`, the states that make up most of its eigenvector (|component| > 0.5
+    of the unit vector), sorted by name.
+
+    The map is :func:`balloonlqr.sim.mcengine.interval_map`.  Returned sorted, so
+    that the two computed halves of a split double eigenvalue appear as two equal entries.
+    """
+    lp = azimuth_loop(scenario, [nominal], design.K_discrete)
+    aug, steps, _ = discretize.discretize(lp, "sampled", scenario.dt, scenario.substeps)
+    lam, vec = np.linalg.eig(mcengine.interval_map(steps, aug.ns, scenario.substeps)[0])
+    m = len(lp.inputs)
+    n_int = aug.ns - 1 - len(lp.states) - m
+    names = [*lp.states, *(f"held {u}" for u in lp.inputs), *(f"integrator {i + 1}" for i in range(n_int))]
+    with np.errstate(divide="ignore"):
+        rate = np.log(np.abs(lam)) / scenario.dt
+    out = []
+    for i in np.nonzero(np.abs(rate) < NEUTRAL_RATE_PER_S)[0]:
+        v = np.abs(vec[:, i]) / np.linalg.norm(vec[:, i])
+        out.append(sorted(names[j] for j in np.nonzero(v > 0.5)[0]))
+    return sorted(out)
+
+
+def rerun(scenario: Scenario, design: Design, plants) -> engine.SimResult:
+    """The step of ``plants`` again with :func:`balloonlqr.sim.engine.simulate`, trajectories kept (for a figure)."""
+    return engine.simulate(azimuth_loop(scenario, list(plants), design.K_discrete), scenario.t_final, scenario.dt,
+                           substeps=scenario.substeps)

@@ -1,0 +1,123 @@
+"""Chunks, their seeds, and the schedulers that run them.
+
+The samples are cut into chunks of ``chunk_size``; chunk i draws its points
+of the unit cube from the i-th child of ``numpy.random.SeedSequence(seed).spawn``
+(:func:`chunk_seeds`).  What a chunk computes depends only on its index (and
+on ``chunk_size``, which cuts the stream), and every chunk runs with one BLAS
+thread (see :mod:`balloonlqr.studies.montecarlo.chunk`), so the results are
+the same whichever scheduler runs the chunks and however many workers it has:
+in-process, a ``LocalCluster`` or any Dask scheduler (:func:`map_chunks`).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+from dask.distributed import Client, LocalCluster, progress as dask_progress
+from tqdm import tqdm
+
+from ...model.params import BalloonParams
+from ..uncertainty import Spec
+from .chunk import ChunkTask, run_chunk
+from .scenario import Design, Scenario
+
+__all__ = ["SCHEDULERS", "check_scheduler", "chunk_seeds", "chunk_tasks", "map_chunks", "run_tasks", "run_study"]
+
+#: Accepted ``scheduler`` values besides a Dask scheduler address.
+SCHEDULERS = ("none", "local")
+
+
+def check_scheduler(name: str, scheduler) -> str:
+    """``"none"``, ``"local"`` or a Dask scheduler address (``tcp://host:port``, ``tls://host:port``).
+
+    Raises
+    ------
+    ValueError
+        ``name = value: why``.
+    """
+    if isinstance(scheduler, str) and (scheduler in SCHEDULERS or
+                                       re.fullmatch(r"(tcp|tls)://[^\s:/]+:\d{1,5}", scheduler)):
+        return scheduler
+    raise ValueError(f"{name} = {scheduler!r}: must be 'none' (in-process), 'local' (a LocalCluster) or "
+                     "the address of a Dask scheduler, e.g. 'tcp://10.0.0.5:8786'")
+
+
+def chunk_seeds(seed: int, n_chunks: int) -> list[np.random.SeedSequence]:
+    """One independent stream per chunk: ``SeedSequence(seed).spawn(n_chunks)``."""
+    return np.random.SeedSequence(seed).spawn(n_chunks)
+
+
+def chunk_tasks(n: int, chunk_size: int, seed: int | None, *, u: np.ndarray | None = None, **common) -> list[ChunkTask]:
+    """The chunks of ``n`` samples: seeded by :func:`chunk_seeds`, or cut from the given points ``u`` (n, d)."""
+    starts = list(range(0, n, chunk_size))
+    seeds = chunk_seeds(seed, len(starts)) if u is None else [None] * len(starts)
+    return [ChunkTask(i, s, min(chunk_size, n - s), seeds[i], u=None if u is None else u[s:s + chunk_size],
+                      **common) for i, s in enumerate(starts)]
+
+
+def map_chunks(fn, tasks, scheduler: str, *, n_workers: int = 2, progress: bool = False) -> list:
+    """``[fn(t) for t in tasks]``, in order: in-process, on a LocalCluster, or on a Dask scheduler.
+
+    On a cluster each task runs numba with one thread (a worker has one).
+    """
+    scheduler = check_scheduler("scheduler", scheduler)
+    if scheduler == "none":
+        return [fn(t) for t in (tqdm(tasks, leave=False, desc="chunks") if progress else tasks)]
+    tasks = [replace(t, threads=1) for t in tasks]
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        cluster, client = None, Client(scheduler)
+    try:
+        futures = client.map(fn, tasks, pure=False)
+        if progress:
+            dask_progress(futures)
+        return client.gather(futures)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_tasks(tasks: list[ChunkTask], scheduler: str = "none", *, n_workers: int = 2,
+              progress: bool = False) -> pd.DataFrame:
+    """Run the chunks with :func:`~balloonlqr.studies.montecarlo.chunk.run_chunk`; one row per sample, in order."""
+    parts = map_chunks(run_chunk, tasks, scheduler, n_workers=n_workers, progress=progress)
+    return pd.DataFrame({k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
+
+
+def run_study(n_samples: int, seed: int, spec: Spec, scenario: Scenario, nominal: BalloonParams,
+              design: Design, *, chunk_size: int = 500, scheduler: str = "none", n_workers: int = 2,
+              progress: bool = False, full: bool = True) -> pd.DataFrame:
+    """Run every sample; one row per sample (see :func:`~balloonlqr.studies.montecarlo.chunk.run_chunk`).
+
+    Parameters
+    ----------
+    n_samples, seed : int
+        How many plants, and the seed of their SeedSequence.
+    spec : Spec
+        From :func:`balloonlqr.studies.uncertainty.parse_spec`.
+    scenario : Scenario
+    nominal : BalloonParams
+        The nominal plant the factors multiply.
+    design : Design
+        The nominal controller.
+    chunk_size : int
+        Samples per chunk (per task): fixed, so that the chunks, and so the
+        results, do not depend on the scheduler.
+    scheduler : str
+        ``"none"``, ``"local"`` (a ``LocalCluster`` of ``n_workers``
+        processes) or a Dask scheduler's address.
+    progress : bool
+        Show tqdm's bar (in-process) or Dask's progress bar.
+    full : bool
+        False: the step run and its linearised stability only (no Eq. (46),
+        μ variation or hold), as the benchmark times it.
+    """
+    tasks = chunk_tasks(n_samples, chunk_size, seed, spec=spec, scenario=scenario, nominal=nominal, design=design,
+                        full=full)
+    return run_tasks(tasks, scheduler, n_workers=n_workers, progress=progress)

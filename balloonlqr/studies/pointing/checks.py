@@ -1,0 +1,95 @@
+"""The friction model's checks (against the event-based reference, holding without drift) and the seed spread."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ...model.dynamics import PHI, QD, QG, UD
+from .config import LOOPS, SOURCES, PointingConfig, loop_sources
+from .runs import hold_metrics, reference_run, run
+from .setup import Setup, setup
+
+__all__ = ["REFERENCE_TOLERANCE", "REFERENCE_CASES", "stiction_checks", "holding_drift", "held_open",
+           "seed_spread"]
+
+#: Criterion of the check against the event-based reference, fixed before it was run: the largest
+#: angle difference below this fraction of the largest |error|.
+REFERENCE_TOLERANCE = 1e-3
+
+#: The runs of the reference check: (label, loop, scenario, sources).
+REFERENCE_CASES = (("decoupler_only hold: stiction, torsion, rotation", "decoupler_only", "hold",
+                    ["stiction", "flight_train_torsion", "balloon_rotation"]),
+                   ("elevation slew: stiction, sensor noise", "elevation", "slew", ["stiction", "sensor_noise"]))
+
+
+def stiction_checks(params, gains, *, config=None, duration_s=30.0, seed=0, dt=0.1, substeps=40) -> dict:
+    """The friction model's two checks: against the event-based reference, and holding without drift.
+
+    Returns
+    -------
+    dict
+        ``reference``: for the runs of :data:`REFERENCE_CASES`, the largest
+        angle difference from the event-based reference (arcsec, and relative
+        to the largest error; :func:`~balloonlqr.studies.pointing.runs.reference_run`
+        at rtol 1e-10) and whether it is within :data:`REFERENCE_TOLERANCE`;
+        ``holding_drift_rad``: :func:`holding_drift`.
+    """
+    cfg = config or PointingConfig()
+    ref_rows = []
+    for label, loop, scenario, src in REFERENCE_CASES:
+        s = setup(loop, params, gains[loop], sources=src, config=cfg, scenario=scenario, duration_s=duration_s,
+                  seed=seed, dt=dt, substeps=substeps)
+        a, b = run(s), reference_run(s, rtol=1e-10, atol=1e-13)
+        diff = float(np.abs(a.error_arcsec - b.error_arcsec).max())
+        peak = float(np.abs(b.error_arcsec).max())
+        ref_rows.append({"case": label, "max_difference_arcsec": diff, "max_error_arcsec": peak,
+                         "max_difference_relative": diff / peak, "matched": diff <= REFERENCE_TOLERANCE * peak})
+    return {"reference": ref_rows,
+            "holding_drift_rad": holding_drift(params, gains, config=cfg, dt=dt, substeps=substeps)}
+
+
+def held_open(s: Setup, u0) -> Setup:
+    """``s`` with the loop opened (zero gains) and the amplifiers holding the outputs ``u0``."""
+    ct = s.model.controller
+    opened = ct._replace(Ki=np.zeros_like(ct.Ki), Kp=np.zeros_like(ct.Kp), u0=np.asarray(u0, dtype=float))
+    return dataclasses.replace(s, model=s.model._replace(controller=opened))
+
+
+def holding_drift(params, gains, *, config=None, dt=0.1, substeps=40, fraction=0.9, duration_s=3600.0) -> dict:
+    """How far a stuck bearing moves in ``duration_s`` under a constant torque of ``fraction`` · T_S.
+
+    The loop is opened (:func:`held_open`) and the amplifier holds the voltage
+    whose current gives that torque across the bearing: the decoupler motor
+    (``decoupler_only``, balloon still) and the elevation motor.  Returns the
+    largest change of the bearing's relative angle, rad.
+    """
+    cfg = config or PointingConfig()
+    out = {}
+    for loop, name in (("decoupler_only", "decoupler"), ("elevation", "elevation")):
+        s = setup(loop, params, gains[loop], sources=["stiction"], config=cfg, duration_s=duration_s, dt=dt,
+                  substeps=substeps)
+        T_S = s.bearings[0].breakaway
+        u0 = s.model.controller.u0.copy()
+        if loop == "elevation":
+            u0[0] = params.R_E * fraction * T_S / params.K_E
+        else:
+            u0[UD] = params.R_D * fraction * T_S / params.K_D
+        x = run(held_open(s, u0)).x
+        q = x[:, PHI] if loop == "elevation" else x[:, QG] - x[:, QD]
+        out[name] = float(np.abs(q - q[0]).max())
+    return out
+
+
+def seed_spread(params, gains, *, sources=SOURCES, duration_s=3600.0, n_seeds=4, seed=0, **kw) -> dict:
+    """The all-sources hold rms over ``n_seeds`` seeds spawned from ``seed``: min, max, mean per loop."""
+    children = np.random.SeedSequence(seed).spawn(n_seeds)
+    out = {}
+    for loop in LOOPS:
+        src = loop_sources(loop, sources)
+        vals = [hold_metrics(run(setup(loop, params, gains[loop], sources=src, duration_s=duration_s,
+                                       seed=int(c.generate_state(1)[0]), **kw)))["rms_error_arcsec"]
+                for c in children]
+        out[loop] = {"min": float(min(vals)), "max": float(max(vals)), "mean": float(np.mean(vals))}
+    return out

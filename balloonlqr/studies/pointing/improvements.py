@@ -1,0 +1,50 @@
+"""What would buy accuracy: the all-sources hold of every loop as designed and with each of four changes."""
+
+from __future__ import annotations
+
+from ...design import synthesis
+from .config import DESIGN_LOOP, LOOPS, SENSOR_FIELDS, SOURCES, PointingConfig, loop_sources
+from .runs import hold_metrics, run
+from .setup import setup
+
+__all__ = ["loop_gains", "improvements", "rank_improvements"]
+
+
+def loop_gains(params, weights: dict, dt: float) -> dict:
+    """The discrete (ZOH) design gain of each loop, from ``weights`` (design loop -> (Q_diag, R_diag))."""
+    d = synthesis.design_loops(params, weights, dt)
+    return {loop: d[DESIGN_LOOP[loop]].K_discrete_zoh for loop in LOOPS}
+
+
+def improvements(params, weights, *, sources=SOURCES, duration_s=3600.0, config=None, dt=0.1, **kw) -> dict:
+    """The all-sources hold of every loop, as designed and with each of four changes.
+
+    ``"as designed"``; ``"20 Hz sampling"`` (dt/2, gains redesigned with the
+    same weights); ``"sensors ×1/10"`` (noise and quantisation ten times
+    finer); ``"friction feed-forward"`` (the decoupler and elevation
+    amplifiers feed T_C forward by the sign of the bearing rate);
+    ``"state weights ×100"``.  ``kw`` goes to :func:`~balloonlqr.studies.pointing.setup.setup`.
+    """
+    cfg = config or PointingConfig()
+    finer = cfg.replace(**{k: getattr(cfg, k) / 10 for k in SENSOR_FIELDS})
+    heavier = {loop: ([100.0 * q for q in Q], R) for loop, (Q, R) in weights.items()}
+    variants = {
+        "as designed": (loop_gains(params, weights, dt), dt, cfg, 0.0),
+        "20 Hz sampling": (loop_gains(params, weights, dt / 2), dt / 2, cfg, 0.0),
+        "sensors ×1/10": (loop_gains(params, weights, dt), dt, finer, 0.0),
+        "friction feed-forward": (loop_gains(params, weights, dt), dt, cfg, 1.0),
+        "state weights ×100": (loop_gains(params, heavier, dt), dt, cfg, 0.0),
+    }
+    out = {}
+    for name, (g, d, c, ff) in variants.items():
+        out[name] = {}
+        for loop in LOOPS:
+            s = setup(loop, params, g[loop], sources=loop_sources(loop, sources), duration_s=duration_s, config=c,
+                      dt=d, friction_feedforward=ff, **kw)
+            out[name][loop] = hold_metrics(run(s))
+    return out
+
+
+def rank_improvements(improvements: dict, loop: str) -> list[str]:
+    """The changes of :func:`improvements` from the lowest rms error of ``loop`` to the highest."""
+    return sorted(improvements, key=lambda k: improvements[k][loop]["rms_error_arcsec"])
