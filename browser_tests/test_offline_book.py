@@ -136,6 +136,8 @@ def test_page_reads_offline(server, browser, page_path):
     assert broken == [], f"images that did not load: {broken}"
     assert untypeset == 0, f"{untypeset} math elements were not typeset by MathJax"
     assert "$$" not in text, "raw $$ left in the page text (outside code)"
+    raw_roles = re.findall(r"\{(?:glue|download|ref|doc|numref|eq|math|cite)(?::[a-z]+)?\}", text)
+    assert raw_roles == [], f"MyST roles left unparsed in the page text: {raw_roles[:3]}"
     assert raw_tables == [], f"raw Markdown table text in the page: {raw_tables[:3]}"
     assert n_output_tables == markdown_tables_in_outputs(page_path), \
         "a Markdown table of a notebook output did not arrive as an HTML table"
