@@ -30,13 +30,8 @@ def _lines(cell) -> int:
 
 
 def params_of(stem):
-    """The chapter's ``Params``; while ``checks.py`` still exists, a chapter not yet converted is skipped."""
-    try:
-        return chapters.params_class(stem)
-    except ModuleNotFoundError:
-        if (REPO / "balloonlqr" / "chapters" / "checks.py").exists():
-            pytest.skip(f"{stem}: its chapter module does not exist yet")
-        raise
+    """The chapter's ``Params`` (every chapter has its module)."""
+    return chapters.params_class(stem)
 
 
 def test_there_are_notebooks():

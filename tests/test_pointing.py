@@ -248,9 +248,9 @@ def test_verify_compares_chaotic_statistics_with_the_statistical_tolerance():
 
 
 def test_round_off_sized_statistics_are_stored_and_shown_as_bounds():
-    assert chapter.record(2e-8) == "< 0.001" and chapter.record(0.5) == 0.5 and chapter.record(None) is None
+    assert chapter.record(2e-8) == {"below": 0.001} and chapter.record(0.5) == 0.5 and chapter.record(None) is None
     res = chapter.bounded({"a": {"rms_arcsec": 1e-9, "peak_arcsec": 3.0, "k_BD": 1e-9}})
-    assert res == {"a": {"rms_arcsec": "< 0.001", "peak_arcsec": 3.0, "k_BD": 1e-9}}
+    assert res == {"a": {"rms_arcsec": {"below": 0.001}, "peak_arcsec": 3.0, "k_BD": 1e-9}}
     assert chapter.show_arcsec(1e-9, ["stiction", "wind"]) == "< 0.001"
     assert chapter.show_arcsec(1234.0, ["stiction", "wind"], headline=False) == chapter.CHAOTIC_MARK
     assert chapter.show_arcsec(12.345, ["wind"]) == "12.3"

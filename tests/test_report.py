@@ -42,7 +42,7 @@ def test_condition_number_digits_shrink_with_kappa():
     assert report.condition_number(9.3047e13) == "9e+13"
     assert report.condition_number(1.64e22) == "> 1/ε"
     assert report.condition_value(9.3047e13) == 9e13
-    assert report.condition_value(np.inf) == "> 1/eps"
+    assert report.condition_value(np.inf) == {"above": report.round_sig(1 / report.EPS, 3)}
 
 
 def test_accuracy_floor():

@@ -3,12 +3,14 @@
 import json
 import math
 import os
+import re
 import stat
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from balloonlqr.book import results
+from balloonlqr.book import report, results
 
 
 def test_infinities_are_strings():
@@ -139,3 +141,30 @@ def test_a_failed_save_leaves_no_temporary_file_and_the_old_file(tmp_path, monke
     monkeypatch.undo()
     assert [p.name for p in tmp_path.iterdir()] == ["chapter.json"]
     assert path.read_text() == before
+
+
+def _strings(obj, path=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _strings(v, f"{path}.{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _strings(v, f"{path}[{i}]")
+    elif isinstance(obj, str):
+        yield path, obj
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "book").glob("*.json")),
+                         ids=lambda p: p.stem)
+def test_no_committed_result_holds_a_number_as_a_string(path):
+    """A round-off-sized quantity is recorded as {"below": bound} or {"above": bound}, never as text."""
+    bad = [(p, s) for p, s in _strings(json.loads(path.read_text())) if re.match(r"\s*[<>≤≥≈]", s)
+           or "1/eps" in s or "(not <" in s]
+    assert bad == [], bad[:5]
+
+
+def test_bounds_are_recorded_as_numbers():
+    assert results.below(3e-15, 1e-12) == {"below": 1e-12}
+    assert results.below(-2e-9, 1e-12) == -2e-9
+    assert report.condition_value(1e17) == {"above": report.round_sig(1 / report.EPS, 3)}
+    assert report.condition_value(1234.5678) == 1230.0

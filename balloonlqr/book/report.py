@@ -108,11 +108,12 @@ def _condition_digits(kappa: float) -> int:
 def condition_value(kappa: float):
     """A condition number for the results JSON: rounded as :func:`condition_number` shows it.
 
-    Returns the string ``"> 1/eps"`` from 1/ε on (the computed value is then round-off).
+    Returns ``{"above": 1/ε}`` from 1/ε on (the computed value is then round-off; see
+    :mod:`balloonlqr.book.results`).
     """
     kappa = float(kappa)
     if not np.isfinite(kappa) or kappa * EPS >= 1.0:
-        return "> 1/eps"
+        return {"above": round_sig(1.0 / EPS, 3)}
     return round_sig(kappa, _condition_digits(kappa))
 
 

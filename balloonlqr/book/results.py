@@ -15,9 +15,13 @@ Encoding rules, the same for every chapter:
   ``0.0``.  Round-off on another machine can still move the last of those
   digits, so results are compared by tolerance (:mod:`balloonlqr.book.verify`,
   ``balloonlqr verify``), never by bytes;
-* quantities that are themselves round-off (drifts, residuals, condition
-  numbers beyond 1/ε) are recorded as the bounds the book shows, strings
-  such as ``"< 1e-12"`` or ``"> 1/eps"`` (see :mod:`balloonlqr.book.report`);
+* a numeric key holds a number or ``null``, never a string.  A quantity that
+  is itself round-off (a drift, a residual, a chaotic statistic below its
+  resolution) is recorded as the bound it satisfies, ``{"below": 1e-12}``
+  (:func:`below`), and a condition number beyond 1/ε as ``{"above": 4.5e15}``
+  (:func:`balloonlqr.book.report.condition_value`): the bound is fixed in
+  advance and the same on every machine, while the value is not.  The book's
+  tables show the same bounds as text (:func:`balloonlqr.book.report.below`);
 * files are written with ordinary permissions (0644 under the usual umask);
 * keys keep their insertion order; the file ends with a newline.
 """
@@ -33,7 +37,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "atomic_write", "save"]
+__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "below", "atomic_write", "save"]
 
 SIGNIFICANT_DIGITS = 12
 
@@ -89,6 +93,19 @@ def to_jsonable(obj: Any) -> Any:
 def dumps(results: Mapping[str, Any]) -> str:
     """The results as JSON text, in the encoding described above."""
     return json.dumps(to_jsonable(results), indent=2, ensure_ascii=False) + "\n"
+
+
+def below(x, bound: float):
+    """A round-off-sized quantity for the results file: ``{"below": bound}`` when ``|x| < bound``, else ``x``.
+
+    ``bound`` is fixed in advance from what the computation can achieve (not from ``x``); a value
+    that breaks it is recorded as the number, so that ``verify`` sees the change.
+
+    >>> below(3e-15, 1e-12), below(2e-9, 1e-12)
+    ({'below': 1e-12}, 2e-09)
+    """
+    x = float(x)
+    return {"below": float(bound)} if abs(x) < bound else x
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:

@@ -125,12 +125,12 @@ class Dynamics:
 
     @property
     def drift(self) -> dict:
-        """The relative drifts of the conserved quantities, shown as their bounds."""
+        """The relative drifts of the conserved quantities."""
         r = self.runs
         drift = {"momentum, no friction": consistency.relative_drift(r["H_c"]),
                  "energy, no friction": consistency.relative_drift(r["E_c"]),
                  "momentum, with friction": consistency.relative_drift(r["H_f"])}
-        return {k: report.below(v, DRIFT_BOUNDS[k]) for k, v in drift.items()}
+        return drift
 
     def show_conservation(self) -> None:
         """The conservation figure and the drifts."""
@@ -149,7 +149,7 @@ class Dynamics:
             fig.tight_layout()
             plotting.show(fig, self.P.source)
         E_f = r["E_f"]
-        print("relative drift " + "; ".join(f"{k}: {v}" for k, v in self.drift.items())
+        print("relative drift " + "; ".join(f"{k}: {report.below(v, DRIFT_BOUNDS[k])}" for k, v in self.drift.items())
               + f"; energy with friction monotone: {consistency.energy_monotone(E_f)}, "
                 f"fell by {1 - E_f[-1] / E_f[0]:.3%}")
 
@@ -158,11 +158,11 @@ class Dynamics:
         return {
             "torsional_modes": self.modes,
             "linearisation_errors": {
-                k: {"jacobian": report.below(a, JACOBIAN_BOUND), "paper_variables": report.below(b, COORDINATE_BOUND)}
+                k: {"jacobian": results.below(a, JACOBIAN_BOUND), "paper_variables": results.below(b, COORDINATE_BOUND)}
                 for k, (a, b) in self.linearisation.items()},
             "rigid_limit_relative_errors": {f"{k:g}": [report.round_sig(e, 2) for e in v]
                                             for k, v in self.rigid_limit.items()},
-            "conservation_drift": self.drift,
+            "conservation_drift": {k: results.below(v, DRIFT_BOUNDS[k]) for k, v in self.drift.items()},
             "energy_monotone_with_friction": consistency.energy_monotone(self.runs["E_f"]),
             "assumed_parameters": assumed_parameter_derivation(),
             "assumed_inputs": ASSUMED,

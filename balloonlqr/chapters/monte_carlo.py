@@ -343,10 +343,10 @@ def statistical_spec() -> dict:
 
 
 def growth_record(g: float, tolerance: float):
-    """A growth rate for the results file: the bound ``"< tol"`` when it is round-off, else the number."""
+    """A growth rate for the results file: ``{"below": tol}`` when it is round-off, else the number."""
     if g is None or not np.isfinite(g):
         return None
-    return f"< {tolerance:g}" if g < tolerance else float(g)
+    return {"below": float(tolerance)} if g < tolerance else float(g)
 
 
 def _worst_records(worst: list, tol: float) -> list:

@@ -509,10 +509,10 @@ def statistical_spec() -> dict:
 
 
 def record(value):
-    """A statistic for the results file: the bound ``"< 0.001"`` if round-off-sized, else the number."""
-    if value is None or isinstance(value, bool) or value >= pt.ROUND_OFF_ARCSEC:
+    """A statistic for the results file: ``{"below": 0.001}`` if round-off-sized, else the number."""
+    if value is None or isinstance(value, bool):
         return value
-    return f"< {pt.ROUND_OFF_ARCSEC:g}"
+    return results.below(value, pt.ROUND_OFF_ARCSEC)
 
 
 _ARCSEC_KEYS = ("rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "rms_arcsec", "peak_arcsec",
@@ -542,7 +542,7 @@ def chapter_results(*, modes, budget, sources, slew, windup, noise_levels, impro
         "improvements": {name: {m: {k: v[m][k] for k in ("rms_error_arcsec", "peak_error_arcsec", "meets_0p1_deg")}
                                 for m in pt.LOOPS} for name, v in improvements.items()},
         "verdict": pt.verdict(modes),
-        "stiction_check": {**check, "holding_drift_rad": {k: report.below(v, DRIFT_BOUND_RAD)
+        "stiction_check": {**check, "holding_drift_rad": {k: results.below(v, DRIFT_BOUND_RAD)
                                                           for k, v in check["holding_drift_rad"].items()}},
         "torsion": torsion,
         "seed_spread": spread,
