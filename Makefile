@@ -25,36 +25,47 @@ $(STAMP): environment.lock pyproject.toml
 book: $(STAMP)
 	$(BIN)/balloonlqr book
 
-# make test runs each chapter twice, on both cores, and every test reuses those two executions:
-#   1. nbval on a copy of book/ in _build/nbval (nbval executes each committed notebook with that
-#      folder as its working directory and compares every output; the notebooks leave their fresh
-#      <stem>.json there), and beside it the round-off check's perturbed execution of every chapter
-#      (balloonlqr verify --perturb 1e-12 --out _build/perturbed; its log in _build/perturbed.log);
-#   2. pytest tests, told where the two executions are (BALLOONLQR_TEST_FRESH, _PERTURBED: see
-#      tests/conftest.py; without them, pytest tests executes the chapters itself), and beside it
-#      the docstring examples of model/, design/ and sim/ (pytest --doctest-modules).
+# make test runs each chapter twice, on both cores, and every test reuses those two executions.
+# The two cores each run a pipeline, with no barrier between them:
+#   core 1: nbval on a copy of book/ in _build/nbval (nbval executes each committed notebook with
+#           that folder as its working directory and compares every output; the notebooks leave
+#           their fresh <stem>.json there); then, once core 2's perturbed execution has ended,
+#           pytest tests (all but TESTS_A), told where the two executions are
+#           (BALLOONLQR_TEST_FRESH, _PERTURBED: see tests/conftest.py; without them, pytest tests
+#           executes the chapters itself);
+#   core 2: the round-off check's perturbed execution of every chapter
+#           (balloonlqr verify --perturb 1e-12 --out _build/perturbed; its log in
+#           _build/perturbed.log, its exit status in _build/perturbed.rc), then the docstring
+#           examples of model/, design/ and sim/ (pytest --doctest-modules) and TESTS_A, which use
+#           neither execution (their log in _build/tests-a.log).
 # Every step runs even when an earlier one failed, and make test fails if any did.  The timeouts
-# given to nbval only guard against a hang (1 h).  The last step checks that the tests changed
+# given to nbval only guard against a hang (1 h); core 1 waits for the perturbed execution by
+# its exit-status file, however long it takes.  The last step checks that the tests changed
 # nothing that git tracks (book/ stays as it was).
 NBVAL_DIR     := _build/nbval
 PERTURBED_DIR := _build/perturbed
 HANG_GUARD_S  := 3600
-# The unit tests run as two pytest processes, one per core: these files (with the doctests), and the rest.
-TESTS_A       := tests/test_simulate.py tests/test_montecarlo.py tests/test_stability.py tests/test_claims.py
+# The unit tests that need neither execution, run on core 2 (with the doctests); the rest on core 1.
+TESTS_A       := tests/test_simulate.py tests/test_montecarlo.py tests/test_stability.py tests/test_claims.py \
+                 tests/test_dynamics.py
 
 test: $(STAMP)
 	@{ git status --porcelain --untracked-files=all; git diff; } 2>/dev/null | sha256sum > $(VENV)/.status-before
-	rm -rf $(NBVAL_DIR) $(PERTURBED_DIR) && mkdir -p $(NBVAL_DIR) && cp book/*.ipynb $(NBVAL_DIR)/
+	rm -rf $(NBVAL_DIR) $(PERTURBED_DIR) _build/perturbed.rc && mkdir -p $(NBVAL_DIR) && cp book/*.ipynb $(NBVAL_DIR)/
 	@rc=0; \
-	$(BIN)/balloonlqr verify --perturb 1e-12 --out $(PERTURBED_DIR) > _build/perturbed.log 2>&1 & perturbed=$$!; \
+	export BALLOONLQR_TEST_FRESH=$(NBVAL_DIR) BALLOONLQR_TEST_PERTURBED=$(PERTURBED_DIR); \
+	{ $(BIN)/balloonlqr verify --perturb 1e-12 --out $(PERTURBED_DIR) > _build/perturbed.log 2>&1; \
+	  echo $$? > _build/perturbed.rc; r=0; \
+	  $(BIN)/python -m pytest --doctest-modules -p no:cacheprovider balloonlqr/model balloonlqr/design \
+	    balloonlqr/sim || r=1; $(BIN)/python -m pytest $(TESTS_A) || r=1; exit $$r; } > _build/tests-a.log 2>&1 & \
+	second=$$!; \
 	$(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -p no:cacheprovider \
 	    --nbval-cell-timeout $(HANG_GUARD_S) --nbval-kernel-startup-timeout $(HANG_GUARD_S) $(NBVAL_DIR) || rc=1; \
-	wait $$perturbed; prc=$$?; tail -n 3 _build/perturbed.log; test $$prc -le 1 || rc=1; \
-	export BALLOONLQR_TEST_FRESH=$(NBVAL_DIR) BALLOONLQR_TEST_PERTURBED=$(PERTURBED_DIR); \
-	{ r=0; $(BIN)/python -m pytest --doctest-modules -p no:cacheprovider balloonlqr/model balloonlqr/design \
-	    balloonlqr/sim || r=1; $(BIN)/python -m pytest $(TESTS_A) || r=1; exit $$r; } > _build/tests-a.log 2>&1 & first=$$!; \
+	while [ ! -s _build/perturbed.rc ] && kill -0 $$second 2>/dev/null; do sleep 1; done; \
+	prc=$$(cat _build/perturbed.rc 2>/dev/null || echo 99); tail -n 3 _build/perturbed.log; \
+	test $$prc -le 1 || rc=1; \
 	$(BIN)/python -m pytest tests $(foreach f,$(TESTS_A),--ignore=$(f)) || rc=1; \
-	wait $$first || rc=1; cat _build/tests-a.log; exit $$rc
+	wait $$second || rc=1; cat _build/tests-a.log; exit $$rc
 	@{ git status --porcelain --untracked-files=all; git diff; } 2>/dev/null | sha256sum > $(VENV)/.status-after
 	@cmp -s $(VENV)/.status-before $(VENV)/.status-after || { echo "error: make test changed files in the tree:"; \
 	    git status --short; exit 1; }

@@ -9,12 +9,14 @@ stiction, flight-train torsion and balloon rotation (stick-slip throughout),
 30 s.  (Over longer windows the stick-slip trajectories of any two methods
 diverge, as chaotic ones do: at 60 s the engine and the fine reference differ
 by about 0.5 % of the error, so accuracy is compared over 30 s.)  The fine
-reference is ``pointing.reference_run``
-(``balloonlqr.sim.stickslip_reference.simulate_events``: solve_ivp, Radau,
+reference is ``pointing.reference_run`` with ``pointing.REFERENCE_SOLVER``
+(``balloonlqr.sim.stickslip_reference.simulate_events``: solve_ivp, DOP853,
 every stick/slip transition an event, rtol 1e-10).  The engine runs at its
-default 40 substeps per sample; solve_ivp runs at the loosest rtol of
-1e-3 ... 1e-9 whose largest azimuth error against the fine reference is no
-larger than the engine's.  Printed: the times, the errors and the ratio.
+default 40 substeps per sample; solve_ivp runs, with DOP853 and with Radau, at
+the loosest rtol of 1e-3 ... 1e-9 whose largest azimuth error against the fine
+reference is no larger than the engine's.  Printed: the times, the errors and
+the ratio for each method; the fine reference is also integrated by Radau at
+rtol 1e-10, to show how far the two fine references are apart.
 
     .venv/bin/python benchmarks/bench_pointing.py
 """
@@ -55,25 +57,30 @@ def main():
     s = pt.setup("decoupler_only", P, G["decoupler_only"], sources=src, duration_s=T)
     print(f"\nPart 2: decoupler-only hold, {' + '.join(src)}, {T:.0f} s")
     t = time.perf_counter()
-    fine = pt.reference_run(s, rtol=1e-10, atol=1e-13)
-    print(f"  fine reference, solve_ivp Radau rtol 1e-10 with events: {time.perf_counter() - t:7.2f} s "
+    fine = pt.reference_run(s, **pt.REFERENCE_SOLVER)
+    print(f"  fine reference, solve_ivp DOP853 rtol 1e-10 with events: {time.perf_counter() - t:7.2f} s "
           f"({int(fine.stick_events.sum())} sticks)")
+    t = time.perf_counter()
+    radau = pt.reference_run(s, **{**pt.REFERENCE_SOLVER, "method": "Radau"})
+    print(f"  the same with Radau rtol 1e-10:                          {time.perf_counter() - t:7.2f} s, "
+          f"max |Δψ| from DOP853's {np.abs(radau.error_arcsec - fine.error_arcsec).max():.2g}″")
     eng, t_eng = best_of(lambda: pt.run(s))
     err_eng = np.abs(eng.error_arcsec - fine.error_arcsec).max()
-    print(f"  engine, 40 substeps (best of 3):                       {t_eng:7.4f} s, "
+    print(f"  engine, 40 substeps (best of 3):                         {t_eng:7.4f} s, "
           f"max |Δψ| {err_eng:.2g}″")
-    for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
-        t = time.perf_counter()
-        r = pt.reference_run(s, rtol=rtol, atol=rtol * 1e-3)
-        t_ivp = time.perf_counter() - t
-        err = np.abs(r.error_arcsec - fine.error_arcsec).max()
-        print(f"  solve_ivp Radau with events, rtol {rtol:.0e}:            {t_ivp:7.2f} s, max |Δψ| {err:.2g}″")
-        if err <= err_eng:
-            break
-    verdict = "at matched accuracy" if err <= err_eng else "(no rtol down to 1e-9 matched the engine)"
-    print(f"  ratio {verdict}: solve_ivp / engine = {t_ivp / t_eng:.0f}x")
-    print(f"  per simulated hour: engine {t_eng * 3600 / T:.2f} s, solve_ivp {t_ivp * 3600 / T:.0f} s")
-
+    for method in ("DOP853", "Radau"):
+        for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
+            t = time.perf_counter()
+            r = pt.reference_run(s, method=method, rtol=rtol, atol=rtol * 1e-3)
+            t_ivp = time.perf_counter() - t
+            err = np.abs(r.error_arcsec - fine.error_arcsec).max()
+            print(f"  solve_ivp {method:6s} with events, rtol {rtol:.0e}:           {t_ivp:7.2f} s, "
+                  f"max |Δψ| {err:.2g}″")
+            if err <= err_eng:
+                break
+        verdict = "at matched accuracy" if err <= err_eng else "(no rtol down to 1e-9 matched the engine)"
+        print(f"  ratio {verdict}: solve_ivp {method} / engine = {t_ivp / t_eng:.0f}x; per simulated hour: "
+              f"engine {t_eng * 3600 / T:.2f} s, solve_ivp {t_ivp * 3600 / T:.0f} s")
 
 if __name__ == "__main__":
     main()

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from balloonlqr.model import consistency, dynamics, design_models as models, paper_variables
 from balloonlqr.chapters import dynamics as chapter
@@ -122,24 +121,10 @@ def test_rigid_limit_is_the_design_model_eq40():
         np.testing.assert_allclose(G, G40, rtol=1e-8, atol=1e-10 * np.abs(G40).max())
 
 
-def _mechanics(p, t_final, x0):
-    def f(t, y):
-        return np.concatenate([y[5:], dynamics.absolute_accelerations(p, y[:5], y[5:], 0.0, 0.0)])
-    return solve_ivp(f, (0, t_final), x0, method="DOP853", rtol=1e-13, atol=1e-14, dense_output=False,
-                     t_eval=np.linspace(0, t_final, 2001))
-
-
-def _state12(y):
-    x = np.zeros((y.shape[1], 12))
-    x[:, :10] = y.T
-    return x
-
-
 def test_conservation_without_torque_or_friction():
     p = P.replace(mu_D=0.0, mu_W=0.0, mu_E=0.0)
     y0 = np.array([0.0, 0.2, -0.1, 0.3, 0.25, 0.001, -0.05, 0.02, 6.28, -0.03])
-    sol = _mechanics(p, 1000.0, y0)
-    x = _state12(sol.y)
+    _, x = dynamics.free_motion(p, y0, 1000.0, 2001, rtol=1e-13)
     H = dynamics.angular_momentum(p, x)
     E = dynamics.kinetic_and_spring_energy(p, x)
     assert np.max(np.abs(H - H[0])) / abs(H[0]) < 1e-9
@@ -148,13 +133,26 @@ def test_conservation_without_torque_or_friction():
 
 def test_friction_dissipates_energy_and_keeps_momentum():
     y0 = np.array([0.0, 0.2, -0.1, 0.3, 0.25, 0.001, -0.05, 0.02, 6.28, -0.03])
-    sol = _mechanics(P, 300.0, y0)
-    x = _state12(sol.y)
+    _, x = dynamics.free_motion(P, y0, 300.0, 2001, rtol=1e-13)
     E = dynamics.kinetic_and_spring_energy(P, x)
     assert np.all(np.diff(E) <= 1e-12 * E[0])
     assert E[-1] < E[0] * (1 - 1e-3)
     H = dynamics.angular_momentum(P, x)
     assert np.max(np.abs(H - H[0])) / abs(H[0]) < 1e-9   # friction is internal
+
+
+def test_one_state_and_a_batch_give_the_same_derivatives():
+    """azimuth_rhs and absolute_accelerations evaluate one state with floats and a batch with numpy:
+    the same equations, to round-off (on x86-64 both paths use the C library's sin)."""
+    rng = np.random.default_rng(5)
+    x, u = rng.normal(size=(50, 12)) * 2.0, rng.normal(size=(50, 2)) * 10.0
+    for relative_emf in (True, False):
+        batch = dynamics.azimuth_rhs(P, x, u, relative_emf=relative_emf)
+        one = np.array([dynamics.azimuth_rhs(P, xi, ui, relative_emf=relative_emf) for xi, ui in zip(x, u)])
+        np.testing.assert_allclose(one, batch, rtol=1e-14, atol=1e-14 * np.abs(batch).max())
+    acc = dynamics.absolute_accelerations(P, x[:, :5], x[:, 5:10], u[:, 1], u[:, 0])
+    one = np.array([dynamics.absolute_accelerations(P, xi[:5], xi[5:10], ui[1], ui[0]) for xi, ui in zip(x, u)])
+    np.testing.assert_allclose(one, acc, rtol=1e-14, atol=1e-14 * np.abs(acc).max())
 
 
 def test_equilibrium_holds(nominal):

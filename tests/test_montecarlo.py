@@ -203,15 +203,6 @@ def test_a_chunk_does_not_depend_on_the_blas_thread_count(design):
     pd.testing.assert_frame_equal(pd.DataFrame(two), pd.DataFrame(one), check_exact=True)
 
 
-def test_a_two_worker_local_cluster_gives_identical_results(design):
-    spec = uq.parse_spec()
-    sc = _scenario(hold_samples=3, n_samples=45, hold_duration_s=120.0)
-    here = mc.run_study(45, 11, spec, sc, P, design, chunk_size=15, scheduler="none")
-    there = mc.run_study(45, 11, spec, sc, P, design, chunk_size=15, scheduler="local", n_workers=2)
-    pd.testing.assert_frame_equal(here, there, check_exact=True)
-    assert here["hold_rms_arcsec"].notna().sum() == 3
-
-
 def test_the_holds_are_evenly_spread_and_exactly_as_many_as_asked():
     for n, h in ((45, 3), (300, 200), (10000, 200), (7, 7), (10, 0)):
         chosen = [g for g in range(n) if mc.holds(g, h, n)]
@@ -265,12 +256,12 @@ def run_cli(*args):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """The chapter's files from a small run, twice in-process and once on a 2-worker LocalCluster."""
+    """The chapter's files from a small run (4 chunks), twice in-process and once on a 2-worker LocalCluster."""
     out = {}
     base = tmp_path_factory.mktemp("mc")
     small = {"n_samples": 400, "seed": 3, "sobol_base_samples": 16, "stress_samples": 100, "hold_samples": 8,
-             "hold_duration_s": 120.0}
-    for name, extra in (("a", {}), ("b", {}), ("local", {"scheduler": "local"})):
+             "hold_duration_s": 120.0, "chunk_size": 100}
+    for name, extra in (("a", {}), ("b", {}), ("local", {"scheduler": "local", "n_workers": 2})):
         out[name] = base / name
         out[name].mkdir()
         chapter.setup(chapter.Params.from_values({**small, **extra})).save(out[name])
@@ -287,6 +278,10 @@ def test_a_local_cluster_gives_the_same_yields(runs):
     c = json.loads((runs["local"] / "07_monte_carlo.json").read_text())
     assert a["yield"] == c["yield"] and a["stable_fraction"] == c["stable_fraction"]
     assert {k: v for k, v in a.items() if k != "parameters"} == {k: v for k, v in c.items() if k != "parameters"}
+    # and every sample's row, holds included, is the same to the bit on the two workers
+    ta, tc = (pd.read_parquet(runs[k] / a["samples_file"]) for k in ("a", "local"))
+    assert ta["hold_rms_arcsec"].notna().sum() == a["parameters"]["notebook"]["hold_samples"]
+    pd.testing.assert_frame_equal(ta, tc, check_exact=True)
 
 
 def test_the_samples_table_agrees_with_the_summary(runs):

@@ -102,8 +102,13 @@ def test_the_stiction_engine_matches_the_event_based_reference():
     for n in (40, 80):
         s = pt.setup("decoupler_only", P, G["decoupler_only"], sources=src, duration_s=30.0, substeps=n)
         if n == 40:
-            ref = pt.reference_run(s, rtol=1e-10, atol=1e-13)
+            ref = pt.reference_run(s, **pt.REFERENCE_SOLVER)
             assert ref.stick_events[0] > 0                         # the reference sticks too
+            # and its own error is far below the criterion: at a tenth of its rtol it moves by
+            # less than 1e-6 of the peak error (measured: 1.5e-12), with the same sticks
+            finer = pt.reference_run(s, **{**pt.REFERENCE_SOLVER, "rtol": pt.REFERENCE_SOLVER["rtol"] / 10})
+            assert np.abs(finer.error_arcsec - ref.error_arcsec).max() <= 1e-6 * np.abs(ref.error_arcsec).max()
+            assert list(finer.stick_events) == list(ref.stick_events)
         diffs.append(np.abs(pt.run(s).error_arcsec - ref.error_arcsec).max())
     peak = np.abs(ref.error_arcsec).max()
     assert diffs[0] <= pt.REFERENCE_TOLERANCE * peak

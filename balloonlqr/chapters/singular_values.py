@@ -11,7 +11,7 @@ chapter sets side by side, and how it shows them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property, partial
 from typing import ClassVar
 
@@ -187,6 +187,7 @@ class SingularValues:
     mimo: dict
     siso: dict
     elevation: dict
+    _disk_margins: dict = field(default_factory=dict, init=False, repr=False)
 
     @property
     def chosen(self) -> dict:
@@ -224,8 +225,14 @@ class SingularValues:
     @cached_property
     def disks(self) -> dict:
         """Balanced disk margins of the MIMO and the decoupler-only loop (the ``loop_model``)."""
-        return {_LOOP_NAMES[loop]: loops.disk_margins(self.transfer(loop, self.P.loop_model), self.omega)
-                for loop in ("mimo", "siso")}
+        return {_LOOP_NAMES[loop]: self.disk_margins(loop, self.P.loop_model) for loop in ("mimo", "siso")}
+
+    def disk_margins(self, loop: str, loop_model: str) -> dict:
+        """The balanced disk margins of ``loop`` built as ``loop_model`` (computed once for the chapter)."""
+        key = (loop, loop_model)
+        if key not in self._disk_margins:
+            self._disk_margins[key] = loops.disk_margins(self.transfer(loop, loop_model), self.omega)
+        return self._disk_margins[key]
 
     @cached_property
     def map_axes(self) -> tuple[np.ndarray, np.ndarray]:
@@ -248,7 +255,7 @@ class SingularValues:
             boxes = stability.certified_boxes(transfer, self.params, self.omega, self.mu_omega,
                                               complex_fraction=P.mu_complex_fraction)
             out[(loop, model)] = CertifiedLoop(
-                loop, model, transfer, loops.disk_margins(transfer, self.omega),
+                loop, model, transfer, self.disk_margins(loop, model),
                 stability.stability_map(boxes["parametric"], fr, mk),
                 stability.eq46_map(transfer, self.params, fr[stride], mk[stride], self.omega), boxes)
         return out

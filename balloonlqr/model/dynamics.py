@@ -28,6 +28,8 @@ that reading the rigid limit of this model is exactly the design model.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -87,7 +89,12 @@ def suspension_torques(p: BalloonParams, q):
     (123.75, 0.0)
     """
     q = np.asarray(q, dtype=float)
-    return p.k_BD * np.sin(q[..., QD] - q[..., QB]), p.k_GBH * np.sin(q[..., QBH] - q[..., QG])
+    return _suspension(p, [q[..., i] for i in range(5)], np.sin)
+
+
+def _suspension(p: BalloonParams, q, sin):
+    """Eqs. (1)-(2) on the components ``q[i]`` (floats or arrays), with ``sin``."""
+    return p.k_BD * sin(q[QD] - q[QB]), p.k_GBH * sin(q[QBH] - q[QG])
 
 
 def absolute_accelerations(p: BalloonParams, q, qd, T_D, T_W):
@@ -115,26 +122,30 @@ def absolute_accelerations(p: BalloonParams, q, qd, T_D, T_W):
     >>> bool(np.isclose(a[3], p.g / p.I_W) and np.isclose(a[2], -p.g / p.I_G_body))
     True
     """
-    qd = np.asarray(qd, dtype=float)
-    T_BD, T_GBH = suspension_torques(p, q)                        # Eqs. (1)-(2)
-    T_DG = p.mu_D * (qd[..., QG] - qd[..., QD])                   # Eq. (3)
-    T_GW = p.mu_W * (qd[..., QW] - qd[..., QG])                   # Eq. (4)
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    if q.ndim == 1 and qd.ndim == 1 and np.ndim(T_D) == 0 and np.ndim(T_W) == 0:
+        # one state (what the integrators ask for): Python floats, several times faster than
+        # numpy's 0-d arithmetic; the same operations in the same order (math.sin is the C
+        # library's sin, as np.sin is for float64 on x86-64)
+        return np.array(_accelerations(p, q.tolist(), qd.tolist(), float(T_D), float(T_W), math.sin))
+    a = _accelerations(p, [q[..., i] for i in range(5)], [qd[..., i] for i in range(5)], T_D, T_W, np.sin)
+    out = np.empty(np.broadcast(*a).shape + (5,))
+    for i in range(5):
+        out[..., i] = a[i]
+    return out
+
+
+def _accelerations(p: BalloonParams, q, qd, T_D, T_W, sin):
+    """Eqs. (1)-(10) on the components ``q[i]``, ``qd[i]`` (floats or arrays), with ``sin``."""
+    T_BD, T_GBH = _suspension(p, q, sin)                          # Eqs. (1)-(2)
+    T_DG = p.mu_D * (qd[QG] - qd[QD])                             # Eq. (3)
+    T_GW = p.mu_W * (qd[QW] - qd[QG])                             # Eq. (4)
     g = p.g
-    return np.stack([
-        g * T_BD / p.I_B,                                         # Eq. (6)
-        g * (T_D - T_BD + T_DG) / p.I_D,                          # Eq. (7)
-        g * (-T_D - T_W + T_GBH - T_DG + T_GW) / p.I_G_body,      # Eq. (8)
-        g * (T_W - T_GW) / p.I_W,                                 # Eq. (9)
-        -g * T_GBH / p.I_BH,                                      # Eq. (10)
-    ], axis=-1)
-
-
-def _motor_speeds(x, relative_emf):
-    """Motor speeds in Eq. (31): ``ω_D = q̇_D - q̇_G`` (= -ψ̇ with the balloon still) and
-    ``ω_W = q̇_W - q̇_G`` (relative) or ``q̇_W`` (the paper's design assumption, Sec. II.B)."""
-    w_D = x[..., VD] - x[..., VG]
-    w_W = x[..., VW] - x[..., VG] if relative_emf else x[..., VW]
-    return w_W, w_D
+    return (g * T_BD / p.I_B,                                     # Eq. (6)
+            g * (T_D - T_BD + T_DG) / p.I_D,                      # Eq. (7)
+            g * (-T_D - T_W + T_GBH - T_DG + T_GW) / p.I_G_body,  # Eq. (8)
+            g * (T_W - T_GW) / p.I_W,                             # Eq. (9)
+            -g * T_GBH / p.I_BH)                                  # Eq. (10)
 
 
 def azimuth_rhs(p: BalloonParams, x, u, *, relative_emf: bool = True):
@@ -167,13 +178,28 @@ def azimuth_rhs(p: BalloonParams, x, u, *, relative_emf: bool = True):
     """
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
-    T_W = p.K_W * x[..., IW]                                      # Eq. (30)
-    T_D = p.K_D * x[..., ID]
-    qdd = absolute_accelerations(p, x[..., :5], x[..., 5:10], T_D, T_W)
-    w_W, w_D = _motor_speeds(x, relative_emf)
-    di_W = (-p.Kb_W * w_W - p.R_W * x[..., IW] + u[..., 0]) / p.L_W   # Eq. (31)
-    di_D = (-p.Kb_D * w_D - p.R_D * x[..., ID] + u[..., 1]) / p.L_D
-    return np.concatenate([x[..., 5:10], qdd, di_W[..., None], di_D[..., None]], axis=-1)
+    if x.ndim == 1 and u.ndim == 1:                               # one state: floats, as above
+        xs, (u_W, u_D) = x.tolist(), u.tolist()
+        return np.array(_azimuth_derivative(p, xs, u_W, u_D, relative_emf, math.sin))
+    d = _azimuth_derivative(p, [x[..., i] for i in range(12)], u[..., UW], u[..., UD], relative_emf, np.sin)
+    xd = np.empty(np.broadcast(*d).shape + (12,))
+    for i in range(12):
+        xd[..., i] = d[i]
+    return xd
+
+
+def _azimuth_derivative(p: BalloonParams, x, u_W, u_D, relative_emf: bool, sin):
+    """Eqs. (1)-(10), (30), (31) on the components ``x[i]`` (floats or arrays): the 12 derivatives."""
+    T_W = p.K_W * x[IW]                                           # Eq. (30)
+    T_D = p.K_D * x[ID]
+    qdd = _accelerations(p, x[:5], x[5:10], T_D, T_W, sin)
+    # motor speeds in Eq. (31): ω_D = q̇_D - q̇_G (= -ψ̇ with the balloon still) and ω_W = q̇_W - q̇_G
+    # (relative) or q̇_W (the paper's design assumption, Sec. II.B)
+    w_D = x[VD] - x[VG]
+    w_W = x[VW] - x[VG] if relative_emf else x[VW]
+    di_W = (-p.Kb_W * w_W - p.R_W * x[IW] + u_W) / p.L_W          # Eq. (31)
+    di_D = (-p.Kb_D * w_D - p.R_D * x[ID] + u_D) / p.L_D
+    return (*x[5:10], *qdd, di_W, di_D)
 
 
 def elevation_rhs(p: BalloonParams, x, u):
@@ -440,7 +466,9 @@ def free_motion(p: BalloonParams, y0, t_final: float, n_out: int = 1001, *, rtol
     check_t_final("t_final", t_final)
 
     def f(t, y):
-        return np.concatenate([y[5:], absolute_accelerations(p, y[:5], y[5:], 0.0, 0.0)])
+        yd = np.empty(10)
+        yd[:5], yd[5:] = y[5:], absolute_accelerations(p, y[:5], y[5:], 0.0, 0.0)
+        return yd
 
     t_eval = np.linspace(0.0, t_final, n_out)
     sol = solve_ivp(f, (0.0, t_final), np.asarray(y0, dtype=float), method="DOP853", rtol=rtol,

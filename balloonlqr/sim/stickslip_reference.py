@@ -209,7 +209,7 @@ class _EventRun:
 
 
 def simulate_events(model: Model, plant: ContinuousPlant, *, rtol: float = 1e-9, atol: float = 1e-12,
-                    method: str = "Radau", max_step: float = np.inf) -> Outputs:
+                    method: str = "DOP853", max_step: float = np.inf) -> Outputs:
     """The run of :func:`balloonlqr.sim.stickslip.simulate`, integrated by ``solve_ivp`` with events.
 
     Parameters

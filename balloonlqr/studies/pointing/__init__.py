@@ -49,7 +49,8 @@ hold and slew figures), :mod:`.budget` (the error budget and the verdict),
 """
 
 from .budget import ANCHORS, ROUND_OFF_ARCSEC, STATISTICAL_RTOL, chaotic, error_budget, rss_alone, verdict
-from .checks import REFERENCE_CASES, REFERENCE_TOLERANCE, held_open, holding_drift, seed_spread, stiction_checks
+from .checks import (REFERENCE_CASES, REFERENCE_SOLVER, REFERENCE_TOLERANCE, held_open, holding_drift, seed_spread,
+                     stiction_checks)
 from .config import (ARCSEC, AZIMUTH_SOURCES, CONFIG_NOTES, DESIGN_LOOP, HOLD_WINDOW_S, LOOPS, REQUIREMENT_ARCSEC,
                      RPM, SCENARIOS, SENSOR_FIELDS, SOURCES, PointingConfig, check_config_field, check_hold_length,
                      check_loop, check_positive, check_scenario, check_seed, check_sources, check_substeps,
@@ -65,6 +66,6 @@ __all__ = [
     "check_sources", "check_loop", "check_scenario", "check_config_field", "check_positive", "check_hold_length",
     "check_seed", "check_substeps", "Setup", "setup", "Run", "run", "run_many", "reference_run", "hold_metrics",
     "slew_metrics", "ANCHORS", "ROUND_OFF_ARCSEC", "STATISTICAL_RTOL", "error_budget", "rss_alone", "verdict",
-    "chaotic", "REFERENCE_TOLERANCE", "REFERENCE_CASES", "stiction_checks", "holding_drift", "held_open",
+    "chaotic", "REFERENCE_TOLERANCE", "REFERENCE_SOLVER", "REFERENCE_CASES", "stiction_checks", "holding_drift", "held_open",
     "seed_spread", "loop_gains", "improvements", "rank_improvements", "torsion_period_locked", "k_BD_for_period",
 ]

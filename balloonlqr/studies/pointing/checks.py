@@ -11,12 +11,19 @@ from .config import LOOPS, SOURCES, PointingConfig, loop_sources
 from .runs import hold_metrics, reference_run, run
 from .setup import Setup, setup
 
-__all__ = ["REFERENCE_TOLERANCE", "REFERENCE_CASES", "stiction_checks", "holding_drift", "held_open",
-           "seed_spread"]
+__all__ = ["REFERENCE_TOLERANCE", "REFERENCE_SOLVER", "REFERENCE_CASES", "stiction_checks", "holding_drift",
+           "held_open", "seed_spread"]
 
 #: Criterion of the check against the event-based reference, fixed before it was run: the largest
 #: angle difference below this fraction of the largest |error|.
 REFERENCE_TOLERANCE = 1e-3
+
+#: The event-based reference's integrator.  DOP853 rather than an implicit method: between events
+#: the loop is not stiff at these tolerances, and on the two runs of :data:`REFERENCE_CASES` DOP853
+#: at rtol 1e-10 agrees with itself at rtol 1e-11 to 1.2e-8″, while Radau at rtol 1e-10 is 2.8e-7″
+#: from both and takes 6-12 times as long (measured when the method was changed; the benchmark
+#: ``benchmarks/bench_pointing.py`` times both methods, and a test checks DOP853 against rtol 1e-11).
+REFERENCE_SOLVER = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-13}
 
 #: The runs of the reference check: (label, loop, scenario, sources).
 REFERENCE_CASES = (("decoupler_only hold: stiction, torsion, rotation", "decoupler_only", "hold",
@@ -33,7 +40,7 @@ def stiction_checks(params, gains, *, config=None, duration_s=30.0, seed=0, dt=0
         ``reference``: for the runs of :data:`REFERENCE_CASES`, the largest
         angle difference from the event-based reference (arcsec, and relative
         to the largest error; :func:`~balloonlqr.studies.pointing.runs.reference_run`
-        at rtol 1e-10) and whether it is within :data:`REFERENCE_TOLERANCE`;
+        with :data:`REFERENCE_SOLVER`) and whether it is within :data:`REFERENCE_TOLERANCE`;
         ``holding_drift_rad``: :func:`holding_drift`.
     """
     cfg = config or PointingConfig()
@@ -41,7 +48,7 @@ def stiction_checks(params, gains, *, config=None, duration_s=30.0, seed=0, dt=0
     for label, loop, scenario, src in REFERENCE_CASES:
         s = setup(loop, params, gains[loop], sources=src, config=cfg, scenario=scenario, duration_s=duration_s,
                   seed=seed, dt=dt, substeps=substeps)
-        a, b = run(s), reference_run(s, rtol=1e-10, atol=1e-13)
+        a, b = run(s), reference_run(s, **REFERENCE_SOLVER)
         diff = float(np.abs(a.error_arcsec - b.error_arcsec).max())
         peak = float(np.abs(b.error_arcsec).max())
         ref_rows.append({"case": label, "max_difference_arcsec": diff, "max_error_arcsec": peak,
