@@ -61,7 +61,9 @@ def test_smoke_run_writes_notebook_and_json(tmp_path):
     out = tmp_path / "out"
     r = run_cli("run", "summary", "--out", str(out), "--no-progress")
     assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith(f"wrote {out / '00_summary.ipynb'} and {out / '00_summary.json'} (")
+    first, second = r.stdout.splitlines()
+    assert first == "running summary with every parameter at its default"
+    assert second.startswith(f"wrote {out / '00_summary.ipynb'} and {out / '00_summary.json'} (")
     assert sorted(p.name for p in out.iterdir()) == ["00_summary.ipynb", "00_summary.json"]
     for p in out.iterdir():
         assert p.stat().st_mode & 0o777 == 0o644, p.name
@@ -88,9 +90,10 @@ def test_smoke_refusal_exits_2_and_writes_nothing(tmp_path):
 # Notebooks by name
 
 
-@pytest.mark.parametrize("name", ["lqr_synthesis", "03_lqr_synthesis", "03_lqr_synthesis.ipynb",
-                                  "notebooks/03_lqr_synthesis.ipynb"])
-def test_resolve_notebook(name):
+@pytest.mark.parametrize("name", ["lqr_synthesis", "03_lqr_synthesis", f"notebooks/{STEM}.ipynb",
+                                  str(REPO / "notebooks" / f"{STEM}.ipynb"), f"./notebooks/../notebooks/{STEM}.ipynb"])
+def test_resolve_notebook(name, monkeypatch):
+    monkeypatch.chdir(REPO)
     assert resolve_notebook(name) == REPO / "notebooks" / f"{STEM}.ipynb"
 
 
@@ -475,6 +478,19 @@ def test_sigint_prints_one_line_and_exits_130(tmp_path, to_group):
     assert not out.exists()
     left = sorted(x.name for x in (tmp_path / "tmp").iterdir())
     assert not [x for x in left if x.startswith("balloonlqr-")], left  # the execution folder is gone too
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["sigterm", "sighup"])
+def test_sigterm_and_sighup_clean_up_as_sigint_does(tmp_path, sig):
+    """Issue 18, defect 9: one line, status 128 + the signal's number, and nothing left in $TMPDIR."""
+    out = tmp_path / "out"
+    p = _start_run(tmp_path, out)
+    os.kill(p.pid, sig)
+    _, err = p.communicate(timeout=HANG_GUARD_S)
+    assert p.returncode == 128 + sig
+    assert err == f"balloonlqr: terminated by {signal.Signals(sig).name}; nothing was written\n"
+    assert not out.exists()
+    assert sorted(x.name for x in (tmp_path / "tmp").iterdir()) == []   # no execution folder, no tmp*.json
 
 
 @pytest.mark.parametrize("existing", [True, False], ids=["out-exists", "no-out"])

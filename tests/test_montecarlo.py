@@ -315,8 +315,7 @@ def test_the_samples_table_agrees_with_the_summary(runs):
     ({"sobol_base_samples": 100}, "sobol_base_samples = 100: must be 0 (no sensitivity analysis) or a power of 2"),
     ({"hold_samples": 2 * D.n_samples}, f"hold_samples = {2 * D.n_samples}: must be an integer from 0 to "
                                         f"{D.n_samples}"),
-    ({"n_samples": D.hold_samples // 2}, f"hold_samples = {D.hold_samples}: must be an integer from 0 to "
-                                         f"{D.hold_samples // 2}"),                    # the coupled default
+    ({"n_samples": D.hold_samples // 2}, None),                   # the coupled default follows n_samples
     ({"n_samples": D.hold_samples // 2, "hold_samples": D.hold_samples // 2}, None),
     ({"stress_distributions": {"mu_D": {"dist": "uniform", "low": -1, "high": 2}}},
      "stress_distributions (over distributions): distributions.mu_D"),

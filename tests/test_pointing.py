@@ -201,7 +201,7 @@ def test_the_torsion_period_and_its_inverse():
     ({"sources": ["gremlins"]}, "sources = ['gremlins']: unknown source(s) 'gremlins'"),
     ({"duration_s": 30}, "duration_s = 30: must be longer than the first 60 s"),
     ({"static_ratio": 0.5}, "static_ratio = 0.5: must be >= 1"),
-    ({"seed": -1}, "seed = -1: must be an integer >= 0"),
+    ({"seed": -1}, "seed = -1: must be an integer from 0 to 2**63 - 1"),
     ({"slew_duration_s": 600.05}, "slew_duration_s = 600.05: must be a whole number of sample intervals"),
     ({"coulomb_D": -0.1}, "coulomb_D = -0.1: must be >= 0"),
     ({"torsion_period_s": 0}, "torsion_period_s = 0: must be > 0"),

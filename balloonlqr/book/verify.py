@@ -28,7 +28,16 @@ where they disagree:
   ``rtol`` with the reason.  The pointing chapter does so for the statistics
   of its stick-slip runs, which round-off moves by up to a few per cent
   (measured there); those keys are compared with that tolerance, and the
-  ``statistical`` record itself is a note.
+  ``statistical`` record itself is a note;
+* round-off bounds: a reference value ``{"below": b}`` or ``{"above": b}``
+  (:func:`balloonlqr.book.results.below`) is one value, which agrees with a
+  bound on the same side whose ``b`` agrees by the number rule above.
+
+Every value compared falls in one class of :class:`Rule` (a number, a
+statistic, a bound, an infinity, an exact value, a key on one side only, a
+value of the machine's record); :func:`compare` counts the classes it applied
+when given a ``tally``, and :func:`describe_tally` says them in words, which
+is how ``balloonlqr verify`` reports the tolerance actually used.
 
 :func:`verify_dir` applies it to every ``<stem>.json`` of a folder against
 ``book/<stem>.json``; ``balloonlqr verify`` is its command-line form.
@@ -46,11 +55,13 @@ from __future__ import annotations
 import json
 import math
 import re
-from dataclasses import dataclass
+from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-__all__ = ["RTOL", "ATOL", "PROVENANCE_KEYS", "Difference", "compare", "verify_dir", "format_differences",
+__all__ = ["RTOL", "ATOL", "PROVENANCE_KEYS", "PARAMETERS_KEY", "BOUND_KEYS", "RULE_KINDS", "Rule",
+           "Difference", "compare", "verify_dir", "describe_tally", "split_parameters", "format_differences",
            "displayed_outputs", "compare_displayed"]
 
 #: Default relative tolerance of :func:`compare`.
@@ -61,6 +72,61 @@ ATOL = 1e-9
 PROVENANCE_KEYS = ("environment", "statistical")
 #: Top-level key of a results file that names its chaotic statistics (see :func:`compare`).
 STATISTICAL_KEY = "statistical"
+#: Top-level key of a results file that records the run's inputs: its differences explain the others.
+PARAMETERS_KEY = "parameters"
+#: The one key of a mapping that records a round-off-sized quantity by its bound (``{"below": 1e-12}``).
+BOUND_KEYS = ("below", "above")
+#: The classes of :class:`Rule`, in the order of the report.
+RULE_KINDS = ("number", "statistical", "bound", "infinity", "exact", "one side", "provenance")
+
+#: Per class of :class:`Rule`: the value named in the singular and the plural, and how it is compared.
+_RULE_WORDS = {
+    "number": ("number", "numbers", "within {rule}"),
+    "statistical": ("chaotic statistic (the reference's `statistical` keys)",
+                    "chaotic statistics (the reference's `statistical` keys)", "within {rule} ({percent:g} % relative)"),
+    "bound": ('round-off bound {"below"|"above": b}', 'round-off bounds {"below"|"above": b}',
+              "on the same side, b within {rule}"),
+    "infinity": ('infinity ("inf"/"-inf")', 'infinities ("inf"/"-inf")', "equal"),
+    "exact": ("string, boolean or null", "strings, booleans and nulls", "equal"),
+    "one side": ("key or list item", "keys or list items", "on one side only (always a difference)"),
+    "provenance": ("value of the machine's record", "values of the machine's record",
+                   "(" + ", ".join(PROVENANCE_KEYS) + ") compared for information only"),
+}
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A class of compared values and the test that :func:`compare` applies to each of them.
+
+    Attributes
+    ----------
+    kind : str
+        One of :data:`RULE_KINDS`: ``"number"`` (``|a - b| <= atol + rtol |b|``, ``b`` the
+        reference), ``"statistical"`` (the same with the reference's ``statistical.rtol`` where
+        it is the larger), ``"bound"`` (a ``{"below": b}`` or ``{"above": b}`` record: the same
+        side, ``b`` by the number rule), ``"infinity"`` (``"inf"``/``"-inf"`` on either side:
+        equal), ``"exact"`` (strings, booleans, ``null``, or values of different types: equal),
+        ``"one side"`` (a key or list item the other side lacks: always a difference) and
+        ``"provenance"`` (any value under :data:`PROVENANCE_KEYS`, when :func:`compare` is told
+        of them: its differences are notes).
+    rtol, atol : float or None
+        The tolerance of a ``"number"``, ``"statistical"`` or ``"bound"`` comparison; ``None``
+        for the other classes.
+    """
+
+    kind: str
+    rtol: float | None = None
+    atol: float | None = None
+
+    def describe(self, count: int) -> str:
+        """``count`` values of this class and how they were compared, e.g. ``"12 numbers within ..."``."""
+        one, many, how = _RULE_WORDS[self.kind]
+        rule = f"|a - b| <= {self.atol:g} + {self.rtol:g} |b|" if self.rtol is not None else ""
+        percent = 100 * self.rtol if self.rtol is not None else 0.0
+        return f"{count} {one if count == 1 else many} " + how.format(rule=rule, percent=percent)
+
+    def _order(self):
+        return RULE_KINDS.index(self.kind), self.rtol or 0.0, self.atol or 0.0
 
 
 @dataclass(frozen=True)
@@ -77,12 +143,16 @@ class Difference:
     tolerance : float or None
         The absolute tolerance ``atol + rtol * |reference|`` used for a
         number; ``None`` for an exact comparison.
+    rule : Rule or None
+        The class of the value and the rule applied (:class:`Rule`); not part
+        of the equality of two differences.
     """
 
     path: str
     reference: Any
     candidate: Any
     tolerance: float | None
+    rule: Rule | None = field(default=None, compare=False)
 
 
 def _is_number(x) -> bool:
@@ -109,40 +179,88 @@ def _statistical(reference: Any) -> tuple[float, list]:
     return float(r), [re.compile(k) for k in spec.get("keys", [])]
 
 
-def _walk(ref: Any, cand: Any, path: str, rtol: float, atol: float, stat=(0.0, [])) -> Iterator[Difference]:
+def _is_bound(x) -> bool:
+    """``{"below": b}`` or ``{"above": b}`` with a finite number ``b`` (:data:`BOUND_KEYS`)."""
+    return (isinstance(x, dict) and len(x) == 1 and next(iter(x)) in BOUND_KEYS
+            and _is_number(next(iter(x.values()))) and math.isfinite(next(iter(x.values()))))
+
+
+@dataclass
+class _Walk:
+    """What :func:`_walk` needs at every depth: the tolerances, the statistical keys, the tally."""
+
+    rtol: float
+    atol: float
+    stat_rtol: float = 0.0
+    patterns: list = field(default_factory=list)
+    strip_stem: bool = False
+    provenance: tuple = ()
+    tally: Counter | None = None
+
+    def rule(self, kind: str, rtol: float | None = None, note: bool = False) -> Rule:
+        """The :class:`Rule` applied to one value (``"provenance"`` under a provenance key), counted."""
+        rule = Rule("provenance") if note else Rule(kind, rtol, None if rtol is None else self.atol)
+        if self.tally is not None:
+            self.tally[rule] += 1
+        return rule
+
+    def statistical(self, path: str) -> bool:
+        key = path.split(".", 1)[1] if self.strip_stem else path
+        return any(p.fullmatch(key) for p in self.patterns)
+
+
+def _walk(ref: Any, cand: Any, path: str, ctx: _Walk, top: bool = True, note: bool = False
+          ) -> Iterator[Difference]:
+    """The differences of ``cand`` from ``ref`` at ``path``; each value compared is counted by its :class:`Rule`."""
     r, c = _number(ref), _number(cand)
-    if r is not None and c is not None and (_is_number(ref) or _is_number(cand)):
+    if r is not None and c is not None:        # two numbers, or an infinity ("inf"/"-inf") on either side
         if math.isinf(r) or math.isinf(c):
+            rule = ctx.rule("infinity", note=note)
             if r != c:
-                yield Difference(path, ref, cand, None)
+                yield Difference(path, ref, cand, None, rule)
             return
-        rt = rtol
-        if stat[1] and any(p.fullmatch(path.split(".", 1)[1] if stat[2] else path) for p in stat[1]):
-            rt = max(rtol, stat[0])
-        tol = atol + rt * abs(r)
+        kind, rt = "number", ctx.rtol
+        if ctx.patterns and ctx.statistical(path):
+            kind, rt = "statistical", max(ctx.rtol, ctx.stat_rtol)
+        rule = ctx.rule(kind, rt, note)
+        tol = ctx.atol + rt * abs(r)
         if abs(r - c) > tol:
-            yield Difference(path, ref, cand, tol)
+            yield Difference(path, ref, cand, tol, rule)
+        return
+    if _is_bound(ref):
+        rule = ctx.rule("bound", ctx.rtol, note)
+        (side, b), = ref.items()
+        if not (_is_bound(cand) and side in cand):
+            yield Difference(path, ref, cand, None, rule)
+            return
+        tol = ctx.atol + ctx.rtol * abs(b)
+        if abs(cand[side] - b) > tol:
+            yield Difference(f"{path}.{side}", b, cand[side], tol, rule)
         return
     if isinstance(ref, dict) and isinstance(cand, dict):
         for key in ref:
             sub = f"{path}.{key}" if path else str(key)
+            sub_note = note or (top and key in ctx.provenance)
             if key not in cand:
-                yield Difference(sub, ref[key], "(missing)", None)
+                yield Difference(sub, ref[key], "(missing)", None, ctx.rule("one side", note=sub_note))
             else:
-                yield from _walk(ref[key], cand[key], sub, rtol, atol, stat)
+                yield from _walk(ref[key], cand[key], sub, ctx, False, sub_note)
         for key in cand:
             if key not in ref:
-                yield Difference(f"{path}.{key}" if path else str(key), "(missing)", cand[key], None)
+                sub_note = note or (top and key in ctx.provenance)
+                yield Difference(f"{path}.{key}" if path else str(key), "(missing)", cand[key], None,
+                                 ctx.rule("one side", note=sub_note))
         return
     if isinstance(ref, list) and isinstance(cand, list):
         if len(ref) != len(cand):
-            yield Difference(f"{path} (length)", len(ref), len(cand), None)
+            yield Difference(f"{path} (length)", len(ref), len(cand), None, ctx.rule("one side", note=note))
             return
         for i, (a, b) in enumerate(zip(ref, cand)):
-            yield from _walk(a, b, f"{path}[{i}]", rtol, atol, stat)
+            yield from _walk(a, b, f"{path}[{i}]", ctx, False, note)
         return
+    rule = ctx.rule("exact", note=note)
     if type(ref) is not type(cand) or ref != cand:
-        yield Difference(path, ref, cand, None)
+        yield Difference(path, ref, cand, None, rule)
 
 
 def _check_tolerances(rtol: float, atol: float) -> None:
@@ -152,7 +270,7 @@ def _check_tolerances(rtol: float, atol: float) -> None:
 
 
 def compare(reference: Any, candidate: Any, *, rtol: float = RTOL, atol: float = ATOL,
-            path: str = "") -> list[Difference]:
+            path: str = "", provenance: tuple = (), tally: Counter | None = None) -> list[Difference]:
     """Every place where ``candidate`` differs from ``reference``.
 
     Parameters
@@ -164,6 +282,15 @@ def compare(reference: Any, candidate: Any, *, rtol: float = RTOL, atol: float =
         docstring for the defaults and why.
     path : str
         Prefix of the reported key paths.
+    provenance : tuple of str
+        Top-level keys that record the machine (:data:`PROVENANCE_KEYS` in
+        :func:`verify_dir`): their values are compared the same way, but counted,
+        and their differences marked, under the ``"provenance"`` :class:`Rule`.
+    tally : collections.Counter, optional
+        If given, each value compared adds one to ``tally[rule]``, the
+        :class:`Rule` that was applied to it (whether it agreed or not), so that
+        a report can say which tolerance was used for how many values
+        (:func:`describe_tally`).
 
     Returns
     -------
@@ -172,7 +299,8 @@ def compare(reference: Any, candidate: Any, *, rtol: float = RTOL, atol: float =
     """
     _check_tolerances(rtol, atol)
     r, keys = _statistical(reference)
-    return list(_walk(reference, candidate, path, rtol, atol, (r, keys, bool(path))))
+    ctx = _Walk(rtol, atol, r, keys, bool(path), tuple(provenance), tally)
+    return list(_walk(reference, candidate, path, ctx))
 
 
 def _load(path: Path) -> Any:
@@ -180,17 +308,30 @@ def _load(path: Path) -> Any:
         return json.load(fh)
 
 
-def verify_dir(directory, reference_dir, *, rtol: float = RTOL, atol: float = ATOL
-               ) -> tuple[list[str], list[Difference], list[Difference]]:
+def verify_dir(directory, reference_dir, *, rtol: float = RTOL, atol: float = ATOL,
+               tally: Counter | None = None) -> tuple[list[str], list[Difference], list[Difference]]:
     """Compare every ``directory/<stem>.json`` with ``reference_dir/<stem>.json``.
+
+    Parameters
+    ----------
+    directory, reference_dir : path-like
+        The run's folder and the book's.
+    rtol, atol : float
+        The number rule of :func:`compare`.
+    tally : collections.Counter, optional
+        Filled as in :func:`compare`, over every file, with the values under
+        :data:`PROVENANCE_KEYS` counted as ``"provenance"``.
 
     Returns
     -------
     stems : list of str
         The results files compared, in name order.
     differences : list of Difference
-        With the file stem as the first element of each path.  A file with no
-        counterpart in ``reference_dir`` is itself a difference.
+        With the file stem as the first element of each path; those under
+        ``parameters`` (the inputs, which explain the other differences) first,
+        then the others, each group in file and key order
+        (:func:`split_parameters`).  A file with no counterpart in
+        ``reference_dir`` is itself a difference.
     notes : list of Difference
         Differences under :data:`PROVENANCE_KEYS` (another Python or package
         version), which do not mean that the results differ.
@@ -220,10 +361,50 @@ def verify_dir(directory, reference_dir, *, rtol: float = RTOL, atol: float = AT
         except (ValueError, UnicodeDecodeError) as exc:
             diffs.append(Difference(f.stem, "(valid JSON)", f"unreadable: {exc}", None))
             continue
-        for d in compare(_load(ref), cand, rtol=rtol, atol=atol, path=f.stem):
-            top = d.path[len(f.stem) + 1:].split(".")[0].split("[")[0]
-            (notes if top in PROVENANCE_KEYS else diffs).append(d)
-    return stems, diffs, notes
+        for d in compare(_load(ref), cand, rtol=rtol, atol=atol, path=f.stem, provenance=PROVENANCE_KEYS,
+                         tally=tally):
+            (notes if d.rule is not None and d.rule.kind == "provenance" else diffs).append(d)
+    inputs, results = split_parameters(diffs)
+    return stems, inputs + results, notes
+
+
+def _top_key(path: str) -> str:
+    """The top-level key of a path of :func:`verify_dir` (``stem.key...``); ``""`` for the file itself."""
+    if "." not in path:
+        return ""
+    return re.split(r"[.\[ ]", path.split(".", 1)[1], maxsplit=1)[0]
+
+
+def split_parameters(diffs: list[Difference]) -> tuple[list[Difference], list[Difference]]:
+    """The differences of :func:`verify_dir` under ``<stem>.parameters`` and the others, each in its order.
+
+    The recorded parameters are the run's inputs: a difference there (another
+    plant, another seed) explains the differences of the results, so a report
+    lists them first.
+    """
+    inputs = [d for d in diffs if _top_key(d.path) == PARAMETERS_KEY]
+    return inputs, [d for d in diffs if _top_key(d.path) != PARAMETERS_KEY]
+
+
+def describe_tally(tally: Mapping[Rule, int]) -> str:
+    """The values a comparison covered, class by class, with the rule applied to each class.
+
+    Parameters
+    ----------
+    tally : mapping of Rule to int
+        As filled by :func:`compare` or :func:`verify_dir`.
+
+    Returns
+    -------
+    str
+        E.g. ``"5210 values compared: 4920 numbers within |a - b| <= 1e-09 + 1e-06 |b|;
+        120 chaotic statistics (...) within |a - b| <= 1e-09 + 0.1 |b| (10 % relative); ..."``,
+        the classes in the order of :data:`RULE_KINDS`; the counts add up to the total.
+    """
+    rules = sorted((r for r, n in tally.items() if n), key=Rule._order)
+    total = sum(tally[r] for r in rules)
+    return (f"{total} {'value' if total == 1 else 'values'} compared: "
+            + "; ".join(r.describe(tally[r]) for r in rules))
 
 
 def _short(x: Any, width: int = 60) -> str:
@@ -236,6 +417,8 @@ def format_differences(diffs: list[Difference]) -> str:
     lines = []
     for d in diffs:
         tol = "exact" if d.tolerance is None else f"tolerance {d.tolerance:.3g}"
+        if d.rule is not None and d.rule.kind == "statistical":
+            tol += f", statistical {100 * d.rule.rtol:g} %"
         lines.append(f"  {d.path}: book {_short(d.reference)}, this run {_short(d.candidate)} ({tol})")
     return "\n".join(lines)
 

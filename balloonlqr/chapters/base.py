@@ -26,15 +26,17 @@ import copy
 import dataclasses
 import math
 import numbers
+import re
 import typing
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Mapping
 
 from ..book.report import sig
 from ..design import study
-from ..model.params import BalloonParams
+from ..model.params import GUARD_FACTOR, BalloonParams, check_guarded
 
-__all__ = ["ChapterParams", "ParameterError", "param", "type_name", "check_type", "check_plant", "plant_params", "WeightParams"]
+__all__ = ["ChapterParams", "ParameterError", "param", "type_name", "check_type", "check_plant", "check_table1",
+           "plant_params", "WeightParams"]
 
 
 class ParameterError(ValueError):
@@ -42,7 +44,7 @@ class ParameterError(ValueError):
 
 
 def param(default: Any, help: str, *, unit: str = "", check: Callable[[str, Any], Any] | None = None,
-          choices: tuple | None = None):
+          choices: tuple | None = None, limit: str | Callable[[type], str] = ""):
     """A chapter parameter: its default, meaning, unit and validator.
 
     Parameters
@@ -58,8 +60,11 @@ def param(default: Any, help: str, *, unit: str = "", check: Callable[[str, Any]
         cannot work.  Use the domain code's own check.
     choices : tuple, optional
         The allowed values of a string parameter.
+    limit : str or callable, optional
+        Its bound or rule as ``balloonlqr list`` states it after the meaning (not in the notebook's
+        parameters cell); a callable gets the ``Params`` class (a bound derived from its defaults).
     """
-    meta = {"help": help, "unit": unit, "check": check, "choices": choices}
+    meta = {"help": help, "unit": unit, "check": check, "choices": choices, "limit": limit}
     if isinstance(default, (list, dict)):
         frozen = copy.deepcopy(default)
         return dataclasses.field(default_factory=lambda: copy.deepcopy(frozen), metadata=meta)
@@ -160,6 +165,9 @@ class ChapterParams:
     stem: ClassVar[str] = ""
     #: Former parameter names and their new ones: ``balloonlqr run`` refuses an old name naming the new.
     renamed: ClassVar[Mapping[str, str]] = {}
+    #: Defaults that follow other parameters: ``{name: rule(values)}``, applied when ``name`` is not
+    #: given (in a notebook: when it holds its declared default); ``values`` maps every name to its value.
+    coupled: ClassVar[Mapping[str, Callable[[Mapping[str, Any]], Any]]] = {}
 
     # -- derived descriptions -------------------------------------------------------------
 
@@ -229,6 +237,9 @@ class ChapterParams:
         """
         converted = cls.check_types(dict(values))
         info = cls.fields_info()
+        for name, rule in cls.coupled.items():
+            if name not in converted:
+                converted[name] = rule({n: converted.get(n, i["default"]) for n, i in info.items()})
         for name, value in converted.items():
             check = info[name]["check"]
             if check is not None:
@@ -241,16 +252,20 @@ class ChapterParams:
         self = cls(**converted)
         try:
             self.validate()
-        except ParameterError:
-            raise
         except ValueError as exc:
-            raise ParameterError(str(exc)) from None
+            raise ParameterError(self.blame(str(exc))) from None
         return self
 
     @classmethod
     def from_namespace(cls, namespace: Mapping[str, Any]) -> "ChapterParams":
-        """The parameters as a notebook holds them (``globals()``), every check applied."""
-        return cls.from_values({n: namespace[n] for n in cls.names() if n in namespace})
+        """The parameters as a notebook holds them (``globals()``), every check applied.
+
+        A :attr:`coupled` parameter that holds its declared default counts as not given, so that
+        it follows the parameters it depends on.
+        """
+        info = cls.fields_info()
+        return cls.from_values({n: namespace[n] for n in cls.names() if n in namespace
+                                and not (n in cls.coupled and namespace[n] == info[n]["default"])})
 
     def validate(self) -> None:
         """Rules that join several fields (override); raise :class:`ValueError` naming the parameter."""
@@ -261,17 +276,56 @@ class ChapterParams:
         """The values by name, as the results file's ``parameters.notebook`` holds them."""
         return {n: copy.deepcopy(getattr(self, n)) for n in self.names()}
 
+    def defaults(self) -> "ChapterParams":
+        """The defaults, with each :attr:`coupled` default following this run's values."""
+        values = self.record()
+        return dataclasses.replace(type(self)(), **{n: rule(values) for n, rule in self.coupled.items()})
+
     def changed(self) -> dict[str, Any]:
-        """The values that differ from the defaults."""
-        defaults = type(self)()
+        """The values that differ from the defaults (a coupled default from the value it follows)."""
+        defaults = self.defaults()
         return {n: getattr(self, n) for n in self.names() if getattr(self, n) != getattr(defaults, n)}
+
+    def blame(self, message: str) -> str:
+        """A refusal of :meth:`validate` that names the changed parameters it does not name already.
+
+        A cross-field check names what it checks (``t_final = 300.0: the nominal MIMO step
+        diverges``), which may be a default that the change of another parameter made fail.
+        Each changed parameter the message does not name is put in front, with its default.
+
+        Examples
+        --------
+        The time-response chapter's check of its nominal steps, when the flywheel speed changed:
+
+        >>> from balloonlqr.chapters.time_responses import Params
+        >>> Params(flywheel_rpm=1e9).blame("t_final = 300.0: the nominal MIMO step diverges")
+        'flywheel_rpm = 1000000000.0 (default 60.0) makes this check fail: t_final = 300.0: the nominal MIMO step diverges'
+        """
+        defaults = self.defaults()
+        named = lambda n: re.search(rf"(?<![\w.']){re.escape(n)}(\[| =|\.\w|:| \()", message)    # noqa: E731
+        unnamed = [n for n in self.changed() if not named(n)]
+        if not unnamed:
+            return message
+        lead = ", ".join(f"{n} = {getattr(self, n)!r} (default {getattr(defaults, n)!r})" for n in unnamed)
+        return f"{lead} make{'s' if len(unnamed) == 1 else ''} this check fail: {message}"
 
     @classmethod
     def describe(cls) -> str:
         """The parameters with their defaults, one a line, as ``balloonlqr list`` prints them."""
         info = cls.fields_info()
         width = max((len(n) for n in info), default=0)
-        return "\n".join(f"  {n:<{width}} {_shown(i['default'])}  # {cls.comment(n)}" for n, i in info.items())
+        return "\n".join(f"  {n:<{width}} {_shown(i['default'])}  # {cls.comment(n)}{_limit(cls, i)}"
+                         for n, i in info.items())
+
+
+def _limit(cls, info) -> str:
+    """A parameter's bound or rule for ``balloonlqr list``: ``"; at most ..."``, or nothing.
+
+    It is the field's ``limit``, else its validator's ``limit_note`` (the plant's guard range).
+    """
+    limit = info["limit"] or getattr(info["check"], "limit_note", "")
+    text = limit(cls) if callable(limit) else limit
+    return f"; {text}" if text else ""
 
 
 def _shown(default) -> str:
@@ -292,7 +346,8 @@ def _shown(default) -> str:
 
 
 def check_plant(name: str, plant: Any) -> None:
-    """``plant`` must map Table 1 field names to finite numbers (the validator of every ``plant`` field)."""
+    """``plant`` must map Table 1 field names to finite numbers within their guard ranges (the validator of
+    every ``plant`` field; :func:`balloonlqr.model.params.check_guarded`)."""
     if not isinstance(plant, Mapping):
         raise ParameterError(f"{name} = {plant!r}: must be a mapping of Table 1 field name to value, "
                              "e.g. {g: 32.2}")
@@ -304,6 +359,24 @@ def check_plant(name: str, plant: Any) -> None:
     for key, value in plant.items():
         if not _is_number(value) or not math.isfinite(value):
             raise ParameterError(f"{name}['{key}'] = {value!r}: must be a finite number")
+        try:
+            check_guarded(f"{name}['{key}']", key, value)
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
+
+
+def check_table1(name: str, value) -> None:
+    """The validator of a chapter parameter that is a Table 1 field (``I_B``, ``k_BD``, ...): its guard range.
+
+    See :func:`balloonlqr.model.params.check_guarded`; a value <= 0 is left to :func:`plant_params`.
+    """
+    check_guarded(name, name, value)
+
+
+check_plant.limit_note = (f"each value > 0 (a friction coefficient >= 0) and within a factor {GUARD_FACTOR:g} of its "
+                          "nominal value: a guard against typos and overflow, not a physical limit")
+check_table1.limit_note = (f"> 0 and within a factor {GUARD_FACTOR:g} of its nominal value (a guard, not a "
+                           "physical limit)")
 
 
 def plant_params(P: ChapterParams, own: tuple[str, ...] = ()):

@@ -13,7 +13,9 @@ from ..book import plotting, report, results
 from ..design import study, synthesis
 from ..model import consistency, design_models, dynamics, paper
 from ..model.params import ASSUMED, BalloonParams, assumed_parameter_derivation, parameter_table
-from .base import ChapterParams, check_plant, param, plant_params
+from . import costs
+from .base import ChapterParams, check_plant, check_table1, param, plant_params
+from .bounds import Size, Sizes
 
 __all__ = ["Params", "Dynamics", "compute"]
 
@@ -32,26 +34,34 @@ DRIFT_BOUNDS = {"momentum, no friction": 1e-12, "energy, no friction": 1e-10, "m
 
 _B = BalloonParams
 
+#: The run lengths and their bounds (:func:`balloonlqr.chapters.costs.dynamics`).
+SIZES = Sizes(costs.dynamics, (Size("conservation_t_final", "s"), Size("friction_t_final", "s")))
+
 
 @dataclass(frozen=True)
 class Params(ChapterParams):
     """The dynamics chapter's parameters."""
 
     stem: ClassVar[str] = "01_dynamics"
-    I_B: float = param(_B.I_B, "balloon inertia (assumed)", unit="lbm ft^2")
-    I_D: float = param(_B.I_D, "decoupler body inertia (assumed)", unit="lbm ft^2")
-    I_BH: float = param(_B.I_BH, "ballast hopper inertia (assumed)", unit="lbm ft^2")
-    k_BD: float = param(_B.k_BD, "balloon-decoupler suspension stiffness (assumed)", unit="lbf ft/rad")
-    k_GBH: float = param(_B.k_GBH, "gondola-hopper suspension stiffness (assumed)", unit="lbf ft/rad")
+    I_B: float = param(_B.I_B, "balloon inertia (assumed)", unit="lbm ft^2", check=check_table1)
+    I_D: float = param(_B.I_D, "decoupler body inertia (assumed)", unit="lbm ft^2", check=check_table1)
+    I_BH: float = param(_B.I_BH, "ballast hopper inertia (assumed)", unit="lbm ft^2", check=check_table1)
+    k_BD: float = param(_B.k_BD, "balloon-decoupler suspension stiffness (assumed)", unit="lbf ft/rad",
+                        check=check_table1)
+    k_GBH: float = param(_B.k_GBH, "gondola-hopper suspension stiffness (assumed)", unit="lbf ft/rad",
+                         check=check_table1)
     conservation_t_final: float = param(
         1000.0, "length of the frictionless free-motion run", unit="s",
-        check=partial(dynamics.check_t_final, what="the length of the frictionless run, s"))
+        check=partial(dynamics.check_t_final, what="the length of the frictionless run, s"),
+        limit=SIZES.note("conservation_t_final"))
     friction_t_final: float = param(
         300.0, "length of the free-motion run with friction", unit="s",
-        check=partial(dynamics.check_t_final, what="the length of the run with friction, s"))
+        check=partial(dynamics.check_t_final, what="the length of the run with friction, s"),
+        limit=SIZES.note("friction_t_final"))
     plant: dict = param({}, "further overrides of Table 1 values by field name", check=check_plant)
 
     def validate(self) -> None:
+        SIZES.check(self)
         plant_params(self, ASSUMED_FIELDS)
 
     @property

@@ -15,6 +15,7 @@ from ..model import design_models as models, paper
 from ..model.params import BalloonParams
 from ..studies import claims
 from .base import WeightParams, check_plant, param, plant_params
+from .bounds import DT_NOTE, check_design_models, check_sample_rule
 
 __all__ = ["Params", "Synthesis", "compute"]
 
@@ -32,12 +33,16 @@ class Params(WeightParams):
 
     stem: ClassVar[str] = "03_lqr_synthesis"
     dt: float = param(study.RUN["dt"], "sample interval of the discrete gains (Table 2)", unit="s",
-                      check=partial(synthesis.check_dt, what="the sample interval of the discrete gains, s"))
+                      check=partial(synthesis.check_dt, what="the sample interval of the discrete gains, s"),
+                      limit=DT_NOTE)
     plant: dict = param({}, "overrides of Table 1 values by field name, e.g. {g: 32.2}", check=check_plant)
 
 
     def validate(self) -> None:
-        synthesis.check_loop_weights(plant_params(self), self.weights, self.dt)
+        params = plant_params(self)
+        synthesis.check_loop_weights(params, self.weights, self.dt)
+        check_sample_rule(params, self.weights, self.dt)
+        check_design_models(params, self.plant, {"mimo": self.weights["mimo"]}, motor=(True,))
 
     @property
     def source(self) -> str:

@@ -25,7 +25,10 @@ from ..model import dynamics
 from ..model.params import BalloonParams
 from ..sim import closed_loop as cl, discretize, metrics
 from ..studies import montecarlo as mc, pointing, uncertainty as uq
+from . import costs
 from .base import ParameterError, WeightParams, check_plant, param, plant_params
+from .bounds import (COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_design_models,
+                     check_sample_rule)
 
 __all__ = ["Params", "Samples", "MonteCarlo", "setup", "SAMPLES_SUFFIX", "write_samples", "spec_table",
            "back_emf_text", "yield_table", "certification_table", "worst_table", "sensitivity_table", "ecdf_panels",
@@ -57,6 +60,14 @@ def _check_overshoot_ratio(name, value):
 
 
 _RUN = study.RUN
+#: The sample counts, run lengths and workers, and their bounds (:func:`balloonlqr.chapters.costs.monte_carlo`),
+#: higher on a cluster, where only this machine's memory counts.
+SIZES = Sizes(costs.monte_carlo, tuple(Size(n) for n in ("n_samples", "hold_samples", "stress_samples"))
+              + (Size("sobol_base_samples", powers_of_two=True), Size("t_final", "s"), Size("hold_duration_s", "s"),
+                 Size("chunk_size"), Size("n_workers")),
+              costs=("dt", "eq46_points_per_decade", "distributions", "scheduler"), keep=("scheduler",),
+              contexts=(("in-process", {}), ("on a LocalCluster", {"scheduler": "local"}),
+                        ("on a tcp:// or tls:// cluster", {"scheduler": "tcp://scheduler:8786"})))
 
 
 @dataclass(frozen=True)
@@ -64,15 +75,18 @@ class Params(WeightParams):
     """The Monte Carlo chapter's parameters."""
 
     stem: ClassVar[str] = "07_monte_carlo"
-    n_samples: int = param(10000, "number of sampled plants", check=_count(2, 10**9, "the number of sampled plants"))
-    seed: int = param(2026, "seed of the samples (numpy SeedSequence, one child per chunk)", check=pointing.check_seed)
+    coupled: ClassVar[dict] = {"hold_samples": lambda v: min(200, v["n_samples"])}
+    n_samples: int = param(10000, "number of sampled plants", check=_count(2, 10**9, "the number of sampled plants"),
+                           limit=SIZES.note("n_samples"))
+    seed: int = param(2026, "seed of the samples (numpy SeedSequence, one child per chunk)", check=pointing.check_seed,
+                      limit=SEED_NOTE)
     chunk_size: int = param(500, "samples per chunk, the unit of work of a Dask task; results do not depend on "
                             "the scheduler", check=_count(1, 10**6, "samples per chunk, the unit of work of a "
-                                                                   "Dask task"))
+                                                                   "Dask task"), limit=SIZES.note("chunk_size"))
     scheduler: str = param("none", '"none" (in-process), "local" (a LocalCluster) or a Dask scheduler\'s '
                            'address, "tcp://host:8786"', check=mc.check_scheduler)
     n_workers: int = param(2, 'processes of the LocalCluster (scheduler "local")',
-                           check=_count(1, 1024, "processes of the LocalCluster"))
+                           check=_count(1, 1024, "processes of the LocalCluster"), limit=SIZES.note("n_workers"))
     progress: bool = param(False, "show a progress bar: tqdm in-process, Dask's on a cluster (off in the book)")
     distributions: dict = param({}, "distributions that replace the defaults, e.g. {K_D: {dist: normal, sd: "
                                 "0.05}}; null fixes one")
@@ -80,9 +94,11 @@ class Params(WeightParams):
                                 "both)")
     loop: str = param("mimo", 'azimuth loop: "mimo" (Fig. 6) or "siso" (the decoupler-only loop, Fig. 8)',
                       choices=cl.AZIMUTH_LOOPS)
-    t_final: float = param(_RUN["t_final"], "length of the step runs, s (Fig. 6)", check=dynamics.check_t_final)
-    dt: float = param(_RUN["dt"], "controller sample interval, s (Table 2)", check=problem.check_dt)
-    command_deg: float = param(_RUN["command_deg"], "azimuth step command, deg (Sec. V)", check=metrics.check_step)
+    t_final: float = param(_RUN["t_final"], "length of the step runs, s (Fig. 6)", check=dynamics.check_t_final,
+                           limit=SIZES.note("t_final"))
+    dt: float = param(_RUN["dt"], "controller sample interval, s (Table 2)", check=problem.check_dt, limit=DT_NOTE)
+    command_deg: float = param(_RUN["command_deg"], "azimuth step command, deg (Sec. V)", check=check_command,
+                               limit=COMMAND_NOTE)
     flywheel_rpm: float = param(_RUN["flywheel_rpm"], "flywheel speed, commanded and initial, rpm (Sec. V)",
                                 check=cl.check_finite)
     command_entry: str = param(_RUN["command_entry"], '"error" (the step enters the P term too) or "integral" '
@@ -94,15 +110,21 @@ class Params(WeightParams):
     voltage_limit_V: float = param(pointing.PointingConfig().voltage_limit_V, "amplifier limit, +-V (pointing "
                                    "chapter)", check=pointing.check_positive("the amplifier limit, V"))
     hold_samples: int = param(200, "samples that also run the pointing hold, evenly spread (0: none)",
-                              check=_count(0, 10**9, "samples that also run the pointing hold"))
+                              check=_count(0, 10**9, "samples that also run the pointing hold"),
+                              limit=lambda cls: f"default min(200, n_samples), at most n_samples; "
+                                                f"{SIZES.note('hold_samples')(cls)}")
     hold_duration_s: float = param(360.0, "length of the pointing hold, s (statistics after the first 60 s)",
-                                   check=pointing.check_positive("the length of the pointing hold, s"))
-    hold_seed: int = param(2026, "seed of the hold's noise, the same for every sample", check=pointing.check_seed)
+                                   check=pointing.check_positive("the length of the pointing hold, s"),
+                                   limit=SIZES.note("hold_duration_s"))
+    hold_seed: int = param(2026, "seed of the hold's noise, the same for every sample", check=pointing.check_seed,
+                           limit=SEED_NOTE)
     stress_samples: int = param(2000, "samples of the stress test (0: none)",
-                                check=_count(0, 10**9, "samples of the stress test; 0: none"))
+                                check=_count(0, 10**9, "samples of the stress test; 0: none"),
+                                limit=SIZES.note("stress_samples"))
     stress_distributions: dict = param(dict(uq.STRESS_DISTRIBUTIONS), "the stress test's changes to the spec")
     sobol_base_samples: int = param(128, "Sobol design of SALib: base_samples * (d + 2) step runs; 0 skips the "
-                                    "sensitivity", check=mc.check_base_samples)
+                                    "sensitivity", check=mc.check_base_samples,
+                                    limit=SIZES.note("sobol_base_samples"))
     eq46_points_per_decade: int = param(20, "frequencies per decade of the Eq. (46) test",
                                         check=_count(5, 1000, "frequencies per decade of the Eq. (46) test"))
     loop_model: str = param("motor", 'design model of the Eq. (46) test and μ: "design", "motor" or '
@@ -111,6 +133,7 @@ class Params(WeightParams):
                         check=check_plant)
 
     def validate(self) -> None:
+        SIZES.check(self)
         params = plant_params(self)
         if self.hold_samples > self.n_samples:
             _count(0, self.n_samples, "samples that also run the pointing hold; at most n_samples")(
@@ -122,6 +145,8 @@ class Params(WeightParams):
         self.spec(params)
         self.stress_spec(params)
         synthesis.check_loop_weights(params, self.weights, self.dt)
+        check_sample_rule(params, self.weights, self.dt)
+        check_design_models(params, self.plant, {self.loop: self.weights[self.loop]}, motor=(True,))
 
     def spec(self, params: BalloonParams) -> uq.Spec:
         """The samples' distributions: the defaults with ``distributions`` over them."""

@@ -28,9 +28,11 @@ from ..design import problem, study, synthesis
 from ..model import torsion
 from ..model.torsion import k_BD_for_period, torsion_period_locked
 from ..model.params import BalloonParams
-from ..sim import closed_loop, discretize, metrics
+from ..sim import closed_loop, discretize
 from ..studies import pointing as pt
+from . import costs
 from .base import WeightParams, check_plant, param, plant_params
+from .bounds import COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_sample_rule
 
 __all__ = ["Params", "Pointing", "start", "CHAOTIC_MARK", "EBEX_PERIODS_S", "show_arcsec", "config_table", "noise_density_text", "torsion_text", "reference_table", "holding_text", "hold_table", "flywheel_text", "spread_text", "budget_table", "noise_table", "slew_table", "improvements_table", "verdict_text", "budget_records", "statistical_spec", "record", "chapter_results"]
 
@@ -40,6 +42,10 @@ NOISE_LEVELS = (0.5, 1.0, 2.0, 4.0)
 NOISE_RUN_S = 600.0
 #: The seeds of the seed-to-seed spread.
 SPREAD_SEEDS = 4
+#: The run lengths and the substeps, and their bounds (:func:`balloonlqr.chapters.costs.pointing`); dt sets
+#: their cost too.
+SIZES = Sizes(costs.pointing, (Size("duration_s", "s"), Size("slew_duration_s", "s"), Size("reference_s", "s"),
+                               Size("substeps")), costs=("dt",))
 
 
 def _config(name: str, help: str):
@@ -56,16 +62,20 @@ class Params(WeightParams):
     sources: list[str] = param(list(pt.SOURCES), "error sources switched on; [] is the ideal loop",
                                check=pt.check_sources)
     duration_s: float = param(3600.0, f"length of the hold runs (statistics after the first {pt.HOLD_WINDOW_S:g} s)",
-                              unit="s", check=pt.check_hold_length)
+                              unit="s", check=pt.check_hold_length, limit=SIZES.note("duration_s"))
     slew_duration_s: float = param(600.0, "length of the slew runs (the Fig. 6 step, then a hold)", unit="s",
-                                   check=pt.check_positive("the length of the slews, s"))
-    seed: int = param(2026, "seed of all the noise (numpy SeedSequence)", check=pt.check_seed)
-    substeps: int = param(40, "engine substeps per sample interval", check=pt.check_substeps)
+                                   check=pt.check_positive("the length of the slews, s"),
+                                   limit=SIZES.note("slew_duration_s"))
+    seed: int = param(2026, "seed of all the noise (numpy SeedSequence)", check=pt.check_seed, limit=SEED_NOTE)
+    substeps: int = param(40, "engine substeps per sample interval", check=pt.check_substeps,
+                          limit=SIZES.note("substeps"))
     reference_s: float = param(30.0, "length of the check against the event-based solve_ivp reference", unit="s",
-                               check=pt.check_positive("the length of the reference check, s"))
+                               check=pt.check_positive("the length of the reference check, s"),
+                               limit=SIZES.note("reference_s"))
     dt: float = param(_RUN["dt"], "controller sample interval (Table 2)", unit="s",
-                      check=partial(problem.check_dt, what="the controller sample interval, s"))
-    command_deg: float = param(_RUN["command_deg"], "the slew's step (Fig. 6)", unit="deg", check=metrics.check_step)
+                      check=partial(problem.check_dt, what="the controller sample interval, s"), limit=DT_NOTE)
+    command_deg: float = param(_RUN["command_deg"], "the slew's step (Fig. 6)", unit="deg", check=check_command,
+                               limit=COMMAND_NOTE)
     flywheel_rpm: float = param(_RUN["flywheel_rpm"], "flywheel speed, commanded and initial (Sec. V)", unit="rpm",
                                 check=closed_loop.check_finite)
     coulomb_D: float = _config("coulomb_D", "decoupler bearing's kinetic dry friction")
@@ -104,7 +114,9 @@ class Params(WeightParams):
         return pt.PointingConfig(**{f.name: getattr(self, f.name) for f in dataclasses.fields(pt.PointingConfig)})
 
     def validate(self) -> None:
-        """The plant exists, every run holds whole sample intervals, and the designs exist at ``dt``."""
+        """The runs are within their bounds, the plant exists, every run holds whole sample intervals, and
+        the designs exist at a ``dt`` the closed loops allow."""
+        SIZES.check(self)
         params = plant_params(self)
         for name, what in (("duration_s", "the hold runs"), ("slew_duration_s", "the slews"),
                            ("reference_s", "the reference check")):
@@ -113,6 +125,7 @@ class Params(WeightParams):
             except ValueError as exc:
                 raise ValueError(f"{exc} ({what})") from None
         synthesis.check_loop_weights(params, self.weights, self.dt)
+        check_sample_rule(params, self.weights, self.dt)
 
     @property
     def source(self) -> str:

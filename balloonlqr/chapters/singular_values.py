@@ -23,7 +23,9 @@ from ..design import loops, robustness as rb, stability, study, synthesis
 from ..model import paper
 from ..model.params import BalloonParams
 from ..studies import claims
+from . import costs
 from .base import WeightParams, check_plant, param, plant_params
+from .bounds import Size, Sizes, check_design_models
 
 __all__ = ["Params", "SingularValues", "CertifiedLoop", "compute", "REVIEW_POINTS"]
 
@@ -42,6 +44,12 @@ _BOX_STYLES = (("k_exact", "k_exact", "-"), ("k_μ", "k_mu", "--"), ("k_Eq. (46)
 #: Fewest frequencies per decade for which the refinement of the μ peak
 #: (:func:`balloonlqr.design.stability.mu_peak`) finds it.
 MU_MIN_POINTS_PER_DECADE = 5
+
+#: The grid sizes and their bounds (:func:`balloonlqr.chapters.costs.singular_values`); the stride and the
+#: frequency range set their cost too.
+SIZES = Sizes(costs.singular_values, (Size("n_omega"), Size("map_friction", "points", index=2),
+                                      Size("map_motor_constant", "points", index=2), Size("mu_points_per_decade")),
+              costs=("eq46_map_stride", "omega_min", "omega_max"))
 
 
 # -- validators: the domain checks, as ``check(name, value)`` ---------------------------------
@@ -89,7 +97,7 @@ class Params(WeightParams):
     stem: ClassVar[str] = "04_singular_values"
     omega_min: float = param(1e-4, "lowest frequency of the grid", unit="rad/s")
     omega_max: float = param(1e3, "highest frequency of the grid", unit="rad/s")
-    n_omega: int = param(4000, "number of log-spaced frequencies")
+    n_omega: int = param(4000, "number of log-spaced frequencies", limit=SIZES.note("n_omega"))
     loop_model: str = param("motor", 'loop for Figs. 9-10: "design", "motor" or "design_gains_on_motor"',
                             check=_named(loops.check_loop_model))
     friction_variation: float = param(
@@ -103,23 +111,25 @@ class Params(WeightParams):
         check=_variation("motor_constant"))
     map_friction: list[float] = param(
         [-1.0, 4.0, 51], "friction variations of the stability maps: [start, stop, points]",
-        check=partial(stability.check_grid, lower=-1.0, closed=True))
+        check=partial(stability.check_grid, lower=-1.0, closed=True), limit=SIZES.note("map_friction[2]"))
     map_motor_constant: list[float] = param(
         [-0.99, 2.01, 61], "motor-constant variations of the stability maps: [start, stop, points]",
-        check=partial(stability.check_grid, lower=-1.0, closed=False))
+        check=partial(stability.check_grid, lower=-1.0, closed=False), limit=SIZES.note("map_motor_constant[2]"))
     eq46_map_stride: int = param(5, "Eq. (46) is tested at every n-th point of each map axis (a test costs 100x "
                                  "an eigensolve)", check=_check_stride)
     mu_points_per_decade: int = param(10, "frequencies per decade of the μ bound (its peak is then refined)",
-                                      check=_check_mu_points)
+                                      check=_check_mu_points, limit=SIZES.note("mu_points_per_decade"))
     mu_complex_fraction: float = param(stability.MU_COMPLEX_FRACTION, "complex part of each real parameter "
                                        "in the μ bound; 0: purely real (misses peaks)",
                                        check=_check_complex_fraction)
     plant: dict = param({}, "overrides of Table 1 values by field name, e.g. {g: 32.2}", check=check_plant)
 
     def validate(self) -> None:
-        params = plant_params(self)
         rb.check_frequency_grid(self.omega_min, self.omega_max, self.n_omega)
+        SIZES.check(self)
+        params = plant_params(self)
         synthesis.check_loop_weights(params, {loop: self.weights[loop] for loop in _LOOP_NAMES})
+        check_design_models(params, self.plant, {loop: self.weights[loop] for loop in _LOOP_NAMES}, motor=(True,))
 
 
 

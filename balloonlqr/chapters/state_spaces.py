@@ -12,6 +12,7 @@ from ..design import study, synthesis
 from ..model import design_models as models
 from ..model.params import BalloonParams
 from .base import ChapterParams, check_plant, param, plant_params
+from .bounds import check_design_models
 
 __all__ = ["Params", "StateSpaces", "compute"]
 
@@ -27,7 +28,9 @@ class Params(ChapterParams):
     plant: dict = param({}, "overrides of Table 1 values by field name, e.g. {g: 32.2}", check=check_plant)
 
     def validate(self) -> None:
-        plant_params(self)
+        """The plant exists, and each design model has the LQR design of Table 2's weights that the
+        conditioning table solves (a plant far from Table 1's can lose it: R_D × 1000)."""
+        check_design_models(plant_params(self), self.plant, {loop: study.weights(loop) for loop in models.LOOPS})
 
 
 def _key(loop: str, motor: bool) -> str:

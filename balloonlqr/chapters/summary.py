@@ -20,7 +20,7 @@ from ..model import design_models as models, dynamics
 from ..model.paper import RECONSTRUCTED_PLANT, printed_decimals
 from ..model.params import BalloonParams
 from ..sim.closed_loop import azimuth_loop
-from ..sim.engine import simulate
+from ..sim.engine import SimulationError, simulate
 from ..sim.metrics import step_metrics
 from ..studies.claims import (FINAL_ERROR_MAX_DEG, INTEGRAL_GAIN_MAX, INTEGRAL_WEIGHT_PROBE, MOTOR_GAIN_RATIO_MAX,
                               SUMMARY_GRID, agreement, compare_eigenvalues, compare_gains, compare_margins,
@@ -28,6 +28,7 @@ from ..studies.claims import (FINAL_ERROR_MAX_DEG, INTEGRAL_GAIN_MAX, INTEGRAL_W
                               sensitivity_runs)
 from .time_responses import sec5_evidence
 from .base import ChapterParams, check_plant, param, plant_params
+from .bounds import check_design_models
 
 __all__ = ["Params", "Summary", "compute", "claim_rows", "counts"]
 
@@ -41,7 +42,20 @@ class Params(ChapterParams):
                         check=check_plant)
 
     def validate(self) -> None:
-        plant_params(self)
+        """The plant exists, its design models have Table 2's designs, and the claims' steps do not diverge."""
+        params = plant_params(self)
+        check_design_models(params, self.plant, {loop: study.weights(loop) for loop in models.LOOPS})
+        run = study.RUN
+        for loop, t_final, rpm in (("mimo", run["t_final"], run["flywheel_rpm"]), ("siso", run["siso_t_final"], 0.0)):
+            d = synthesis.design(models.design_model(loop, params, motor=False), *study.weights(loop), run["dt"])
+            lp = azimuth_loop(loop, list(study.cases(params, loop).values()), d.K_discrete_zoh,
+                              command_deg=run["command_deg"], flywheel_rpm=rpm, command_entry=run["command_entry"],
+                              drive=run["drive"])
+            try:
+                simulate(lp, t_final, run["dt"])
+            except SimulationError as exc:
+                raise ValueError(f"plant = {self.plant!r}: the {loop} steps of Sec. V's claims (nominal, P, M) "
+                                 f"diverge on this plant: {exc}") from None
 
 
 @dataclass

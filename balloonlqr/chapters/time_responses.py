@@ -21,7 +21,9 @@ from ..model.params import BalloonParams
 from ..sim import closed_loop, discretize, engine, metrics
 from ..sim.closed_loop import azimuth_loop, elevation_loop
 from ..studies import budget, claims
-from .base import WeightParams, check_plant, param, plant_params
+from . import costs
+from .base import WeightParams, check_plant, check_table1, param, plant_params
+from .bounds import COMMAND_NOTE, DT_NOTE, Size, Sizes, check_command, check_sample_rule
 
 __all__ = ["Params", "TimeResponses", "compute", "sec5_evidence", "ELEVATION_T_FINAL"]
 
@@ -37,6 +39,9 @@ STIFFNESS_CURVES = (0.01, 1.0, 100.0)
 LOOP_NAMES = {"mimo": "MIMO", "siso": "decoupler-only", "elevation": "elevation"}
 
 _B, _RUN, _CASES = BalloonParams, study.RUN, study.CASES
+
+#: The run lengths and their bounds (:func:`balloonlqr.chapters.costs.time_responses`); dt sets their cost too.
+SIZES = Sizes(costs.time_responses, (Size("t_final", "s"), Size("siso_t_final", "s")), costs=("dt",))
 
 
 def _variation(parameter: str):
@@ -60,15 +65,17 @@ class Params(WeightParams):
     stem: ClassVar[str] = "05_time_responses"
     renamed: ClassVar[dict] = {"mode": "sampling"}
     command_deg: float = param(_RUN["command_deg"], "azimuth step command (Sec. V)", unit="deg",
-                               check=metrics.check_step)
+                               check=check_command, limit=COMMAND_NOTE)
     flywheel_rpm: float = param(_RUN["flywheel_rpm"], "flywheel speed, commanded and initial, absolute (Sec. V)",
                                 unit="rpm", check=closed_loop.check_finite)
     t_final: float = param(_RUN["t_final"], "length of the MIMO runs", unit="s",
-                           check=_length("the length of the MIMO runs, s"))
+                           check=_length("the length of the MIMO runs, s"), limit=SIZES.note("t_final"))
     siso_t_final: float = param(_RUN["siso_t_final"], "length of the decoupler-only runs", unit="s",
-                                check=_length("the length of the decoupler-only runs, s"))
+                                check=_length("the length of the decoupler-only runs, s"),
+                                limit=SIZES.note("siso_t_final"))
     dt: float = param(_RUN["dt"], "controller sample interval (Table 2)", unit="s",
-                      check=lambda name, value: synthesis.check_dt(name, value, "the controller sample interval, s"))
+                      check=lambda name, value: synthesis.check_dt(name, value, "the controller sample interval, s"),
+                      limit=DT_NOTE)
     sampling: str = param("sampled", '"sampled" (ZOH outputs, discrete gains) or "continuous" (continuous gains)',
                           check=discretize.check_sampling, choices=discretize.SAMPLINGS)
     command_entry: str = param(_RUN["command_entry"], '"error" (the step enters the P term too) or "integral" '
@@ -87,11 +94,13 @@ class Params(WeightParams):
     M_motor_constant: float = param(_CASES["mimo"]["M"].motor_constant, "M case: relative change of the motor "
                                     "constants", check=_variation("motor_constant"))
     back_emf_varies: bool = param(False, "whether the back-emf constants change with the motor constants")
-    I_B: float = param(_B.I_B, "balloon inertia (assumed)", unit="lbm ft^2")
-    I_D: float = param(_B.I_D, "decoupler body inertia (assumed)", unit="lbm ft^2")
-    I_BH: float = param(_B.I_BH, "ballast hopper inertia (assumed)", unit="lbm ft^2")
-    k_BD: float = param(_B.k_BD, "balloon-decoupler suspension stiffness (assumed)", unit="lbf ft/rad")
-    k_GBH: float = param(_B.k_GBH, "gondola-hopper suspension stiffness (assumed)", unit="lbf ft/rad")
+    I_B: float = param(_B.I_B, "balloon inertia (assumed)", unit="lbm ft^2", check=check_table1)
+    I_D: float = param(_B.I_D, "decoupler body inertia (assumed)", unit="lbm ft^2", check=check_table1)
+    I_BH: float = param(_B.I_BH, "ballast hopper inertia (assumed)", unit="lbm ft^2", check=check_table1)
+    k_BD: float = param(_B.k_BD, "balloon-decoupler suspension stiffness (assumed)", unit="lbf ft/rad",
+                        check=check_table1)
+    k_GBH: float = param(_B.k_GBH, "gondola-hopper suspension stiffness (assumed)", unit="lbf ft/rad",
+                         check=check_table1)
     plant: dict = param({}, "further overrides of Table 1 values by field name", check=check_plant)
 
 
@@ -104,7 +113,9 @@ class Params(WeightParams):
         return self.flywheel_rpm if loop == "mimo" else 0.0
 
     def validate(self) -> None:
-        """The run lengths hold whole sample intervals, the designs exist, and the nominal steps settle."""
+        """The run lengths are within their bounds and hold whole sample intervals, the designs exist at a
+        sample interval the closed loops allow, and the nominal steps settle."""
+        SIZES.check(self)
         params = plant_params(self, ASSUMED_FIELDS)
         for name in ("t_final", "siso_t_final"):
             discretize.check_multiple(name, getattr(self, name), self.dt)
@@ -112,6 +123,7 @@ class Params(WeightParams):
             raise ValueError(f"dt = {self.dt!r}: the sample interval must divide the elevation run's "
                              f"{ELEVATION_T_FINAL:g} s")
         synthesis.check_loop_weights(params, self.weights, self.dt)
+        check_sample_rule(params, self.weights, self.dt)
         designs = synthesis.design_loops(params, {k: self.weights[k] for k in ("mimo", "siso")}, self.dt)
         for loop, name in (("mimo", "t_final"), ("siso", "siso_t_final")):
             lp = azimuth_loop(loop, params, _gain(designs[loop], self.sampling), command_deg=self.command_deg,

@@ -28,6 +28,7 @@ import argparse
 import contextlib
 import logging
 import math
+import signal
 import sys
 import tempfile
 from pathlib import Path
@@ -36,23 +37,38 @@ from typing import Sequence
 from ..book import verify
 from ..book.verify import ATOL, RTOL
 from ..model.params import check_perturbation
-from .common import BOOK_DIR, NotebookFailed, UsageError, resolve_notebook
+from .common import BOOK_DIR, NotebookFailed, UsageError, quoted, resolve_notebook
+from .outdir import check_out_dir
 
 __all__ = ["main", "run", "verify_run"]
 
 
 def run(args: argparse.Namespace) -> int:
     """``balloonlqr run``: check everything, then execute one notebook into ``--out``."""
-    from . import build, params_io, runner  # lazy: the chapters, papermill and Jupyter
+    from . import params_io  # lazy: the chapters
 
     path = resolve_notebook(args.notebook)
-    out = runner.check_out_dir(args.out)
+    out = check_out_dir(args.out, force=args.force)
     values = params_io.check_values(path, params_io.parse_overrides(args.parameter, args.file))
+    from . import build, runner  # lazy, and only once the values have passed: papermill and Jupyter
+
+    print(_changed_line(path, values), flush=True)
     nb, js, seconds = runner.execute(path, values, out, progress=not args.no_progress,
                                      hash_=build.input_hash(path, values), perturb=args.perturb)
     extra = "".join(f", {p}" for p in sorted(Path(js).parent.glob(f"{path.stem}_*")))
     print(f"wrote {nb}{extra} and {js} ({seconds:.1f} s)")
     return 0
+
+
+def _changed_line(path: Path, values: dict) -> str:
+    """One line naming the parameters that differ from the chapter's defaults (after every -f and -p)."""
+    from .. import chapters  # lazy, as in run
+
+    defaults = chapters.params_class(path.stem)().record()
+    changed = [f"{k} = {v!r} (default {defaults[k]!r})" for k, v in values.items()
+               if k in defaults and v != defaults[k]]
+    name = path.stem.split("_", 1)[1]
+    return f"running {name} with " + ("; ".join(changed) if changed else "every parameter at its default")
 
 
 def verify_run(directory: str | None, *, rtol: float, atol: float, perturb: float = 0.0,
@@ -63,6 +79,8 @@ def verify_run(directory: str | None, *, rtol: float, atol: float, perturb: floa
     into a temporary folder removed afterwards; a chapter that fails is reported (exit status 1)
     and the others are compared.  The report goes to ``out`` (default: stdout).
     """
+    import collections
+
     out = out or sys.stdout
     with contextlib.ExitStack() as stack:
         if directory is None:
@@ -71,7 +89,7 @@ def verify_run(directory: str | None, *, rtol: float, atol: float, perturb: floa
             if keep is None:
                 target = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="balloonlqr-verify-")))
             else:
-                target = runner.check_out_dir(keep)
+                target = check_out_dir(keep)
             failures = build.execute_all(target, perturb=perturb, out=out)
             for message in failures:
                 print(f"balloonlqr: notebook failed: {message}", file=sys.stderr)
@@ -84,25 +102,41 @@ def verify_run(directory: str | None, *, rtol: float, atol: float, perturb: floa
             if not directory.is_dir():
                 raise UsageError(f"verify: DIR {str(directory)!r} is not a directory")
             where = str(directory)
+        tally = collections.Counter()      # each class of value compared, with its rule: how many
         try:
-            stems, diffs, notes = verify.verify_dir(directory, BOOK_DIR, rtol=rtol, atol=atol)
+            stems, diffs, notes = verify.verify_dir(directory, BOOK_DIR, rtol=rtol, atol=atol, tally=tally)
         except FileNotFoundError as exc:
             raise UsageError(f"verify: {exc}") from None
-    rc = _report(stems, diffs, notes, where, f"|a - b| <= {atol:g} + {rtol:g} |b|", out)
+    rc = _report(stems, diffs, notes, where, verify.describe_tally(tally), out)
     return 1 if failures else rc
 
 
-def _report(stems, diffs, notes, where: str, rule: str, out) -> int:
+def _report(stems, diffs, notes, where: str, rules: str, out) -> int:
+    """Print the outcome of ``verify``; returns its exit status (0 agree, 1 differ).
+
+    ``rules`` names each class of value compared, how many there were and the tolerance applied
+    to it (:func:`balloonlqr.book.verify.describe_tally`); it is part of the pass line and of the
+    header of the differences.  Differences of the recorded parameters come first: they explain
+    the others.
+    """
     if notes:
         print("note: this machine's environment differs from the book's (not a difference of results):",
               file=out)
         print(verify.format_differences(notes), file=out)
     if not diffs:
-        print(f"reproduced: {len(stems)} results files of {where} agree with book/ ({rule}): "
+        print(f"reproduced: {len(stems)} results files of {where} agree with book/ ({rules}): "
               + ", ".join(stems), file=out)
         return 0
-    print(f"NOT reproduced: {len(diffs)} values of {where} differ from book/ ({rule}):", file=out)
-    print(verify.format_differences(diffs), file=out)
+    print(f"NOT reproduced: {len(diffs)} values of {where} differ from book/ ({rules}):", file=out)
+    inputs, results = verify.split_parameters(diffs)
+    if inputs:
+        print(f"{len(inputs)} in the recorded {verify.PARAMETERS_KEY} (the inputs: they explain the rest):",
+              file=out)
+        print(verify.format_differences(inputs), file=out)
+        if results:
+            print(f"{len(results)} in the results:", file=out)
+    if results:
+        print(verify.format_differences(results), file=out)
     return 1
 
 
@@ -138,6 +172,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="runs", metavar="DIR", help="output directory (default: ./runs)")
     r.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     r.add_argument("--perturb", type=_perturb_value, default=0.0, metavar="DELTA", help=perturb_help)
+    r.add_argument("--force", action="store_true",
+                   help="write even into book/ or a folder of the repository that holds tracked files")
 
     b = sub.add_parser("book", help="execute every notebook into book/ and build the HTML")
     b.add_argument("--force", action="store_true", help="re-execute even unchanged notebooks")
@@ -160,6 +196,17 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _check_dir_argument(text: str) -> None:
+    """``verify DIR``: an existing directory; a path the system cannot even look up is a usage error too."""
+    try:
+        ok = Path(text).is_dir()
+        why = "is not a directory"
+    except OSError as exc:
+        ok, why = False, f"cannot be read: {exc.strerror or exc}"
+    if not ok:
+        raise UsageError(f"verify: DIR {quoted(text)} {why}")
+
+
 def _command(args: argparse.Namespace) -> int:
     if args.command == "list":
         from . import params_io  # lazy: the chapters
@@ -171,6 +218,8 @@ def _command(args: argparse.Namespace) -> int:
 
         return build.build_book(force=args.force, html=not args.no_html)
     if args.command == "verify":
+        if args.dir is not None:
+            _check_dir_argument(args.dir)
         if args.dir is not None and (args.perturb or args.out is not None):
             option = "--perturb" if args.perturb else "--out"
             raise UsageError(f"verify: {option} applies only without DIR (it changes the execution)")
@@ -178,14 +227,52 @@ def _command(args: argparse.Namespace) -> int:
     return run(args)
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where the command is, so that it unwinds (and cleans up) as Ctrl-C does."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _terminating_signals():
+    """While the command runs, SIGTERM and SIGHUP raise :class:`Terminated` (their handlers restored after)."""
+    old = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        try:
+            old[sig] = signal.signal(sig, _raise_terminated)
+        except (ValueError, OSError):     # not the main thread (an embedding program): leave them alone
+            pass
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``balloonlqr`` command; returns the exit status."""
+    """Entry point of the ``balloonlqr`` command; returns the exit status.
+
+    Ctrl-C (SIGINT) exits with status 130, SIGTERM with 143 and SIGHUP with 129, each after
+    the same clean-up (the kernel stopped, the temporary folder removed, ``--out`` as it was)
+    and with one line on stderr.
+    """
     args = _parser().parse_args(argv)
     try:
-        return _command(args)
-    except KeyboardInterrupt:
+        with _terminating_signals():
+            return _command(args)
+    except KeyboardInterrupt as exc:
         # nbclient's cell tasks die with the kernel; asyncio would report each at exit
         logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+        if isinstance(exc, Terminated):
+            name = signal.Signals(exc.signum).name
+            print(f"balloonlqr: terminated by {name}; nothing was written", file=sys.stderr)
+            return 128 + exc.signum
         print("balloonlqr: interrupted; nothing was written", file=sys.stderr)
         return 130
     except UsageError as exc:

@@ -29,43 +29,11 @@ from nbclient.exceptions import DeadKernelError
 from ..model.params import PERTURB_ENV
 from .common import NotebookFailed, UsageError
 
-__all__ = ["KERNEL", "NotebookFailed", "check_out_dir", "kernel_manager", "execute", "install"]
+__all__ = ["KERNEL", "NotebookFailed", "kernel_manager", "execute", "install"]
 
 KERNEL = "python3"
 #: Seconds papermill waits for a started kernel to answer: a guard against a hang, never a verdict.
 KERNEL_START_GUARD_S = 3600
-
-
-def check_out_dir(out: str | os.PathLike) -> Path:
-    """Refuse an output directory that cannot be created or written, before anything runs.
-
-    Nothing is created: the nearest existing ancestor must be a directory in
-    which a directory can be made (probed with a temporary one, removed at
-    once), and ``out`` itself, if it exists, must be a writable directory.
-
-    Raises
-    ------
-    UsageError
-        Naming ``--out`` and the path.
-    """
-    text = os.fspath(out)
-    if text.strip() == "":
-        raise UsageError("--out '' is empty; name an output directory (default: runs)")
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"--out {text}: exists and is not a directory")
-    probe = path
-    while not probe.exists() and probe.parent != probe:
-        probe = probe.parent
-    if not probe.is_dir():
-        raise UsageError(f"--out {text}: cannot be a directory, because {probe} is a file")
-    try:
-        tempfile.TemporaryDirectory(prefix=".balloonlqr-probe-", dir=probe).cleanup()
-    except OSError as exc:
-        where = "" if probe == path else f" (in {probe})"
-        raise UsageError(f"--out {text}: cannot create a directory there{where}: "
-                         f"{exc.strerror or exc}") from None
-    return path
 
 
 def _strip_execution_metadata(nb) -> float | None:

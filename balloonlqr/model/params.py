@@ -30,7 +30,8 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 __all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation", "check_positive",
-           "PERTURB_ENV", "MAX_PERTURBATION", "perturbation_from_env", "check_perturbation"]
+           "PERTURB_ENV", "MAX_PERTURBATION", "perturbation_from_env", "check_perturbation", "GUARD_FACTOR",
+           "check_guarded"]
 
 #: Motor labels used in field names: elevation, decoupler, flywheel.
 MOTORS = ("E", "D", "W")
@@ -461,6 +462,49 @@ def assumed_parameter_derivation(a: dict | None = None) -> list[dict]:
          a["hopper_mass_lbm"] * a["lower_suspension_radius_ft"] ** 2 / a["lower_suspension_length_ft"]),
     ]
     return [{"name": n, "formula": f, "value": float(v)} for n, f, v in rows]
+
+
+#: How far from its Table 1 (or assumed) value a chapter's parameters may move a field: within this
+#: factor either way (a friction coefficient from 0 up).  A guard against typos and overflow (g = 1e-300
+#: or 1e300 gives a plant no design can hold), not a physical range: the checks before a run refuse
+#: beyond it, while the studies may scale a field further on purpose (the rigid limit).
+GUARD_FACTOR = 1e3
+
+
+def check_guarded(name: str, field_name: str, value) -> None:
+    """Refuse a positive ``value`` of the Table 1 field ``field_name`` beyond :data:`GUARD_FACTOR` of its default.
+
+    A value that is not a positive finite number is left to :class:`BalloonParams`, whose
+    message says what the field must be.
+
+    Raises
+    ------
+    ValueError
+        ``name = value: must be within a factor 1000 of Table 1's ...``.
+
+    Examples
+    --------
+    >>> check_guarded("plant['g']", "g", 32.2)
+    >>> check_guarded("plant['g']", "g", 1e-300)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: plant['g'] = 1e-300: must be > 0 and within a factor 1000 of its nominal value, 32.174 ...
+    """
+    f = BalloonParams.__dataclass_fields__[field_name]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
+        return
+    default = f.default
+    friction = f.metadata["kind"] == "friction"
+    low, high = (0.0 if friction else default / GUARD_FACTOR), default * GUARD_FACTOR
+    if not low <= value <= high:
+        source = f.metadata["source"]
+        where = ("Table 1" if source == _TABLE1 else "the assumed value" if source.startswith("assumed")
+                 else "the standard value")
+        span = f"from 0 to {high:.6g}" if friction else f"from {low:.6g} to {high:.6g}"
+        raise ValueError(
+            f"{name} = {value!r}: must be {'>= 0' if friction else '> 0'} and within a factor {GUARD_FACTOR:g} of "
+            f"its nominal value, {default:.6g} {f.metadata['unit']} ({where}): {span} (a guard against typos and "
+            "overflow, not a physical limit)")
 
 
 def check_positive(name: str, value, what: str) -> float:

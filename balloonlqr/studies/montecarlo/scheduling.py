@@ -11,12 +11,14 @@ in-process, a ``LocalCluster`` or any Dask scheduler (:func:`map_chunks`).
 
 from __future__ import annotations
 
+import contextlib
+import ipaddress
 import re
+import tempfile
 from dataclasses import replace
 
 import numpy as np
 import pandas as pd
-from dask.distributed import Client, LocalCluster, progress as dask_progress
 from tqdm import tqdm
 
 from ...model.params import BalloonParams
@@ -33,16 +35,53 @@ SCHEDULERS = ("none", "local")
 def check_scheduler(name: str, scheduler) -> str:
     """``"none"``, ``"local"`` or a Dask scheduler address (``tcp://host:port``, ``tls://host:port``).
 
+    An address must name a host (a name of dot-separated labels of at most 63 letters, digits,
+    hyphens and underscores; an IPv4 address; or an IPv6 address in brackets) and a port in
+    1..65535, so that an address no scheduler can listen on is refused before the run, not after
+    Dask's connection timeout.
+
     Raises
     ------
     ValueError
         ``name = value: why``.
     """
-    if isinstance(scheduler, str) and (scheduler in SCHEDULERS or
-                                       re.fullmatch(r"(tcp|tls)://[^\s:/]+:\d{1,5}", scheduler)):
+    if isinstance(scheduler, str) and scheduler in SCHEDULERS:
         return scheduler
-    raise ValueError(f"{name} = {scheduler!r}: must be 'none' (in-process), 'local' (a LocalCluster) or "
-                     "the address of a Dask scheduler, e.g. 'tcp://10.0.0.5:8786'")
+    address = re.fullmatch(r"(?:tcp|tls)://(?P<host>\[[^\s\]]*\]|[^\s:/\[\]]*):(?P<port>[0-9]+)",
+                           scheduler) if isinstance(scheduler, str) else None
+    if address is None:
+        raise ValueError(f"{name} = {scheduler!r}: must be 'none' (in-process), 'local' (a LocalCluster) or "
+                         "the address of a Dask scheduler, e.g. 'tcp://10.0.0.5:8786'")
+    port = int(address["port"])
+    if not 1 <= port <= 65535:
+        raise ValueError(f"{name} = {scheduler!r}: the port {address['port']} is outside 1..65535")
+    why = _host_problem(address["host"])
+    if why:
+        raise ValueError(f"{name} = {scheduler!r}: {why}")
+    return scheduler
+
+
+def _host_problem(host: str) -> str:
+    """Why ``host`` (from a scheduler address) cannot name a machine, or ``""``."""
+    if not host:
+        return "the address names no host, e.g. 'tcp://10.0.0.5:8786'"
+    if host.startswith("["):
+        try:
+            ipaddress.IPv6Address(host[1:-1])
+        except ValueError:
+            return f"the host {host!r} is not an IPv6 address in brackets, e.g. [::1]"
+        return ""
+    if re.fullmatch(r"[0-9.]+", host):
+        try:
+            ipaddress.IPv4Address(host)
+        except ValueError:
+            return f"the host {host!r} is not an IPv4 address (four numbers 0..255, e.g. 10.0.0.5)"
+        return ""
+    label = r"[A-Za-z0-9_](?:[A-Za-z0-9_-]{0,61}[A-Za-z0-9_])?"
+    if len(host) > 253 or not re.fullmatch(rf"{label}(?:\.{label})*\.?", host):
+        return (f"the host {host!r} is not a host name (dot-separated labels of letters, digits, '-' and "
+                "'_', each at most 63 characters, not starting or ending with '-')")
+    return ""
 
 
 def chunk_seeds(seed: int, n_chunks: int) -> list[np.random.SeedSequence]:
@@ -61,26 +100,30 @@ def chunk_tasks(n: int, chunk_size: int, seed: int | None, *, u: np.ndarray | No
 def map_chunks(fn, tasks, scheduler: str, *, n_workers: int = 2, progress: bool = False) -> list:
     """``[fn(t) for t in tasks]``, in order: in-process, on a LocalCluster, or on a Dask scheduler.
 
-    On a cluster each task runs numba with one thread (a worker has one).
+    On a cluster each task runs numba with one thread (a worker has one).  A LocalCluster's
+    scheduler and workers keep their scratch space (Dask's ``dask-scratch-space``) in a temporary
+    folder of their own, removed after the cluster has closed, so that nothing is left in ``$TMPDIR``.
     """
     scheduler = check_scheduler("scheduler", scheduler)
     if scheduler == "none":
         return [fn(t) for t in (tqdm(tasks, leave=False, desc="chunks") if progress else tasks)]
+    from dask.distributed import Client, LocalCluster, progress as dask_progress  # a cluster only: 0.5 s to import
+
     tasks = [replace(t, threads=1) for t in tasks]
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
-    else:
-        cluster, client = None, Client(scheduler)
-    try:
+    with contextlib.ExitStack() as stack:
+        if scheduler == "local":
+            scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix="balloonlqr-dask-"))
+            # the scheduler and the workers each make their dask-scratch-space: both in ``scratch``
+            cluster = stack.enter_context(LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                                       dashboard_address=None, local_directory=scratch,
+                                                       scheduler_kwargs={"local_directory": scratch}))
+            client = stack.enter_context(Client(cluster))
+        else:
+            client = stack.enter_context(Client(scheduler))
         futures = client.map(fn, tasks, pure=False)
         if progress:
             dask_progress(futures)
         return client.gather(futures)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 def run_tasks(tasks: list[ChunkTask], scheduler: str = "none", *, n_workers: int = 2,

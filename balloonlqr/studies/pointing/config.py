@@ -282,10 +282,25 @@ def check_hold_length(name: str, duration_s) -> float:
     return d
 
 
+#: Largest seed: numpy's SeedSequence takes any integer >= 0, but every seed of the package is one
+#: rule, bounded by the largest int64, which every table and results file keeps exactly.
+SEED_MAX = 2**63 - 1
+
+
 def check_seed(name: str, seed) -> int:
-    """A seed of :class:`numpy.random.SeedSequence`: an integer >= 0."""
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        _fail(name, seed, "must be an integer >= 0 (the seed of numpy's SeedSequence)")
+    """A seed of :class:`numpy.random.SeedSequence`: an integer from 0 to :data:`SEED_MAX` (every seed's rule).
+
+    Examples
+    --------
+    >>> check_seed("seed", 2026)
+    2026
+    >>> check_seed("seed", 2**63)
+    Traceback (most recent call last):
+    ...
+    ValueError: seed = 9223372036854775808: must be an integer from 0 to 2**63 - 1 (the seed of numpy's SeedSequence)
+    """
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed <= SEED_MAX:
+        _fail(name, seed, "must be an integer from 0 to 2**63 - 1 (the seed of numpy's SeedSequence)")
     return int(seed)
 
 
