@@ -25,11 +25,11 @@ REPO = Path(__file__).resolve().parents[1]
 HEAVY = ("control", "scipy.signal", "matplotlib", "numba", "dask")
 #: (kind, arguments of ``balloonlqr run``)
 REFUSALS = [
-    ("type", ["time_responses", "-p", "t_final", "fast"]),
+    ("type", ["time_responses", "-p", "mimo_duration_s", "fast"]),
     ("name", ["time_responses", "-p", "nosuch", "1"]),
     ("type", ["monte_carlo", "-p", "n_samples", "1.5"]),
     ("type", ["pointing_accuracy", "-p", "plant", "[1, 2]"]),
-    ("range", ["time_responses", "-p", "t_final", "-1"]),
+    ("range", ["time_responses", "-p", "mimo_duration_s", "-1"]),
     ("range", ["monte_carlo", "-p", "scheduler", "tcp://127.0.0.1:99999"]),
 ]
 

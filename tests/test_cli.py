@@ -59,19 +59,20 @@ def test_smoke_list():
 
 def test_smoke_run_writes_notebook_and_json(tmp_path):
     out = tmp_path / "out"
-    r = run_cli("run", "summary", "--out", str(out), "--no-progress")
+    r = run_cli("run", "errata", "--out", str(out))       # with the progress bars (stderr), as a user runs it
     assert r.returncode == 0, r.stderr
+    assert "Executing: 100%" in r.stderr and "Traceback" not in r.stderr
     first, second = r.stdout.splitlines()
-    assert first == "running summary with every parameter at its default"
-    assert second.startswith(f"wrote {out / '00_summary.ipynb'} and {out / '00_summary.json'} (")
-    assert sorted(p.name for p in out.iterdir()) == ["00_summary.ipynb", "00_summary.json"]
+    assert first == "running errata with every parameter at its default"
+    assert second.startswith(f"wrote {out / '08_errata.ipynb'} and {out / '08_errata.json'} (")
+    assert sorted(p.name for p in out.iterdir()) == ["08_errata.ipynb", "08_errata.json"]
     for p in out.iterdir():
         assert p.stat().st_mode & 0o777 == 0o644, p.name
-    res = json.loads((out / "00_summary.json").read_text())
-    assert res["parameters"]["notebook"] == chapters.params_class("00_summary")().record()
-    nb = json.loads((out / "00_summary.ipynb").read_text())
+    res = json.loads((out / "08_errata.json").read_text())
+    assert res["parameters"]["notebook"] == chapters.params_class("08_errata")().record()
+    nb = json.loads((out / "08_errata.ipynb").read_text())
     meta = nb["metadata"]["balloonlqr"]
-    assert meta["parameters"] == {} and meta["source"] == "notebooks/00_summary.ipynb" and "perturbation" not in meta
+    assert meta["parameters"] == {} and meta["source"] == "notebooks/08_errata.ipynb" and "perturbation" not in meta
     text = json.dumps(nb)
     for key in ('"start_time"', '"end_time"', '"duration"', '"iopub.execute_input"'):
         assert key not in text
@@ -232,9 +233,9 @@ def test_a_wrong_name_or_type_lists_the_parameters(args, message):
 
 
 @pytest.mark.parametrize("notebook, args, messages", [
-    ("time_responses", ["siso_t_final", "-400"],
-     ["siso_t_final = -400: must be > 0 (the length of the decoupler-only runs, s)"]),
-    ("dynamics", ["conservation_t_final", "-1000"], ["conservation_t_final = -1000: must be > 0"]),
+    ("time_responses", ["siso_duration_s", "-400"],
+     ["siso_duration_s = -400: must be > 0 (the length of the decoupler-only runs, s)"]),
+    ("dynamics", ["conservation_duration_s", "-1000"], ["conservation_duration_s = -1000: must be > 0"]),
     ("lqr_synthesis", ["siso_R_diag", "[0]"],
      ["siso_R_diag = [0]: control weights must be > 0 (R must be positive definite)"]),
     ("lqr_synthesis", ["mimo_R_diag", "[0, 1]"], ["mimo_R_diag = [0, 1]: control weights must be > 0"]),
@@ -259,8 +260,8 @@ def test_a_wrong_name_or_type_lists_the_parameters(args, message):
     ("time_responses", ["command_deg", "0"], ["command_deg = 0: must be a nonzero step, deg"]),
     ("time_responses", ["command_entry", "setpoint"], ["command_entry = 'setpoint': must be"]),
     ("time_responses", ["drive", "torque"], ["drive = 'torque': must be"]),
-    ("time_responses", ["t_final", "0.1", "siso_t_final", "0.1"],
-     ["t_final = 0.1: the nominal MIMO step has not settled", "use a longer run (the paper's: 300 s)"]),
+    ("time_responses", ["mimo_duration_s", "0.1", "siso_duration_s", "0.1"],
+     ["mimo_duration_s = 0.1: the nominal MIMO step has not settled", "use a longer run (the paper's: 300 s)"]),
     ("singular_values", ["n_omega", "2"],
      ["n_omega = 2: too coarse a grid: at least 351 frequencies are needed from 0.0001 to 1000 rad/s "
       "(50 per decade over 7 decades)"]),
@@ -415,6 +416,45 @@ def test_a_bad_value_reaching_the_notebook_fails_in_its_params_cell(tmp_path, mo
     assert [p.name for p in out.iterdir()] == ["00_summary.json"] and (out / "00_summary.json").read_text() == "earlier"
 
 
+def test_the_kernel_gets_the_progress_file_only_when_progress_is_shown(tmp_path, monkeypatch):
+    """Issue 18, friction "no progress inside cells": ``BALLOONLQR_PROGRESS`` reaches the kernel with
+    ``progress`` (the command's default) and never otherwise, whatever the command's own environment."""
+    import asyncio
+    from jupyter_client.manager import AsyncKernelManager
+    from balloonlqr.studies.progress import PROGRESS_ENV
+
+    seen = []
+
+    async def start(self, **kw):  # the kernel is not started: its environment is recorded
+        seen.append(kw["env"].get(PROGRESS_ENV))
+
+    monkeypatch.setattr(AsyncKernelManager, "start_kernel", start)
+    monkeypatch.setenv(PROGRESS_ENV, "/stray/file")
+    for bars in (tmp_path / "progress.txt", None):
+        km = runner.kernel_manager(tmp_path / "kernel.log", [], 0.0, bars)
+        asyncio.run(km().start_kernel())
+    assert seen == [str(tmp_path / "progress.txt"), None]
+
+
+def test_the_relay_copies_the_kernels_bars_to_stderr_as_they_come(tmp_path):
+    import io
+    import threading
+
+    stream, path = io.StringIO(), tmp_path / "progress.txt"
+    written = threading.Event()
+    with runner._relay(path, stream):
+        with open(path, "a") as fh:
+            fh.write("\rMonte Carlo chunks:  50%|#####     | 1/2")
+            fh.flush()
+        deadline = time.monotonic() + HANG_GUARD_S     # a guard against a hang, never a verdict
+        while "1/2" not in stream.getvalue() and time.monotonic() < deadline:
+            written.wait(runner.RELAY_POLL_S)
+        with open(path, "a") as fh:
+            fh.write("\rMonte Carlo chunks: 100%|##########| 2/2")
+    assert stream.getvalue() == ("\rMonte Carlo chunks:  50%|#####     | 1/2"
+                                 "\rMonte Carlo chunks: 100%|##########| 2/2")   # the rest copied at the end
+
+
 def test_a_failing_cell_is_named_and_nothing_is_written(tmp_path):
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 1"),
                                          nbformat.v4.new_code_cell("raise ValueError('no design')")])
@@ -447,67 +487,102 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _start_run(tmp_path, out):
-    """``balloonlqr run`` of :data:`INTERRUPTED` in its own session, once its kernel has started."""
-    env = dict(os.environ, TMPDIR=str(tmp_path / "tmp"))
-    (tmp_path / "tmp").mkdir()
-    p = subprocess.Popen([sys.executable, "-m", "balloonlqr", "run", INTERRUPTED, "--out", str(out),
-                          "--no-progress"], cwd=REPO, env=env, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, start_new_session=True,
-                         preexec_fn=_default_sigint)
+#: The interrupt cases: ``id: (signal, sent to the process group, --out exists before the run)``.
+INTERRUPTS = {
+    "ctrl-c": (signal.SIGINT, True, False),          # as Ctrl-C in a terminal: the kernel gets it too
+    "sigint-to-pid": (signal.SIGINT, False, False),
+    "sigterm": (signal.SIGTERM, False, False),
+    "sighup": (signal.SIGHUP, False, False),
+    "sigkill-out-exists": (signal.SIGKILL, True, True),
+    "sigkill-no-out": (signal.SIGKILL, True, False),
+}
+
+
+@dataclass
+class Interrupted:
+    """One interrupted ``balloonlqr run``: its status, its stderr, and its folders."""
+    returncode: int
+    err: str
+    out: Path
+    tmp: Path
+
+
+@pytest.fixture(scope="module")
+def interrupted(tmp_path_factory):
+    """Every case of :data:`INTERRUPTS`, run at once: ``balloonlqr run`` of :data:`INTERRUPTED`, each in
+    its own session with its own ``$TMPDIR``, gets its signal once its kernel executes cells.
+
+    The six runs overlap, so the suite waits for one kernel start and one pause, not six.
+    """
+    procs = {}
+    for case, (_, _, existing) in INTERRUPTS.items():
+        base = tmp_path_factory.mktemp(case)
+        out, tmp = base / "out", base / "tmp"
+        tmp.mkdir()
+        if existing:
+            out.mkdir()
+            (out / "keep.txt").write_text("earlier")
+        p = subprocess.Popen([sys.executable, "-m", "balloonlqr", "run", INTERRUPTED, "--out", str(out),
+                              "--no-progress"], cwd=REPO, env=dict(os.environ, TMPDIR=str(tmp)),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                             preexec_fn=_default_sigint)
+        procs[case] = (p, out, tmp)
     guard = time.monotonic() + HANG_GUARD_S
-    while not _children(p.pid) and p.poll() is None and time.monotonic() < guard:
+    while time.monotonic() < guard and not all(_children(p.pid) or p.poll() is not None for p, _, _ in procs.values()):
         time.sleep(0.1)
-    assert _children(p.pid), "the kernel did not start"
-    time.sleep(3)  # the kernel is executing cells
-    assert p.poll() is None
-    return p
+    time.sleep(3)  # the kernels are executing cells
+    running = {case: p.poll() is None and bool(_children(p.pid)) for case, (p, _, _) in procs.items()}
+    # a case still importing when the others were signalled has its own statement below
+    seen = {}
+    for case, (p, out, _) in procs.items():
+        sig, to_group, existing = INTERRUPTS[case]
+        seen[case] = not existing or not any(n.startswith(".") for n in os.listdir(out))
+        if running[case]:
+            (os.killpg if to_group else os.kill)(p.pid, sig)
+    results = {}
+    for case, (p, out, tmp) in procs.items():
+        _, err = p.communicate(timeout=HANG_GUARD_S)
+        results[case] = (running[case], seen[case], Interrupted(p.returncode, err, out, tmp))
+    return results
 
 
-@pytest.mark.parametrize("to_group", [True, False], ids=["ctrl-c", "sigint-to-pid"])
-def test_sigint_prints_one_line_and_exits_130(tmp_path, to_group):
-    out = tmp_path / "out"
-    p = _start_run(tmp_path, out)
-    if to_group:  # as Ctrl-C in a terminal: the kernel gets it too
-        os.killpg(p.pid, signal.SIGINT)
-    else:
-        os.kill(p.pid, signal.SIGINT)
-    _, err = p.communicate(timeout=HANG_GUARD_S)
-    assert p.returncode == 130
-    assert err == "balloonlqr: interrupted; nothing was written\n"
-    assert not out.exists()
-    left = sorted(x.name for x in (tmp_path / "tmp").iterdir())
+def _case(interrupted, case) -> Interrupted:
+    running, seen, r = interrupted[case]
+    assert running, f"{case}: the run had ended or its kernel had not started when the signal was due: {r.err}"
+    assert seen, f"{case}: a hidden staging entry appeared in the existing --out before the run ended"
+    return r
+
+
+@pytest.mark.parametrize("case", ["ctrl-c", "sigint-to-pid"])
+def test_sigint_prints_one_line_and_exits_130(interrupted, case):
+    r = _case(interrupted, case)
+    assert r.returncode == 130
+    assert r.err == "balloonlqr: interrupted; nothing was written\n"
+    assert not r.out.exists()
+    left = sorted(x.name for x in r.tmp.iterdir())
     assert not [x for x in left if x.startswith("balloonlqr-")], left  # the execution folder is gone too
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["sigterm", "sighup"])
-def test_sigterm_and_sighup_clean_up_as_sigint_does(tmp_path, sig):
+@pytest.mark.parametrize("case", ["sigterm", "sighup"])
+def test_sigterm_and_sighup_clean_up_as_sigint_does(interrupted, case):
     """Issue 18, defect 9: one line, status 128 + the signal's number, and nothing left in $TMPDIR."""
-    out = tmp_path / "out"
-    p = _start_run(tmp_path, out)
-    os.kill(p.pid, sig)
-    _, err = p.communicate(timeout=HANG_GUARD_S)
-    assert p.returncode == 128 + sig
-    assert err == f"balloonlqr: terminated by {signal.Signals(sig).name}; nothing was written\n"
-    assert not out.exists()
-    assert sorted(x.name for x in (tmp_path / "tmp").iterdir()) == []   # no execution folder, no tmp*.json
+    r = _case(interrupted, case)
+    sig = INTERRUPTS[case][0]
+    assert r.returncode == 128 + sig
+    assert r.err == f"balloonlqr: terminated by {signal.Signals(sig).name}; nothing was written\n"
+    assert not r.out.exists()
+    assert sorted(x.name for x in r.tmp.iterdir()) == []   # no execution folder, no tmp*.json
 
 
-@pytest.mark.parametrize("existing", [True, False], ids=["out-exists", "no-out"])
-def test_sigkill_leaves_out_as_it_was(tmp_path, existing):
-    out = tmp_path / "out"
-    if existing:
-        out.mkdir()
-        (out / "keep.txt").write_text("earlier")
-    p = _start_run(tmp_path, out)
-    assert not existing or not any(n.startswith(".") for n in os.listdir(out))
-    os.killpg(p.pid, signal.SIGKILL)
-    p.communicate(timeout=HANG_GUARD_S)
-    if existing:
-        assert sorted(os.listdir(out)) == ["keep.txt"]
+@pytest.mark.parametrize("case", ["sigkill-out-exists", "sigkill-no-out"])
+def test_sigkill_leaves_out_as_it_was(interrupted, case):
+    r = _case(interrupted, case)
+    assert r.returncode == -signal.SIGKILL
+    if INTERRUPTS[case][2]:
+        assert sorted(os.listdir(r.out)) == ["keep.txt"]
     else:
-        assert not out.exists()
-    assert any(d.name.startswith(f"balloonlqr-{INTERRUPTED}-") for d in (tmp_path / "tmp").iterdir())
+        assert not r.out.exists()
+    assert any(d.name.startswith(f"balloonlqr-{INTERRUPTED}-") for d in r.tmp.iterdir())
 
 
 # ----------------------------------------------------------------------------

@@ -17,6 +17,7 @@ written), an accepted run reaches it, and no test starts a kernel.
 """
 
 import dataclasses
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -75,7 +76,9 @@ def accepted(stub, tmp_path, chapter, *pairs) -> dict:
     return values
 
 
+@functools.lru_cache(maxsize=None)
 def listing() -> str:
+    """The output of ``balloonlqr list`` (run once, as a subprocess, for every test that reads it)."""
     r = subprocess.run([sys.executable, "-m", "balloonlqr", "list"], cwd=REPO, capture_output=True, text=True,
                        timeout=HANG_GUARD_S)
     assert r.returncode == 0, r.stderr
@@ -96,10 +99,10 @@ def line_of(text: str, chapter: str, name: str) -> str:
                                                  "about 600 h of one core and 3.5 TiB"),
     ("monte_carlo", "n_samples", "1000000000", "n_samples = 1000000000: above the bound 500000 (this run would need "
                                                "about 960 h of one core and 1.4 TiB"),
-    ("time_responses", "t_final", "4.0e+5", "t_final = 400000.0: above the bound 300000 s (this run would need "
+    ("time_responses", "mimo_duration_s", "4.0e+5", "mimo_duration_s = 400000.0: above the bound 300000 s (this run would need "
                                             "about 38 min of one core and 8.1 GiB"),
-    ("dynamics", "conservation_t_final", "1.0e+7", "conservation_t_final = 10000000.0: above the bound 190000 s"),
-    ("pointing_accuracy", "duration_s", "1.0e+6", "duration_s = 1000000.0: above the bound 30000 s (this run would "
+    ("dynamics", "conservation_duration_s", "1.0e+7", "conservation_duration_s = 10000000.0: above the bound 190000 s"),
+    ("pointing_accuracy", "hold_duration_s", "1.0e+6", "hold_duration_s = 1000000.0: above the bound 30000 s (this run would "
                                                   "need about 2.9 h of one core and 260 GiB"),
     ("pointing_accuracy", "substeps", "1000", "substeps = 1000: above the bound 400"),
     ("monte_carlo", "sobol_base_samples", "1048576", "sobol_base_samples = 1048576: above the bound 16384"),
@@ -113,9 +116,9 @@ def test_a_size_above_its_bound_is_refused_with_the_estimate(capsys, stub, tmp_p
 
 
 def test_sizes_within_their_bounds_but_too_large_together_are_refused(capsys, stub, tmp_path):
-    err = refused(capsys, stub, tmp_path, "monte_carlo", ("n_samples", "400000"), ("t_final", "3000"))
-    assert "n_samples = 400000, t_final = 3000: together they would need about 2.4 h of one core" in err
-    assert "n_samples <= 500000" in err and "t_final <= 18000 s" in err
+    err = refused(capsys, stub, tmp_path, "monte_carlo", ("n_samples", "400000"), ("step_duration_s", "3000"))
+    assert "n_samples = 400000, step_duration_s = 3000: together they would need about 2.4 h of one core" in err
+    assert "n_samples <= 500000" in err and "step_duration_s <= 18000 s" in err
 
 
 def test_a_monte_carlo_run_on_a_cluster_keeps_a_high_bound(capsys, stub, tmp_path):
@@ -136,11 +139,11 @@ def test_the_listing_states_each_bound():
                                                                                        "n_omega")
     assert ("at most 500000 in-process or on a LocalCluster, 5000000 on a tcp:// or tls:// cluster"
             in line_of(text, "monte_carlo", "n_samples"))
-    assert "at most 300000 s" in line_of(text, "time_responses", "t_final")
-    for chapter, name in [("dynamics", "friction_t_final"), ("pointing_accuracy", "reference_s"),
-                          ("pointing_accuracy", "slew_duration_s"), ("monte_carlo", "hold_duration_s"),
+    assert "at most 300000 s" in line_of(text, "time_responses", "mimo_duration_s")
+    for chapter, name in [("dynamics", "friction_duration_s"), ("pointing_accuracy", "reference_duration_s"),
+                          ("pointing_accuracy", "slew_duration_s"), ("monte_carlo", "sample_hold_duration_s"),
                           ("monte_carlo", "stress_samples"), ("monte_carlo", "n_workers"),
-                          ("singular_values", "mu_points_per_decade"), ("time_responses", "siso_t_final")]:
+                          ("singular_values", "mu_points_per_decade"), ("time_responses", "siso_duration_s")]:
         assert "at most " in line_of(text, chapter, name), (chapter, name)
 
 
@@ -173,10 +176,10 @@ def test_each_bound_is_the_largest_rounded_value_within_the_budget(stem):
 def test_a_cross_field_refusal_names_the_parameter_that_moved(capsys, stub, tmp_path):
     err = refused(capsys, stub, tmp_path, "time_responses", ("flywheel_rpm", "1e9"))
     assert err.startswith("balloonlqr: error: 05_time_responses.ipynb: flywheel_rpm = 1000000000.0 (default 60.0) "
-                          "makes this check fail: t_final = 300.0: the nominal MIMO step diverges")
+                          "makes this check fail: mimo_duration_s = 300.0: the nominal MIMO step diverges")
     err = refused(capsys, stub, tmp_path, "time_responses", ("flywheel_rpm", "1e9"), ("P_friction", "0.5"))
     assert ("flywheel_rpm = 1000000000.0 (default 60.0), P_friction = 0.5 (default 1.0) make this check fail: "
-            "t_final = 300.0") in err
+            "mimo_duration_s = 300.0") in err
 
 
 @pytest.mark.parametrize("chapter, pairs, message", [
@@ -259,3 +262,83 @@ def test_every_seed_has_one_rule(capsys, stub, tmp_path, chapter, name):
     assert accepted(stub, tmp_path, chapter, (name, str(2**63 - 1))) == {name: 2**63 - 1}
     assert "an integer from 0 to 2**63 - 1 (balloonlqr.studies.pointing.check_seed, the rule of every seed)" in \
         line_of(listing(), chapter, name)
+
+
+# -- frictions: one naming rule for durations, the chapter that owns a name ------------------------------------
+
+#: Every duration parameter, by chapter, after the renaming of issue 18: ``old name -> new name``.
+RENAMED_DURATIONS = {
+    "dynamics": {"conservation_t_final": "conservation_duration_s", "friction_t_final": "friction_duration_s"},
+    "time_responses": {"t_final": "mimo_duration_s", "siso_t_final": "siso_duration_s"},
+    "pointing_accuracy": {"duration_s": "hold_duration_s", "reference_s": "reference_duration_s"},
+    "monte_carlo": {"t_final": "step_duration_s", "hold_duration_s": "sample_hold_duration_s"},
+}
+
+
+def _unknown(capsys, stub, tmp_path, chapter, name, value) -> str:
+    """The first line of the refusal of an unknown name (the listing of the chapter's parameters follows)."""
+    rc = cli.main(["run", chapter, "-p", name, value, "--out", str(tmp_path / "out"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and stub == [] and not (tmp_path / "out").exists(), err
+    return err.splitlines()[0]
+
+
+def test_every_duration_is_named_by_one_rule():
+    """A parameter in seconds ends in ``_s``; the length of a run is ``<run>_duration_s``; ``dt`` keeps its name."""
+    for stem in SIZED + ["00_summary", "02_state_spaces", "03_lqr_synthesis", "08_errata", "09_reproducing"]:
+        for name, info in params_class(stem).fields_info().items():
+            if info["unit"] == "s" and name != "dt":
+                assert name.endswith("_s"), (stem, name)
+            assert "t_final" not in name, (stem, name)
+            assert not (name.endswith("_s") and "duration" not in name and "length of" in info["help"]), (stem, name)
+
+
+@pytest.mark.parametrize("chapter", sorted(RENAMED_DURATIONS))
+def test_an_old_duration_name_is_refused_naming_the_new_one(capsys, stub, tmp_path, chapter):
+    for old, new in RENAMED_DURATIONS[chapter].items():
+        line = _unknown(capsys, stub, tmp_path, chapter, old, "100")
+        assert line.endswith(f"unknown parameter {old!r} (renamed: it is now {new!r})"), line
+        assert accepted(stub, tmp_path, chapter, (new, "600")) == {new: 600.0}
+        stub.clear()
+
+
+@pytest.mark.parametrize("chapter, name, why", [
+    ("time_responses", "n_omega", " (a parameter of singular_values, not of time_responses)"),
+    ("lqr_synthesis", "seed", " (a parameter of pointing_accuracy, monte_carlo, not of lqr_synthesis)"),
+    ("pointing_accuracy", "t_final", " (the former name of time_responses's mimo_duration_s, monte_carlo's "
+                                     "step_duration_s)"),
+    ("monte_carlo", "progress", " (removed: balloonlqr run shows the chunks' progress itself (--no-progress "
+                                "hides it))"),
+    ("errata", "results_dir", " (the notebook's results folder: balloonlqr run sets it from --out)"),
+    ("errata", "no_such_name", ""),
+])
+def test_an_unknown_name_says_which_chapter_has_it(capsys, stub, tmp_path, chapter, name, why):
+    line = _unknown(capsys, stub, tmp_path, chapter, name, "1")
+    assert line.endswith(f"unknown parameter {name!r}{why}"), line
+
+
+# -- the summary chapter's plant: refused up front, or judged (no division by zero) ---------------------------
+
+
+def test_a_summary_plant_whose_sensitivity_steps_diverge_is_refused_up_front(capsys, stub, tmp_path):
+    err = refused(capsys, stub, tmp_path, "summary", ("plant", "{K_W: 996}"))       # K_W x 1000, inside the guard
+    assert ("plant = {'K_W': 996}: the steps of Sec. V's sensitivity claims (both drives, the friction and "
+            "motor-constant changes) diverge on this plant: the state of plant 0 diverged") in err
+
+
+@pytest.mark.parametrize("plant", [{"I_G": 2.0e7}, {"K_D": 0.00031}], ids=["I_G-x1000", "K_D-over-1000"])
+def test_a_step_without_overshoot_has_no_relative_overshoot_change(plant):
+    """I_G x 1000 and K_D / 1000 gave a ZeroDivisionError: the motor-dynamics claim compares with a step
+    that does not overshoot.  The change from zero has no relative size: ``None``, shown as "from 0"."""
+    from balloonlqr.chapters import summary
+    from balloonlqr.design import study
+    from balloonlqr.studies import claims
+
+    params = summary.plant_params(summary.Params(plant=plant))
+    cost = claims.motor_dynamics_cost(params, summary.designs_of(params)["mimo"].K_continuous,
+                                      command_deg=study.RUN["command_deg"], flywheel_rpm=study.RUN["flywheel_rpm"],
+                                      t_final=study.RUN["t_final"], dt=study.RUN["dt"])
+    kept = [c for c in cost.values() if c["kept"]["overshoot_deg"] == 0.0]
+    assert kept and all(c["overshoot_change"] is None for c in kept)
+    row = next(r for r in summary.claim_rows(params) if r["claim"].startswith("removing the motor dynamics"))
+    assert "(from 0)" in row["ours"]

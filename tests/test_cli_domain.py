@@ -1,15 +1,14 @@
-"""Issue 18, defects 8 (the scheduler's address) and 10 (Dask's scratch space).
+"""Issue 18, defect 8: the scheduler's address (defect 10, Dask's scratch space, is checked in
+tests/test_montecarlo.py, on the LocalCluster run it makes anyway).
 
 * A Dask scheduler address with a port outside 1..65535, or a host that cannot name a machine,
   is refused before execution (exit status 2, one line naming ``scheduler`` and the value), not
   after Dask's connection timeout.
-* A run on a LocalCluster leaves nothing in ``$TMPDIR`` (Dask's ``dask-scratch-space`` included).
 
 The command runs as ``sys.executable -m balloonlqr`` (or ``balloonlqr.cli.main.main``) with the
 repository derived from this file's location as its working directory.
 """
 
-import json
 import os
 import subprocess
 import sys
@@ -79,17 +78,3 @@ def test_reachable_scheduler_addresses_are_accepted(address):
     assert check_scheduler("scheduler", address) == address
 
 
-# ----------------------------------------------------------------------------
-# Defect 10: a LocalCluster leaves nothing in $TMPDIR
-
-
-def test_a_local_cluster_run_leaves_nothing_in_tmpdir(tmp_path):
-    tmpdir, out = tmp_path / "tmp", tmp_path / "out"
-    tmpdir.mkdir()
-    r = run_cli("run", "monte_carlo", "-p", "scheduler", "local", "-p", "n_workers", "1", *TINY_MONTE_CARLO,
-                "--no-progress", "--out", str(out), env={"TMPDIR": str(tmpdir)})
-    assert r.returncode == 0, r.stderr
-    assert sorted(os.listdir(tmpdir)) == []
-    results = json.loads((out / "07_monte_carlo.json").read_text())
-    assert results["parameters"]["notebook"]["scheduler"] == "local"
-    assert results["parameters"]["notebook"]["n_samples"] == 40

@@ -192,9 +192,9 @@ def test_consistency_checks_of_the_model():
 
 
 @pytest.mark.parametrize("values, message", [
-    ({"conservation_t_final": -1000}, "conservation_t_final = -1000: must be > 0 (the length of the frictionless "
+    ({"conservation_duration_s": -1000}, "conservation_duration_s = -1000: must be > 0 (the length of the frictionless "
                                       "run, s)"),
-    ({"friction_t_final": 0.0}, "friction_t_final = 0.0: must be > 0 (the length of the run with friction, s)"),
+    ({"friction_duration_s": 0.0}, "friction_duration_s = 0.0: must be > 0 (the length of the run with friction, s)"),
     ({"I_B": 1e6, "plant": {"I_B": 5e7}}, "plant['I_B'] = 50000000.0 conflicts with the notebook parameter "
                                           "I_B = 1000000.0"),
     ({"k_BD": -1.0}, "k_BD = -1.0: BalloonParams.k_BD"),

@@ -1,9 +1,12 @@
 """The Monte Carlo study: the uncertainty spec, the streaming engine, seeds and schedulers, the chapter's files."""
 
+import contextlib
 import json
 import math
+import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +21,7 @@ from balloonlqr.model import torsion
 from balloonlqr.model.params import BalloonParams
 from balloonlqr.sim import closed_loop as cl, engine, mcengine, metrics
 from balloonlqr.studies import montecarlo as mc
-from balloonlqr.studies import pointing, uncertainty as uq
+from balloonlqr.studies import pointing, progress, uncertainty as uq
 
 REPO = Path(__file__).resolve().parents[1]
 P = BalloonParams()
@@ -256,16 +259,72 @@ def run_cli(*args):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """The chapter's files from a small run (4 chunks), twice in-process and once on a 2-worker LocalCluster."""
+    """The chapter's files from a small run (4 chunks), twice in-process and once on a 2-worker LocalCluster.
+
+    The LocalCluster run has its own temporary folder (``$TMPDIR`` for the workers, ``tempfile``'s for
+    this process), in ``out["local_tmp"]``: issue 18, defect 10 asks that it stays empty.
+    """
     out = {}
     base = tmp_path_factory.mktemp("mc")
     small = {"n_samples": 400, "seed": 3, "sobol_base_samples": 16, "stress_samples": 100, "hold_samples": 8,
-             "hold_duration_s": 120.0, "chunk_size": 100}
+             "sample_hold_duration_s": 120.0, "chunk_size": 100}
+    out["local_tmp"] = base / "local_tmp"
+    out["local_tmp"].mkdir()
+    out["bars"] = base / "bars.txt"      # run "a" draws the progress bars the command would show
     for name, extra in (("a", {}), ("b", {}), ("local", {"scheduler": "local", "n_workers": 2})):
         out[name] = base / name
         out[name].mkdir()
-        chapter.setup(chapter.Params.from_values({**small, **extra})).save(out[name])
+        with _temporary_folder(out["local_tmp"] if name == "local" else None), \
+                _progress_file(out["bars"] if name == "a" else None):
+            chapter.setup(chapter.Params.from_values({**small, **extra})).save(out[name])
     return out
+
+
+@contextlib.contextmanager
+def _progress_file(path):
+    """``$BALLOONLQR_PROGRESS`` set to ``path`` inside the block, as ``balloonlqr run`` sets it for its kernel."""
+    if path is None:
+        yield
+        return
+    os.environ[progress.PROGRESS_ENV] = str(path)
+    try:
+        yield
+    finally:
+        os.environ.pop(progress.PROGRESS_ENV)
+
+
+def test_the_chunk_loops_draw_their_bars_for_the_command_and_change_nothing(runs):
+    """Issue 18, friction "no progress inside cells": with the command's progress file, the chunk loops of
+    the samples, the stress test and the Sobol design each draw a bar there; the results are the same
+    bytes as those of run "b", which drew none (the identical-files test), so a bar changes nothing."""
+    text = runs["bars"].read_text()
+    res = json.loads((runs["a"] / "07_monte_carlo.json").read_text())
+    sobol_chunks = math.ceil(res["sensitivity"]["n_runs"] / 100)
+    for desc, chunks in (("Monte Carlo chunks", 4), ("stress-test chunks", 1), ("Sobol chunks", sobol_chunks)):
+        assert f"{desc}:   0%|" in text and f"| 0/{chunks} [" in text, (desc, text)
+
+
+@contextlib.contextmanager
+def _temporary_folder(folder):
+    """``tempfile``'s folder and ``$TMPDIR`` set to ``folder`` inside the block (``None``: unchanged)."""
+    if folder is None:
+        yield
+        return
+    saved = tempfile.tempdir, os.environ.get("TMPDIR")
+    tempfile.tempdir, os.environ["TMPDIR"] = str(folder), str(folder)
+    try:
+        yield
+    finally:
+        tempfile.tempdir = saved[0]
+        if saved[1] is None:
+            os.environ.pop("TMPDIR")
+        else:
+            os.environ["TMPDIR"] = saved[1]
+
+
+def test_a_local_cluster_leaves_nothing_in_tmpdir(runs):
+    """Issue 18, defect 10: no ``dask-scratch-space`` (the scheduler's or a worker's) and no other entry."""
+    assert sorted(os.listdir(runs["local_tmp"])) == []
 
 
 def test_the_same_run_twice_gives_identical_files(runs):
@@ -319,9 +378,9 @@ def test_the_samples_table_agrees_with_the_summary(runs):
     ({"n_samples": D.hold_samples // 2, "hold_samples": D.hold_samples // 2}, None),
     ({"stress_distributions": {"mu_D": {"dist": "uniform", "low": -1, "high": 2}}},
      "stress_distributions (over distributions): distributions.mu_D"),
-    ({"t_final": D.t_final + D.dt / 2}, f"t_final = {D.t_final + D.dt / 2!r}: must be a whole number of sample "
+    ({"step_duration_s": D.step_duration_s + D.dt / 2}, f"step_duration_s = {D.step_duration_s + D.dt / 2!r}: must be a whole number of sample "
                                         f"intervals dt = {D.dt:g} s"),
-    ({"hold_duration_s": 30.0}, "hold_duration_s = 30.0: must be longer than the first 60 s"),
+    ({"sample_hold_duration_s": 30.0}, "sample_hold_duration_s = 30.0: must be longer than the first 60 s"),
     ({"command_deg": 0.0}, "command_deg = 0.0: must be a nonzero step"),
     ({"overshoot_limit_ratio": 0.5}, "overshoot_limit_ratio = 0.5: must be >= 1"),
     ({"loop": "elevation"}, "loop = 'elevation': must be one of 'mimo', 'siso'"),
@@ -362,3 +421,4 @@ def test_a_spec_file_is_read(tmp_path):
     r = run_cli("run", "monte_carlo", "-f", str(f), "--out", str(out), "--no-progress")
     assert r.returncode == 2 and "distributions.I_G" in r.stderr and "high must exceed low" in r.stderr
     assert not out.exists()
+

@@ -199,7 +199,7 @@ def test_the_torsion_period_and_its_inverse():
 
 @pytest.mark.parametrize("values, message", [
     ({"sources": ["gremlins"]}, "sources = ['gremlins']: unknown source(s) 'gremlins'"),
-    ({"duration_s": 30}, "duration_s = 30: must be longer than the first 60 s"),
+    ({"hold_duration_s": 30}, "hold_duration_s = 30: must be longer than the first 60 s"),
     ({"static_ratio": 0.5}, "static_ratio = 0.5: must be >= 1"),
     ({"seed": -1}, "seed = -1: must be an integer from 0 to 2**63 - 1"),
     ({"slew_duration_s": 600.05}, "slew_duration_s = 600.05: must be a whole number of sample intervals"),
@@ -222,7 +222,7 @@ def test_the_chapter_defaults_are_the_studys():
 
 
 def test_the_chapter_record_on_short_runs(capsys):
-    short = chapter.Params.from_values({"duration_s": 120.0, "slew_duration_s": 60.0, "reference_s": 2.0})
+    short = chapter.Params.from_values({"hold_duration_s": 120.0, "slew_duration_s": 60.0, "reference_duration_s": 2.0})
     ch = chapter.start(short)
     for section in ("check_friction", "hold", "show_drive", "seed_spread", "error_budget", "noise_levels",
                     "slews", "improvements", "show_verdict"):

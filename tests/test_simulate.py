@@ -487,7 +487,7 @@ def test_the_streamed_figures_are_the_recorded_ones():
 
 def test_chapter_defaults_come_from_the_study():
     d = tr.Params()
-    assert (d.command_deg, d.flywheel_rpm, d.dt, d.t_final, d.siso_t_final) == tuple(
+    assert (d.command_deg, d.flywheel_rpm, d.dt, d.mimo_duration_s, d.siso_duration_s) == tuple(
         study.RUN[k] for k in ("command_deg", "flywheel_rpm", "dt", "t_final", "siso_t_final"))
     assert (d.P_friction, d.P_motor_constant) == (study.CASES["mimo"]["P"].friction,
                                                  study.CASES["mimo"]["P"].motor_constant)
@@ -497,11 +497,11 @@ def test_chapter_defaults_come_from_the_study():
 @pytest.mark.parametrize("values, message", [
     ({"mode": "sampled"}, "unknown parameter 'mode' (renamed: it is now 'sampling')"),
     ({"sampling": "euler"}, "sampling = 'euler': must be one of"),
-    ({"dt": 0.7}, "t_final = 300.0: must be a whole number of sample intervals dt = 0.7 s"),
+    ({"dt": 0.7}, "mimo_duration_s = 300.0: must be a whole number of sample intervals dt = 0.7 s"),
     ({"dt": 20.0}, "dt = 20.0: the sample interval must divide the elevation run's 30 s"),
     ({"P_motor_constant": -1.0}, "P_motor_constant = -1.0: variation motor_constant must be > -1"),
     ({"flywheel_rpm": math.inf}, "flywheel_rpm = inf: must be a finite number"),
-    ({"siso_t_final": 20.0}, "siso_t_final = 20.0: the nominal decoupler-only step has not settled"),
+    ({"siso_duration_s": 20.0}, "siso_duration_s = 20.0: the nominal decoupler-only step has not settled"),
 ])
 def test_chapter_parameters_are_refused_by_the_domain_checks(values, message):
     with pytest.raises(ParameterError) as exc:

@@ -169,7 +169,12 @@ def num(x, digits: int = 4) -> str:
 
 
 def signed_pct(x, decimals: int = 0) -> str:
-    """A relative change as a signed percentage with a true minus sign: ``+26 %``, ``−50 %``, ``+0.5 %``."""
+    """A relative change as a signed percentage with a true minus sign: ``+26 %``, ``−50 %``, ``+0.5 %``.
+
+    ``None`` (a change from zero, which has no relative size) is shown as "from 0".
+    """
+    if x is None:
+        return "from 0"
     x = 100.0 * float(x)
     return f"{'+' if x >= 0 else '−'}{abs(x):.{decimals}f} %"
 

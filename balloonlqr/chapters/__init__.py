@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["MODULES", "chapter", "params_class", "listing"]
+from ..book.location import results_folder
+
+__all__ = ["MODULES", "chapter", "params_class", "listing", "results_folder"]
 
 #: notebook stem -> chapter module (in ``balloonlqr.chapters``)
 MODULES = {

@@ -31,12 +31,13 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Mapping
 
+from ..book.location import RESULTS_DIR_LINE
 from ..book.report import sig
 from ..design import study
 from ..model.params import GUARD_FACTOR, BalloonParams, check_guarded
 
 __all__ = ["ChapterParams", "ParameterError", "param", "type_name", "check_type", "check_plant", "check_table1",
-           "plant_params", "WeightParams"]
+           "plant_params", "WeightParams", "ASSUMED_PLANT", "ASSUMED_FIELDS", "assumed_plant"]
 
 
 class ParameterError(ValueError):
@@ -165,6 +166,8 @@ class ChapterParams:
     stem: ClassVar[str] = ""
     #: Former parameter names and their new ones: ``balloonlqr run`` refuses an old name naming the new.
     renamed: ClassVar[Mapping[str, str]] = {}
+    #: Former parameters that no longer exist, and why: ``balloonlqr run`` refuses them with the reason.
+    removed: ClassVar[Mapping[str, str]] = {}
     #: Defaults that follow other parameters: ``{name: rule(values)}``, applied when ``name`` is not
     #: given (in a notebook: when it holds its declared default); ``values`` maps every name to its value.
     coupled: ClassVar[Mapping[str, Callable[[Mapping[str, Any]], Any]]] = {}
@@ -199,6 +202,7 @@ class ChapterParams:
         lines = [f"# Parameters of this chapter. `balloonlqr run {short} -p NAME VALUE` overrides them."]
         for name, info in cls.fields_info().items():
             lines.append(f"{name} = {info['default']!r}  # {cls.comment(name)}")
+        lines.append(RESULTS_DIR_LINE)     # where the results file goes: not a parameter of the chapter
         return "\n".join(lines)
 
     # -- checks ---------------------------------------------------------------------------
@@ -215,8 +219,7 @@ class ChapterParams:
         info = cls.fields_info()
         unknown = [n for n in values if n not in info]
         if unknown:
-            raise ParameterError(", ".join(f"unknown parameter {n!r}" + (
-                f" (renamed: it is now {cls.renamed[n]!r})" if n in cls.renamed else "") for n in unknown))
+            raise ParameterError(", ".join(f"unknown parameter {n!r}{cls._elsewhere(n)}" for n in unknown))
         out = {}
         for name, value in values.items():
             value = check_type(name, info[name]["type"], value)
@@ -225,6 +228,23 @@ class ChapterParams:
                 raise ParameterError(f"{name} = {value!r}: must be one of {', '.join(map(repr, choices))}")
             out[name] = value
         return out
+
+    @classmethod
+    def _elsewhere(cls, name: str) -> str:
+        """Where an unknown ``name`` lives: its new name (:attr:`renamed`), or the chapters that have it."""
+        if name in cls.renamed:
+            return f" (renamed: it is now {cls.renamed[name]!r})"
+        if name in cls.removed:
+            return f" (removed: {cls.removed[name]})"
+        if name == "results_dir":
+            return " (the notebook's results folder: balloonlqr run sets it from --out)"
+        from . import MODULES, params_class    # only on this path: it imports every chapter
+        short = {stem: stem.split("_", 1)[1] for stem in MODULES}
+        owners = [short[s] for s in MODULES if s != cls.stem and name in params_class(s).names()]
+        if owners:
+            return f" (a parameter of {', '.join(owners)}, not of {short[cls.stem]})"
+        former = [f"{short[s]}'s {params_class(s).renamed[name]}" for s in MODULES if name in params_class(s).renamed]
+        return f" (the former name of {', '.join(former)})" if former else ""
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any] = ()) -> "ChapterParams":
@@ -289,7 +309,7 @@ class ChapterParams:
     def blame(self, message: str) -> str:
         """A refusal of :meth:`validate` that names the changed parameters it does not name already.
 
-        A cross-field check names what it checks (``t_final = 300.0: the nominal MIMO step
+        A cross-field check names what it checks (``mimo_duration_s = 300.0: the nominal MIMO step
         diverges``), which may be a default that the change of another parameter made fail.
         Each changed parameter the message does not name is put in front, with its default.
 
@@ -298,8 +318,8 @@ class ChapterParams:
         The time-response chapter's check of its nominal steps, when the flywheel speed changed:
 
         >>> from balloonlqr.chapters.time_responses import Params
-        >>> Params(flywheel_rpm=1e9).blame("t_final = 300.0: the nominal MIMO step diverges")
-        'flywheel_rpm = 1000000000.0 (default 60.0) makes this check fail: t_final = 300.0: the nominal MIMO step diverges'
+        >>> Params(flywheel_rpm=1e9).blame("mimo_duration_s = 300.0: the nominal MIMO step diverges")
+        'flywheel_rpm = 1000000000.0 (default 60.0) makes this check fail: mimo_duration_s = 300.0: the nominal MIMO step diverges'
         """
         defaults = self.defaults()
         named = lambda n: re.search(rf"(?<![\w.']){re.escape(n)}(\[| =|\.\w|:| \()", message)    # noqa: E731
@@ -377,6 +397,29 @@ check_plant.limit_note = (f"each value > 0 (a friction coefficient >= 0) and wit
                           "nominal value: a guard against typos and overflow, not a physical limit")
 check_table1.limit_note = (f"> 0 and within a factor {GUARD_FACTOR:g} of its nominal value (a guard, not a "
                            "physical limit)")
+
+
+#: The Table 1 values that the paper leaves open (Sec. II; :data:`balloonlqr.model.params.ASSUMED` derives
+#: them) as the chapter parameters of every chapter whose results they move: ``name: (meaning, unit)``.
+ASSUMED_PLANT: Mapping[str, tuple[str, str]] = {
+    "I_B": ("balloon inertia (assumed)", "lbm ft^2"),
+    "I_D": ("decoupler body inertia (assumed)", "lbm ft^2"),
+    "I_BH": ("ballast hopper inertia (assumed)", "lbm ft^2"),
+    "k_BD": ("balloon-decoupler suspension stiffness (assumed)", "lbf ft/rad"),
+    "k_GBH": ("gondola-hopper suspension stiffness (assumed)", "lbf ft/rad"),
+}
+#: Their names, in the order the chapters declare them (``plant_params(P, ASSUMED_FIELDS)``).
+ASSUMED_FIELDS: tuple[str, ...] = tuple(ASSUMED_PLANT)
+
+
+def assumed_plant(name: str):
+    """The chapter parameter of the assumed Table 1 value ``name`` (a key of :data:`ASSUMED_PLANT`).
+
+    Its default is :class:`~balloonlqr.model.params.BalloonParams`'s value, its validator
+    :func:`check_table1`.  Declare it as ``I_B: float = assumed_plant("I_B")``.
+    """
+    meaning, unit = ASSUMED_PLANT[name]
+    return param(getattr(BalloonParams, name), meaning, unit=unit, check=check_table1)
 
 
 def plant_params(P: ChapterParams, own: tuple[str, ...] = ()):

@@ -29,8 +29,8 @@ _MiB = 2**20
 
 # -- 01_dynamics ------------------------------------------------------------------------------
 
-#: Defaults: 11.6 s, 161 MB.  conservation_t_final 1000 -> 4000 s: +24.9 s (8.3 ms per simulated
-#: second of DOP853 at rtol 1e-12); friction_t_final 300 -> 1200 s: +5.4 s (6.0 ms/s).  The runs keep
+#: Defaults: 11.6 s, 161 MB.  conservation_duration_s 1000 -> 4000 s: +24.9 s (8.3 ms per simulated
+#: second of DOP853 at rtol 1e-12); friction_duration_s 300 -> 1200 s: +5.4 s (6.0 ms/s).  The runs keep
 #: a fixed number of outputs, so the peak (161 MB in all three) does not grow with their length.
 DYNAMICS = {"fixed_s": 2.0, "fixed_bytes": 200 * _MiB, "conservation_s_per_s": 9e-3, "friction_s_per_s": 7e-3}
 
@@ -38,8 +38,8 @@ DYNAMICS = {"fixed_s": 2.0, "fixed_bytes": 200 * _MiB, "conservation_s_per_s": 9
 def dynamics(P) -> Estimate:
     """The dynamics chapter: its two free-motion runs, per simulated second, and the rest."""
     c = DYNAMICS
-    return Estimate(c["fixed_s"] + c["conservation_s_per_s"] * P.conservation_t_final
-                    + c["friction_s_per_s"] * P.friction_t_final, c["fixed_bytes"])
+    return Estimate(c["fixed_s"] + c["conservation_s_per_s"] * P.conservation_duration_s
+                    + c["friction_s_per_s"] * P.friction_duration_s, c["fixed_bytes"])
 
 
 # -- 04_singular_values -----------------------------------------------------------------------
@@ -67,9 +67,9 @@ def singular_values(P) -> Estimate:
 
 # -- 05_time_responses ------------------------------------------------------------------------
 
-#: Defaults (dt = 0.1 s): 5.0 s, 281 MB.  t_final 300 -> 1200 and 6000 s: +4.1 and +29.6 s, +16 and
+#: Defaults (dt = 0.1 s): 5.0 s, 281 MB.  mimo_duration_s 300 -> 1200 and 6000 s: +4.1 and +29.6 s, +16 and
 #: +109 MB (5.2 ms and 19 kB per simulated second over the chapter's MIMO runs, which it keeps);
-#: siso_t_final 400 -> 1600 s: +2.6 s, +15 MB (2.2 ms, 12 kB per second).  Per sample interval:
+#: siso_duration_s 400 -> 1600 s: +2.6 s, +15 MB (2.2 ms, 12 kB per second).  Per sample interval:
 TIME_RESPONSES = {"fixed_s": 2.5, "fixed_bytes": 270 * _MiB, "mimo_interval_s": 5.7e-4, "mimo_interval_bytes": 2.1e3,
                   "siso_interval_s": 2.5e-4, "siso_interval_bytes": 1.3e3}
 
@@ -80,18 +80,18 @@ _ELEVATION_S = 30.0
 def time_responses(P) -> Estimate:
     """The time-response chapter: its MIMO and decoupler-only runs per sample interval, and the rest."""
     c = TIME_RESPONSES
-    mimo, siso = P.t_final / P.dt, (P.siso_t_final + _ELEVATION_S) / P.dt
+    mimo, siso = P.mimo_duration_s / P.dt, (P.siso_duration_s + _ELEVATION_S) / P.dt
     return Estimate(c["fixed_s"] + c["mimo_interval_s"] * mimo + c["siso_interval_s"] * siso,
                     c["fixed_bytes"] + c["mimo_interval_bytes"] * mimo + c["siso_interval_bytes"] * siso)
 
 
 # -- 06_pointing_accuracy ---------------------------------------------------------------------
 
-#: Defaults (dt = 0.1 s, 40 substeps): 38-46 s, 1221 MB.  duration_s 3600 -> 7200 s: +30 and +34 s,
+#: Defaults (dt = 0.1 s, 40 substeps): 38-46 s, 1221 MB.  hold_duration_s 3600 -> 7200 s: +30 and +34 s,
 #: +897 MB (9.4 ms and 250 kB per second of the hold runs, all of them: holds, seed spread, budget,
 #: improvements); substeps 40 -> 80: +26 s, +639 MB (so 71 % of that memory grows with the substeps,
-#: and, taken whole, the time); dt 0.1 -> 0.05 s: as duration_s doubled; slew_duration_s 600 -> 3600 s:
-#: +7.8 s, +9 MB (2.6 ms, 3 kB per second); reference_s 30 -> 90 s: +12.3 s (0.2 s per second of the
+#: and, taken whole, the time); dt 0.1 -> 0.05 s: as hold_duration_s doubled; slew_duration_s 600 -> 3600 s:
+#: +7.8 s, +9 MB (2.6 ms, 3 kB per second); reference_duration_s 30 -> 90 s: +12.3 s (0.2 s per second of the
 #: event-based solve_ivp reference).  The run-length terms scale with (0.1 s / dt) · (substeps / 40).
 POINTING = {"fixed_s": 4.0, "fixed_bytes": 300 * _MiB, "hold_s_per_s": 1.05e-2, "hold_bytes_per_s": 2.75e5,
             "hold_bytes_substep_share": 0.71, "slew_s_per_s": 2.9e-3, "slew_bytes_per_s": 3.3e3,
@@ -103,17 +103,17 @@ def pointing(P) -> Estimate:
     c = POINTING
     rate, sub = 0.1 / P.dt, P.substeps / 40
     mem = rate * (1 - c["hold_bytes_substep_share"] + c["hold_bytes_substep_share"] * sub)
-    seconds = c["fixed_s"] + rate * sub * (c["hold_s_per_s"] * P.duration_s + c["slew_s_per_s"] * P.slew_duration_s
-                                           + c["reference_s_per_s"] * P.reference_s)
-    return Estimate(seconds, c["fixed_bytes"] + mem * (c["hold_bytes_per_s"] * P.duration_s
+    seconds = c["fixed_s"] + rate * sub * (c["hold_s_per_s"] * P.hold_duration_s + c["slew_s_per_s"] * P.slew_duration_s
+                                           + c["reference_s_per_s"] * P.reference_duration_s)
+    return Estimate(seconds, c["fixed_bytes"] + mem * (c["hold_bytes_per_s"] * P.hold_duration_s
                                                        + c["slew_bytes_per_s"] * P.slew_duration_s))
 
 
 # -- 07_monte_carlo ---------------------------------------------------------------------------
 
-#: In-process (dt = 0.1 s, t_final = 300 s, 20 frequencies per decade): 1000, 4000, 20000 samples
+#: In-process (dt = 0.1 s, step_duration_s = 300 s, 20 frequencies per decade): 1000, 4000, 20000 samples
 #: took 6.4, 17.4, 65.2 s (3.1 ms a sample) and peaked at 354, 359, 371 MB (1.3 kB a sample kept);
-#: t_final 1200 s: +5.4 s per 1000 samples (0.6 us per sample interval); 200 frequencies per decade:
+#: step_duration_s 1200 s: +5.4 s per 1000 samples (0.6 us per sample interval); 200 frequencies per decade:
 #: +1.4 ms a sample (1.1 us per frequency); chunk_size 20000: +488 MB (25 kB per sample of the chunk
 #: that runs); 40 holds of 360 s: +1.0 s, 4 of 7200 s: +3.7 s, +122 MB (up to 0.13 ms and 17 kB per
 #: second of hold, 1.7 kB per interval, one hold at a time); SALib's Sobol design of 16 base samples:
@@ -142,11 +142,11 @@ def monte_carlo(P) -> Estimate:
     the memory of this machine, which gathers every sample's row, plus one task's.
     """
     c = MONTE_CARLO
-    intervals = P.t_final / P.dt
+    intervals = P.step_duration_s / P.dt
     steps = P.n_samples + P.stress_samples + P.sobol_base_samples * (_varied(P) + 2)
     per_sample = c["sample_s"] + c["sample_interval_s"] * intervals + c["sample_omega_s"] * (
         _MC_DECADES * P.eq46_points_per_decade + 1)
-    hold_intervals = P.hold_duration_s / P.dt if P.hold_samples else 0.0
+    hold_intervals = P.sample_hold_duration_s / P.dt if P.hold_samples else 0.0
     task_bytes = (c["chunk_sample_bytes"] * min(P.chunk_size, max(P.n_samples, P.stress_samples))
                   + c["hold_interval_bytes"] * hold_intervals)
     client_bytes = c["fixed_bytes"] + c["sample_bytes"] * steps + c["client_interval_bytes"] * intervals

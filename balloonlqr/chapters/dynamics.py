@@ -14,13 +14,12 @@ from ..design import study, synthesis
 from ..model import consistency, design_models, dynamics, paper
 from ..model.params import ASSUMED, BalloonParams, assumed_parameter_derivation, parameter_table
 from . import costs
-from .base import ChapterParams, check_plant, check_table1, param, plant_params
+from .base import ASSUMED_FIELDS, ChapterParams, assumed_plant, check_plant, param, plant_params
 from .bounds import Size, Sizes
 
 __all__ = ["Params", "Dynamics", "compute"]
 
 #: The chapter's own Table 1 fields: the five values the paper does not give.
-ASSUMED_FIELDS = ("I_B", "I_D", "I_BH", "k_BD", "k_GBH")
 
 #: The stiffening scales of the rigid-limit table and its frequencies, rad/s.  Beyond 1e3 the
 #: solve of jωI - A loses more digits than the error it measures.
@@ -32,10 +31,9 @@ RIGID_OMEGAS = (1e-3, 1e-1, 1.0)
 JACOBIAN_BOUND, COORDINATE_BOUND = 1e-8, 1e-14
 DRIFT_BOUNDS = {"momentum, no friction": 1e-12, "energy, no friction": 1e-10, "momentum, with friction": 1e-12}
 
-_B = BalloonParams
 
 #: The run lengths and their bounds (:func:`balloonlqr.chapters.costs.dynamics`).
-SIZES = Sizes(costs.dynamics, (Size("conservation_t_final", "s"), Size("friction_t_final", "s")))
+SIZES = Sizes(costs.dynamics, (Size("conservation_duration_s", "s"), Size("friction_duration_s", "s")))
 
 
 @dataclass(frozen=True)
@@ -43,21 +41,20 @@ class Params(ChapterParams):
     """The dynamics chapter's parameters."""
 
     stem: ClassVar[str] = "01_dynamics"
-    I_B: float = param(_B.I_B, "balloon inertia (assumed)", unit="lbm ft^2", check=check_table1)
-    I_D: float = param(_B.I_D, "decoupler body inertia (assumed)", unit="lbm ft^2", check=check_table1)
-    I_BH: float = param(_B.I_BH, "ballast hopper inertia (assumed)", unit="lbm ft^2", check=check_table1)
-    k_BD: float = param(_B.k_BD, "balloon-decoupler suspension stiffness (assumed)", unit="lbf ft/rad",
-                        check=check_table1)
-    k_GBH: float = param(_B.k_GBH, "gondola-hopper suspension stiffness (assumed)", unit="lbf ft/rad",
-                         check=check_table1)
-    conservation_t_final: float = param(
+    renamed: ClassVar[dict] = {"conservation_t_final": "conservation_duration_s", "friction_t_final": "friction_duration_s"}
+    I_B: float = assumed_plant("I_B")
+    I_D: float = assumed_plant("I_D")
+    I_BH: float = assumed_plant("I_BH")
+    k_BD: float = assumed_plant("k_BD")
+    k_GBH: float = assumed_plant("k_GBH")
+    conservation_duration_s: float = param(
         1000.0, "length of the frictionless free-motion run", unit="s",
         check=partial(dynamics.check_t_final, what="the length of the frictionless run, s"),
-        limit=SIZES.note("conservation_t_final"))
-    friction_t_final: float = param(
+        limit=SIZES.note("conservation_duration_s"))
+    friction_duration_s: float = param(
         300.0, "length of the free-motion run with friction", unit="s",
         check=partial(dynamics.check_t_final, what="the length of the run with friction, s"),
-        limit=SIZES.note("friction_t_final"))
+        limit=SIZES.note("friction_duration_s"))
     plant: dict = param({}, "further overrides of Table 1 values by field name", check=check_plant)
 
     def validate(self) -> None:
@@ -68,7 +65,7 @@ class Params(ChapterParams):
     def source(self) -> str:
         """The provenance line of the chapter's tables and figure."""
         return plotting.provenance(self.stem, {k: getattr(self, k) for k in
-                                               ("I_B", "k_BD", "k_GBH", "conservation_t_final")})
+                                               ("I_B", "k_BD", "k_GBH", "conservation_duration_s")})
 
 
 @dataclass
@@ -186,15 +183,15 @@ class Dynamics:
         print(f"wrote {path.name}")
 
 
-def free_runs(params: BalloonParams, conservation_t_final: float, friction_t_final: float) -> dict:
+def free_runs(params: BalloonParams, conservation_duration_s: float, friction_duration_s: float) -> dict:
     """The two free-motion runs from :data:`~balloonlqr.model.consistency.FREE_MOTION_START`: momentum and energy.
 
-    ``*_c``: without friction, ``conservation_t_final`` long; ``*_f``: with it.
+    ``*_c``: without friction, ``conservation_duration_s`` long; ``*_f``: with it.
     """
     y0 = np.array(consistency.FREE_MOTION_START)
     free = params.replace(mu_D=0.0, mu_W=0.0)
-    t_c, x_c = dynamics.free_motion(free, y0, conservation_t_final)
-    t_f, x_f = dynamics.free_motion(params, y0, friction_t_final)
+    t_c, x_c = dynamics.free_motion(free, y0, conservation_duration_s)
+    t_f, x_f = dynamics.free_motion(params, y0, friction_duration_s)
     return {"t_c": t_c, "H_c": dynamics.angular_momentum(free, x_c), "E_c": dynamics.kinetic_and_spring_energy(free, x_c),
             "t_f": t_f, "H_f": dynamics.angular_momentum(params, x_f),
             "E_f": dynamics.kinetic_and_spring_energy(params, x_f)}
@@ -210,4 +207,4 @@ def compute(P: Params) -> Dynamics:
                       consistency.coordinate_error(params, relative_emf=rel)) for rel in (True, False)}
     rigid = {scale: consistency.rigid_limit_errors(params, scale, RIGID_OMEGAS) for scale in RIGID_SCALES}
     return Dynamics(P, params, dynamics.torsional_modes(params), np.abs(mimo.closed_loop_eigenvalues).max(),
-                    linearisation, rigid, free_runs(params, P.conservation_t_final, P.friction_t_final))
+                    linearisation, rigid, free_runs(params, P.conservation_duration_s, P.friction_duration_s))

@@ -63,7 +63,7 @@ _RUN = study.RUN
 #: The sample counts, run lengths and workers, and their bounds (:func:`balloonlqr.chapters.costs.monte_carlo`),
 #: higher on a cluster, where only this machine's memory counts.
 SIZES = Sizes(costs.monte_carlo, tuple(Size(n) for n in ("n_samples", "hold_samples", "stress_samples"))
-              + (Size("sobol_base_samples", powers_of_two=True), Size("t_final", "s"), Size("hold_duration_s", "s"),
+              + (Size("sobol_base_samples", powers_of_two=True), Size("step_duration_s", "s"), Size("sample_hold_duration_s", "s"),
                  Size("chunk_size"), Size("n_workers")),
               costs=("dt", "eq46_points_per_decade", "distributions", "scheduler"), keep=("scheduler",),
               contexts=(("in-process", {}), ("on a LocalCluster", {"scheduler": "local"}),
@@ -75,6 +75,8 @@ class Params(WeightParams):
     """The Monte Carlo chapter's parameters."""
 
     stem: ClassVar[str] = "07_monte_carlo"
+    renamed: ClassVar[dict] = {"t_final": "step_duration_s", "hold_duration_s": "sample_hold_duration_s"}
+    removed: ClassVar[dict] = {"progress": "balloonlqr run shows the chunks' progress itself (--no-progress hides it)"}
     coupled: ClassVar[dict] = {"hold_samples": lambda v: min(200, v["n_samples"])}
     n_samples: int = param(10000, "number of sampled plants", check=_count(2, 10**9, "the number of sampled plants"),
                            limit=SIZES.note("n_samples"))
@@ -87,20 +89,20 @@ class Params(WeightParams):
                            'address, "tcp://host:8786"', check=mc.check_scheduler)
     n_workers: int = param(2, 'processes of the LocalCluster (scheduler "local")',
                            check=_count(1, 1024, "processes of the LocalCluster"), limit=SIZES.note("n_workers"))
-    progress: bool = param(False, "show a progress bar: tqdm in-process, Dask's on a cluster (off in the book)")
     distributions: dict = param({}, "distributions that replace the defaults, e.g. {K_D: {dist: normal, sd: "
                                 "0.05}}; null fixes one")
     back_emf_tied: bool = param(True, "each back-emf constant follows its motor constant (one magnet flux sets "
                                 "both)")
     loop: str = param("mimo", 'azimuth loop: "mimo" (Fig. 6) or "siso" (the decoupler-only loop, Fig. 8)',
                       choices=cl.AZIMUTH_LOOPS)
-    t_final: float = param(_RUN["t_final"], "length of the step runs, s (Fig. 6)", check=dynamics.check_t_final,
-                           limit=SIZES.note("t_final"))
-    dt: float = param(_RUN["dt"], "controller sample interval, s (Table 2)", check=problem.check_dt, limit=DT_NOTE)
-    command_deg: float = param(_RUN["command_deg"], "azimuth step command, deg (Sec. V)", check=check_command,
+    step_duration_s: float = param(_RUN["t_final"], "length of the step runs (Fig. 6)", unit="s",
+                                   check=dynamics.check_t_final, limit=SIZES.note("step_duration_s"))
+    dt: float = param(_RUN["dt"], "controller sample interval (Table 2)", unit="s", check=problem.check_dt,
+                      limit=DT_NOTE)
+    command_deg: float = param(_RUN["command_deg"], "azimuth step command (Sec. V)", unit="deg", check=check_command,
                                limit=COMMAND_NOTE)
-    flywheel_rpm: float = param(_RUN["flywheel_rpm"], "flywheel speed, commanded and initial, rpm (Sec. V)",
-                                check=cl.check_finite)
+    flywheel_rpm: float = param(_RUN["flywheel_rpm"], "flywheel speed, commanded and initial (Sec. V)",
+                                unit="rpm", check=cl.check_finite)
     command_entry: str = param(_RUN["command_entry"], '"error" (the step enters the P term too) or "integral" '
                                '(I-PD)', check=cl.check_command_entry)
     drive: str = param(_RUN["drive"], '"voltage" (Table 2\'s gains as voltage rates) or "current" (ideal '
@@ -113,9 +115,10 @@ class Params(WeightParams):
                               check=_count(0, 10**9, "samples that also run the pointing hold"),
                               limit=lambda cls: f"default min(200, n_samples), at most n_samples; "
                                                 f"{SIZES.note('hold_samples')(cls)}")
-    hold_duration_s: float = param(360.0, "length of the pointing hold, s (statistics after the first 60 s)",
-                                   check=pointing.check_positive("the length of the pointing hold, s"),
-                                   limit=SIZES.note("hold_duration_s"))
+    sample_hold_duration_s: float = param(360.0, "length of each sample's pointing hold (statistics after the first "
+                                          "60 s)", unit="s",
+                                          check=pointing.check_positive("the length of the pointing hold, s"),
+                                          limit=SIZES.note("sample_hold_duration_s"))
     hold_seed: int = param(2026, "seed of the hold's noise, the same for every sample", check=pointing.check_seed,
                            limit=SEED_NOTE)
     stress_samples: int = param(2000, "samples of the stress test (0: none)",
@@ -138,10 +141,10 @@ class Params(WeightParams):
         if self.hold_samples > self.n_samples:
             _count(0, self.n_samples, "samples that also run the pointing hold; at most n_samples")(
                 "hold_samples", self.hold_samples)
-        discretize.check_multiple("t_final", self.t_final, self.dt)
+        discretize.check_multiple("step_duration_s", self.step_duration_s, self.dt)
         if self.hold_samples:
-            pointing.check_hold_length("hold_duration_s", self.hold_duration_s)
-        discretize.check_multiple("hold_duration_s", self.hold_duration_s, self.dt)
+            pointing.check_hold_length("sample_hold_duration_s", self.sample_hold_duration_s)
+        discretize.check_multiple("sample_hold_duration_s", self.sample_hold_duration_s, self.dt)
         self.spec(params)
         self.stress_spec(params)
         synthesis.check_loop_weights(params, self.weights, self.dt)
@@ -444,11 +447,11 @@ class MonteCarlo:
         with plotting.style():
             plotting.show(make(*args, **kw), self.source)
 
-    def run(self, n: int, spec: uq.Spec, scenario: mc.Scenario) -> Samples:
+    def run(self, n: int, spec: uq.Spec, scenario: mc.Scenario, desc: str = "Monte Carlo chunks") -> Samples:
         """``n`` samples of ``spec`` flown in ``scenario`` (:func:`balloonlqr.studies.montecarlo.run_study`)."""
         P = self.P
         table = mc.run_study(n, P.seed, spec, scenario, self.params, self.design, chunk_size=P.chunk_size,
-                             scheduler=P.scheduler, n_workers=P.n_workers, progress=P.progress)
+                             scheduler=P.scheduler, n_workers=P.n_workers, desc=desc)
         summary = mc.summarise(table, scenario, k_mu=self.boxes["k_mu"], k_exact=self.boxes["k_exact_independent"])
         return Samples(spec, table, summary, mc.with_factors(mc.worst_samples(table, spec.names), self.params))
 
@@ -462,7 +465,8 @@ class MonteCarlo:
         P = self.P
         if not P.stress_samples:
             return None
-        return self.run(P.stress_samples, P.stress_spec(self.params), replace(self.scenario, hold_samples=0))
+        return self.run(P.stress_samples, P.stress_spec(self.params), replace(self.scenario, hold_samples=0),
+                        desc="stress-test chunks")
 
     @cached_property
     def boxes(self) -> dict:
@@ -476,8 +480,7 @@ class MonteCarlo:
         if not P.sobol_base_samples:
             return None
         return mc.sensitivity(self.spec, self.scenario, self.params, self.design, base_samples=P.sobol_base_samples,
-                              seed=P.seed, chunk_size=P.chunk_size, scheduler=P.scheduler, n_workers=P.n_workers,
-                              progress=P.progress)
+                              seed=P.seed, chunk_size=P.chunk_size, scheduler=P.scheduler, n_workers=P.n_workers)
 
     # -- what the notebook shows
 
@@ -578,10 +581,10 @@ def setup(P: Params) -> MonteCarlo:
     """The nominal design and the scenario every sample flies, its overshoot limit from the nominal plant's step."""
     params = plant_params(P)
     design = mc.nominal_design(params, P.weights, P.loop, P.dt, P.loop_model)
-    scenario = mc.Scenario(loop=P.loop, t_final=P.t_final, dt=P.dt, command_deg=P.command_deg,
+    scenario = mc.Scenario(loop=P.loop, t_final=P.step_duration_s, dt=P.dt, command_deg=P.command_deg,
                            flywheel_rpm=P.flywheel_rpm if P.loop == "mimo" else 0.0, command_entry=P.command_entry,
                            drive=P.drive, voltage_limit_V=P.voltage_limit_V, hold_samples=P.hold_samples,
-                           n_samples=P.n_samples, hold_duration_s=P.hold_duration_s, hold_seed=P.hold_seed,
+                           n_samples=P.n_samples, hold_duration_s=P.sample_hold_duration_s, hold_seed=P.hold_seed,
                            omega=mc.eq46_omega(P.eq46_points_per_decade))
     nominal = mc.nominal_step(scenario, params, design)
     scenario = replace(scenario, overshoot_limit_deg=P.overshoot_limit_ratio * nominal["overshoot_deg"])

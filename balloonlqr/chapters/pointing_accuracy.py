@@ -30,6 +30,7 @@ from ..model.torsion import k_BD_for_period, torsion_period_locked
 from ..model.params import BalloonParams
 from ..sim import closed_loop, discretize
 from ..studies import pointing as pt
+from ..studies.progress import bar
 from . import costs
 from .base import WeightParams, check_plant, param, plant_params
 from .bounds import COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_sample_rule
@@ -44,7 +45,7 @@ NOISE_RUN_S = 600.0
 SPREAD_SEEDS = 4
 #: The run lengths and the substeps, and their bounds (:func:`balloonlqr.chapters.costs.pointing`); dt sets
 #: their cost too.
-SIZES = Sizes(costs.pointing, (Size("duration_s", "s"), Size("slew_duration_s", "s"), Size("reference_s", "s"),
+SIZES = Sizes(costs.pointing, (Size("hold_duration_s", "s"), Size("slew_duration_s", "s"), Size("reference_duration_s", "s"),
                                Size("substeps")), costs=("dt",))
 
 
@@ -59,19 +60,20 @@ class Params(WeightParams):
     """The pointing chapter's parameters."""
 
     stem: ClassVar[str] = "06_pointing_accuracy"
+    renamed: ClassVar[dict] = {"duration_s": "hold_duration_s", "reference_s": "reference_duration_s"}
     sources: list[str] = param(list(pt.SOURCES), "error sources switched on; [] is the ideal loop",
                                check=pt.check_sources)
-    duration_s: float = param(3600.0, f"length of the hold runs (statistics after the first {pt.HOLD_WINDOW_S:g} s)",
-                              unit="s", check=pt.check_hold_length, limit=SIZES.note("duration_s"))
+    hold_duration_s: float = param(3600.0, f"length of the hold runs (statistics after the first {pt.HOLD_WINDOW_S:g} s)",
+                              unit="s", check=pt.check_hold_length, limit=SIZES.note("hold_duration_s"))
     slew_duration_s: float = param(600.0, "length of the slew runs (the Fig. 6 step, then a hold)", unit="s",
                                    check=pt.check_positive("the length of the slews, s"),
                                    limit=SIZES.note("slew_duration_s"))
     seed: int = param(2026, "seed of all the noise (numpy SeedSequence)", check=pt.check_seed, limit=SEED_NOTE)
     substeps: int = param(40, "engine substeps per sample interval", check=pt.check_substeps,
                           limit=SIZES.note("substeps"))
-    reference_s: float = param(30.0, "length of the check against the event-based solve_ivp reference", unit="s",
+    reference_duration_s: float = param(30.0, "length of the check against the event-based solve_ivp reference", unit="s",
                                check=pt.check_positive("the length of the reference check, s"),
-                               limit=SIZES.note("reference_s"))
+                               limit=SIZES.note("reference_duration_s"))
     dt: float = param(_RUN["dt"], "controller sample interval (Table 2)", unit="s",
                       check=partial(problem.check_dt, what="the controller sample interval, s"), limit=DT_NOTE)
     command_deg: float = param(_RUN["command_deg"], "the slew's step (Fig. 6)", unit="deg", check=check_command,
@@ -118,8 +120,8 @@ class Params(WeightParams):
         the designs exist at a ``dt`` the closed loops allow."""
         SIZES.check(self)
         params = plant_params(self)
-        for name, what in (("duration_s", "the hold runs"), ("slew_duration_s", "the slews"),
-                           ("reference_s", "the reference check")):
+        for name, what in (("hold_duration_s", "the hold runs"), ("slew_duration_s", "the slews"),
+                           ("reference_duration_s", "the reference check")):
             try:
                 discretize.check_multiple(name, getattr(self, name), self.dt)
             except ValueError as exc:
@@ -130,7 +132,7 @@ class Params(WeightParams):
     @property
     def source(self) -> str:
         """The provenance line of the chapter's tables and figures."""
-        return plotting.provenance(self.stem, {"sources": len(self.sources), "duration_s": self.duration_s,
+        return plotting.provenance(self.stem, {"sources": len(self.sources), "hold_duration_s": self.hold_duration_s,
                                                "seed": self.seed})
 
 
@@ -176,16 +178,16 @@ class Pointing:
     def check_friction(self) -> None:
         """The engine against the event-based reference, and a stuck bearing's holding."""
         P = self.P
-        check = pt.stiction_checks(self.params, self.gains, config=P.config, duration_s=P.reference_s, seed=P.seed,
+        check = pt.stiction_checks(self.params, self.gains, config=P.config, duration_s=P.reference_duration_s, seed=P.seed,
                                    dt=P.dt, substeps=P.substeps)
         self.computed["check"] = check
         self.show(reference_table(check))
         print(holding_text(check))
 
     def hold(self) -> None:
-        """Every loop holds its target for ``duration_s`` with every source; the error figure."""
-        runs = {loop: self.loop_run(loop, sources=self.P.sources, scenario="hold", duration_s=self.P.duration_s)
-                for loop in pt.LOOPS}
+        """Every loop holds its target for ``hold_duration_s`` with every source; the error figure."""
+        runs = {loop: self.loop_run(loop, sources=self.P.sources, scenario="hold", duration_s=self.P.hold_duration_s)
+                for loop in bar(pt.LOOPS, "hold runs")}
         self.computed["hold_runs"] = runs
         self.computed["modes"] = {loop: pt.hold_metrics(r) for loop, r in runs.items()}
         with plotting.style():
@@ -203,7 +205,7 @@ class Pointing:
 
     def seed_spread(self) -> None:
         """The all-sources rms over :data:`SPREAD_SEEDS` seeds."""
-        spread = pt.seed_spread(self.params, self.gains, sources=self.P.sources, duration_s=self.P.duration_s,
+        spread = pt.seed_spread(self.params, self.gains, sources=self.P.sources, duration_s=self.P.hold_duration_s,
                                 n_seeds=SPREAD_SEEDS, **self.common)
         self.computed["spread"] = spread
         print(spread_text(spread, SPREAD_SEEDS))
@@ -211,7 +213,7 @@ class Pointing:
     def error_budget(self) -> None:
         """Each source alone and all but each, per loop: the table and its bars."""
         budget = {loop: pt.error_budget(loop, self.params, self.gains[loop], sources=self.P.sources,
-                                        duration_s=self.P.duration_s, **self.common) for loop in pt.LOOPS}
+                                        duration_s=self.P.hold_duration_s, **self.common) for loop in pt.LOOPS}
         self.computed["budget"] = budget
         head, rows, bars = budget_table(budget, self.P.sources)
         self.show(report.markdown_table(head, rows))
@@ -222,10 +224,10 @@ class Pointing:
 
     def noise_levels(self) -> None:
         """The rms error of each loop with the sensor noise alone, at the factors :data:`NOISE_LEVELS`."""
-        T = min(self.P.duration_s, NOISE_RUN_S)
+        T = min(self.P.hold_duration_s, NOISE_RUN_S)
         noise = {loop: [pt.hold_metrics(self.loop_run(loop, sources=["sensor_noise"], duration_s=T,
                                                       noise_scale=k))["rms_error_arcsec"] for k in NOISE_LEVELS]
-                 for loop in pt.LOOPS}
+                 for loop in bar(pt.LOOPS, "sensor-noise runs")}
         self.computed["noise_levels"] = {"scales": list(NOISE_LEVELS), "rms_arcsec": noise}
         self.show(noise_table(NOISE_LEVELS, noise))
 
@@ -238,13 +240,13 @@ class Pointing:
         with plotting.style():
             self.figure(plotting.windup_figure(runs, command_deg=P.command_deg))
         slew = {loop: pt.slew_metrics(self.loop_run(loop, sources=pt.loop_sources(loop, P.sources), scenario="slew",
-                                                    duration_s=P.slew_duration_s)) for loop in pt.LOOPS}
+                                                    duration_s=P.slew_duration_s)) for loop in bar(pt.LOOPS, "slews")}
         self.computed.update(windup=windup, slew=slew)
         self.show(report.markdown_table(*slew_table(windup, slew, P.sources)))
 
     def improvements(self) -> None:
         """The four changes against the design as it is: table, bars, the most helpful for MIMO."""
-        imp = pt.improvements(self.params, self.P.weights, sources=self.P.sources, duration_s=self.P.duration_s,
+        imp = pt.improvements(self.params, self.P.weights, sources=self.P.sources, duration_s=self.P.hold_duration_s,
                               **self.common)
         self.computed["improvements"] = imp
         self.show(report.markdown_table(*improvements_table(imp, self.P.sources)))

@@ -45,9 +45,9 @@ class Params(ChapterParams):
         """The plant exists, its design models have Table 2's designs, and the claims' steps do not diverge."""
         params = plant_params(self)
         check_design_models(params, self.plant, {loop: study.weights(loop) for loop in models.LOOPS})
-        run = study.RUN
+        run, designs = study.RUN, designs_of(params)
         for loop, t_final, rpm in (("mimo", run["t_final"], run["flywheel_rpm"]), ("siso", run["siso_t_final"], 0.0)):
-            d = synthesis.design(models.design_model(loop, params, motor=False), *study.weights(loop), run["dt"])
+            d = designs[loop]
             lp = azimuth_loop(loop, list(study.cases(params, loop).values()), d.K_discrete_zoh,
                               command_deg=run["command_deg"], flywheel_rpm=rpm, command_entry=run["command_entry"],
                               drive=run["drive"])
@@ -56,6 +56,11 @@ class Params(ChapterParams):
             except SimulationError as exc:
                 raise ValueError(f"plant = {self.plant!r}: the {loop} steps of Sec. V's claims (nominal, P, M) "
                                  f"diverge on this plant: {exc}") from None
+        try:
+            _sensitivity(params, designs)
+        except SimulationError as exc:
+            raise ValueError(f"plant = {self.plant!r}: the steps of Sec. V's sensitivity claims (both drives, the "
+                             f"friction and motor-constant changes) diverge on this plant: {exc}") from None
 
 
 @dataclass
@@ -203,12 +208,7 @@ def _response_claims(params: BalloonParams, designs: dict) -> list[dict]:
 
     cm, cs = study.cases(params, "mimo"), study.cases(params, "siso")
     rm, rs = dict(zip(cm, steps("mimo", list(cm.values())))), dict(zip(cs, steps("siso", list(cs.values()))))
-    v = study.CASES["mimo"]["P"]
-    changes = {"friction": v.friction, "motor_constant": v.motor_constant,
-               "decoupler_constant": study.CASES["siso"]["P"].motor_constant}
-    sens = sensitivity_runs(params, {"mimo": gm, "siso": gs}, **changes, command_deg=run["command_deg"],
-                            flywheel_rpm=run["flywheel_rpm"], t_final=run["t_final"],
-                            siso_t_final=run["siso_t_final"], dt=run["dt"], command_entry=entry)
+    changes, sens = _sensitivity(params, designs)
     damp = dynamics.back_emf_damping(params)
     figures = sec5_figures(rm, rs, sens, drive)
     evidence = sec5_evidence(figures, changes, {"W": damp["W"] / params.mu_W, "D": damp["D"] / params.mu_D})
@@ -229,6 +229,25 @@ def _response_claims(params: BalloonParams, designs: dict) -> list[dict]:
     return rows
 
 
+def _sensitivity(params: BalloonParams, designs: dict) -> tuple[dict, dict]:
+    """The relative changes of the P cases and the Sec. V sensitivity runs on them (both drives)."""
+    run = study.RUN
+    v = study.CASES["mimo"]["P"]
+    changes = {"friction": v.friction, "motor_constant": v.motor_constant,
+               "decoupler_constant": study.CASES["siso"]["P"].motor_constant}
+    gains = {loop: designs[loop].K_discrete_zoh for loop in ("mimo", "siso")}
+    return changes, sensitivity_runs(params, gains, **changes, command_deg=run["command_deg"],
+                                     flywheel_rpm=run["flywheel_rpm"], t_final=run["t_final"],
+                                     siso_t_final=run["siso_t_final"], dt=run["dt"],
+                                     command_entry=run["command_entry"])
+
+
+def designs_of(params: BalloonParams) -> dict:
+    """The Table 2 designs of the two azimuth loops on ``params`` (motor dynamics omitted, ZOH gains)."""
+    return {loop: synthesis.design(models.design_model(loop, params, motor=False), *study.weights(loop),
+                                   study.RUN["dt"]) for loop in ("mimo", "siso")}
+
+
 def _row(section, claim, printed, ours, verdict) -> dict:
     return {"section": section, "claim": claim, "paper": printed, "ours": ours, "verdict": verdict}
 
@@ -245,8 +264,7 @@ def claim_rows(params: BalloonParams) -> list[dict]:
     list of dict
         ``section``, ``claim``, ``paper``, ``ours`` (formatted text), ``verdict``.
     """
-    designs = {loop: synthesis.design(models.design_model(loop, params, motor=False), *study.weights(loop),
-                                      study.RUN["dt"]) for loop in ("mimo", "siso")}
+    designs = designs_of(params)
     return [*_table2_claims(params, designs), *_sec3_claims(params, designs), *_robustness_claims(params),
             *_response_claims(params, designs)]
 

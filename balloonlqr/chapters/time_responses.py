@@ -22,13 +22,12 @@ from ..sim import closed_loop, discretize, engine, metrics
 from ..sim.closed_loop import azimuth_loop, elevation_loop
 from ..studies import budget, claims
 from . import costs
-from .base import WeightParams, check_plant, check_table1, param, plant_params
+from .base import ASSUMED_FIELDS, WeightParams, assumed_plant, check_plant, param, plant_params
 from .bounds import COMMAND_NOTE, DT_NOTE, Size, Sizes, check_command, check_sample_rule
 
 __all__ = ["Params", "TimeResponses", "compute", "sec5_evidence", "ELEVATION_T_FINAL"]
 
 #: The chapter's own Table 1 fields: the five values the paper does not give.
-ASSUMED_FIELDS = ("I_B", "I_D", "I_BH", "k_BD", "k_GBH")
 #: Length of the elevation run, s.
 ELEVATION_T_FINAL = 30.0
 #: The scales of k_BD, k_GBH and I_B of the stiffness table (the last: the budget's rigid plant),
@@ -38,10 +37,10 @@ STIFFNESS_CURVES = (0.01, 1.0, 100.0)
 #: Loop names as the tables and messages call them.
 LOOP_NAMES = {"mimo": "MIMO", "siso": "decoupler-only", "elevation": "elevation"}
 
-_B, _RUN, _CASES = BalloonParams, study.RUN, study.CASES
+_RUN, _CASES = study.RUN, study.CASES
 
 #: The run lengths and their bounds (:func:`balloonlqr.chapters.costs.time_responses`); dt sets their cost too.
-SIZES = Sizes(costs.time_responses, (Size("t_final", "s"), Size("siso_t_final", "s")), costs=("dt",))
+SIZES = Sizes(costs.time_responses, (Size("mimo_duration_s", "s"), Size("siso_duration_s", "s")), costs=("dt",))
 
 
 def _variation(parameter: str):
@@ -63,16 +62,16 @@ class Params(WeightParams):
     """The time-response chapter's parameters."""
 
     stem: ClassVar[str] = "05_time_responses"
-    renamed: ClassVar[dict] = {"mode": "sampling"}
+    renamed: ClassVar[dict] = {"mode": "sampling", "t_final": "mimo_duration_s", "siso_t_final": "siso_duration_s"}
     command_deg: float = param(_RUN["command_deg"], "azimuth step command (Sec. V)", unit="deg",
                                check=check_command, limit=COMMAND_NOTE)
     flywheel_rpm: float = param(_RUN["flywheel_rpm"], "flywheel speed, commanded and initial, absolute (Sec. V)",
                                 unit="rpm", check=closed_loop.check_finite)
-    t_final: float = param(_RUN["t_final"], "length of the MIMO runs", unit="s",
-                           check=_length("the length of the MIMO runs, s"), limit=SIZES.note("t_final"))
-    siso_t_final: float = param(_RUN["siso_t_final"], "length of the decoupler-only runs", unit="s",
+    mimo_duration_s: float = param(_RUN["t_final"], "length of the MIMO runs", unit="s",
+                           check=_length("the length of the MIMO runs, s"), limit=SIZES.note("mimo_duration_s"))
+    siso_duration_s: float = param(_RUN["siso_t_final"], "length of the decoupler-only runs", unit="s",
                                 check=_length("the length of the decoupler-only runs, s"),
-                                limit=SIZES.note("siso_t_final"))
+                                limit=SIZES.note("siso_duration_s"))
     dt: float = param(_RUN["dt"], "controller sample interval (Table 2)", unit="s",
                       check=lambda name, value: synthesis.check_dt(name, value, "the controller sample interval, s"),
                       limit=DT_NOTE)
@@ -94,19 +93,17 @@ class Params(WeightParams):
     M_motor_constant: float = param(_CASES["mimo"]["M"].motor_constant, "M case: relative change of the motor "
                                     "constants", check=_variation("motor_constant"))
     back_emf_varies: bool = param(False, "whether the back-emf constants change with the motor constants")
-    I_B: float = param(_B.I_B, "balloon inertia (assumed)", unit="lbm ft^2", check=check_table1)
-    I_D: float = param(_B.I_D, "decoupler body inertia (assumed)", unit="lbm ft^2", check=check_table1)
-    I_BH: float = param(_B.I_BH, "ballast hopper inertia (assumed)", unit="lbm ft^2", check=check_table1)
-    k_BD: float = param(_B.k_BD, "balloon-decoupler suspension stiffness (assumed)", unit="lbf ft/rad",
-                        check=check_table1)
-    k_GBH: float = param(_B.k_GBH, "gondola-hopper suspension stiffness (assumed)", unit="lbf ft/rad",
-                         check=check_table1)
+    I_B: float = assumed_plant("I_B")
+    I_D: float = assumed_plant("I_D")
+    I_BH: float = assumed_plant("I_BH")
+    k_BD: float = assumed_plant("k_BD")
+    k_GBH: float = assumed_plant("k_GBH")
     plant: dict = param({}, "further overrides of Table 1 values by field name", check=check_plant)
 
 
     def run_length(self, loop: str) -> float:
         """The length of the steps of ``loop``, s."""
-        return {"mimo": self.t_final, "siso": self.siso_t_final, "elevation": ELEVATION_T_FINAL}[loop]
+        return {"mimo": self.mimo_duration_s, "siso": self.siso_duration_s, "elevation": ELEVATION_T_FINAL}[loop]
 
     def loop_rpm(self, loop: str) -> float:
         """The flywheel's speed in the steps of ``loop``: at rest in the decoupler-only runs (failed wheel)."""
@@ -117,7 +114,7 @@ class Params(WeightParams):
         sample interval the closed loops allow, and the nominal steps settle."""
         SIZES.check(self)
         params = plant_params(self, ASSUMED_FIELDS)
-        for name in ("t_final", "siso_t_final"):
+        for name in ("mimo_duration_s", "siso_duration_s"):
             discretize.check_multiple(name, getattr(self, name), self.dt)
         if not discretize.divides(self.dt, ELEVATION_T_FINAL):
             raise ValueError(f"dt = {self.dt!r}: the sample interval must divide the elevation run's "
@@ -125,13 +122,13 @@ class Params(WeightParams):
         synthesis.check_loop_weights(params, self.weights, self.dt)
         check_sample_rule(params, self.weights, self.dt)
         designs = synthesis.design_loops(params, {k: self.weights[k] for k in ("mimo", "siso")}, self.dt)
-        for loop, name in (("mimo", "t_final"), ("siso", "siso_t_final")):
+        for loop, name in (("mimo", "mimo_duration_s"), ("siso", "siso_duration_s")):
             lp = azimuth_loop(loop, params, _gain(designs[loop], self.sampling), command_deg=self.command_deg,
                               flywheel_rpm=self.loop_rpm(loop), command_entry=self.command_entry, drive=self.drive)
             engine.check_settles(name, lp, self.run_length(loop), self.dt, self.command_deg, sampling=self.sampling,
                                  what=f"the nominal {LOOP_NAMES[loop]} step",
                                  hint=", and the chapter's Sec. V claims compare settling times; use a longer run "
-                                      f"(the paper's: {_RUN[name]:g} s)")
+                                      f"(the paper's: {getattr(Params, name):g} s)")
 
     @property
     def source(self) -> str:
@@ -437,7 +434,7 @@ def _sec5(P: Params, params: BalloonParams, gain: dict, mets: dict, damping: dic
     changes = {"friction": P.P_friction, "motor_constant": P.P_motor_constant,
                "decoupler_constant": P.P_siso_decoupler_constant}
     sens = claims.sensitivity_runs(params, gain, **changes, command_deg=P.command_deg, flywheel_rpm=P.flywheel_rpm,
-                                   t_final=P.t_final, siso_t_final=P.siso_t_final, dt=P.dt, sampling=P.sampling,
+                                   t_final=P.mimo_duration_s, siso_t_final=P.siso_duration_s, dt=P.dt, sampling=P.sampling,
                                    command_entry=P.command_entry)
     figures = claims.sec5_figures(mets["mimo"], mets["siso"], sens, P.drive)
     evidence = sec5_evidence(figures, changes, {"W": damping["W"] / params.mu_W, "D": damping["D"] / params.mu_D})
@@ -493,7 +490,7 @@ def compute(P: Params) -> TimeResponses:
             for e, rr in runs.items()}
     damping = dynamics.back_emf_damping(params)
     overspeed = claims.fig7_overspeed(params, gain["mimo"], command_deg=P.command_deg, flywheel_rpm=P.flywheel_rpm,
-                                      t_final=P.t_final, dt=P.dt, sampling=P.sampling, drive=P.drive)
+                                      t_final=P.mimo_duration_s, dt=P.dt, sampling=P.sampling, drive=P.drive)
     other = next(s for s in discretize.SAMPLINGS if s != P.sampling)
     r_other = _steps(P, "mimo", params, _gain(designs["mimo"], other), sampling=other)
     lp_el = elevation_loop(params, gain["elevation"], command_deg=P.command_deg, command_entry=P.command_entry,

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..book.location import BOOK_DIR, REPO  # light: no numerics
+
 __all__ = ["REPO", "NOTEBOOK_DIR", "BOOK_DIR", "BUILD_DIR", "UsageError", "NotebookFailed", "notebooks",
            "resolve_notebook", "quoted", "shortened"]
 
-REPO = Path(__file__).resolve().parents[2]
 NOTEBOOK_DIR = REPO / "notebooks"
-BOOK_DIR = REPO / "book"
 BUILD_DIR = REPO / "_build"
 
 

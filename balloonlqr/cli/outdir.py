@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import errno
 import os
-import subprocess
 import tempfile
 from pathlib import Path
 
-from .common import BOOK_DIR, REPO, UsageError, shortened
+from ..book import location
+from .common import UsageError, shortened
 
 __all__ = ["check_out_dir"]
 
@@ -51,7 +51,7 @@ def check_out_dir(out: str | os.PathLike, *, force: bool = False, option: str = 
         for part in path.resolve().relative_to(probe.resolve()).parts:
             if len(os.fsencode(part)) > limit:
                 raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG))
-        protected = None if force else _protected(path.resolve())
+        protected = None if force else location.protected(path.resolve())
     except OSError as exc:
         where = "" if probe is None or probe == path else f" (in {shortened(str(probe))})"
         raise UsageError(f"{option} {shown}: cannot create a directory there{where}: "
@@ -60,20 +60,3 @@ def check_out_dir(out: str | os.PathLike, *, force: bool = False, option: str = 
         raise UsageError(f"{option} {shown}: {protected}; a run there would overwrite them. Choose another "
                          f"folder, or add --force to write there anyway")
     return path
-
-
-def _protected(path: Path) -> str | None:
-    """Why ``path`` (resolved) must not receive a run's files, or None: the book, or a folder git tracks files in."""
-    repo = REPO.resolve()
-    if path == BOOK_DIR.resolve() or BOOK_DIR.resolve() in path.parents:
-        return "is the book's folder, which holds the reference results that verify compares against"
-    if path != repo and repo not in path.parents:
-        return None
-    rel = path.relative_to(repo)
-    try:
-        tracked = subprocess.run(["git", "-C", str(repo), "ls-files", "--", str(rel) if rel.parts else "."],
-                                 capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        # no git (a copy without its history): every folder but the ignored outputs (.gitignore)
-        tracked = not rel.parts or rel.parts[0] not in ("runs", "_build")
-    return "is a folder of the repository that holds tracked files" if tracked else None

@@ -8,6 +8,10 @@ failure, an interrupt or a kill never leaves anything there.
 The round-off check (``--perturb δ``) reaches the kernel through its environment only:
 :func:`kernel_manager` starts the kernel with ``BALLOONLQR_PERTURB`` set to δ (and removes it
 otherwise), and :mod:`balloonlqr.model.params` reads it once, when the kernel imports it.
+Progress inside a cell reaches the command the same way: with ``progress``, the kernel gets
+``BALLOONLQR_PROGRESS`` naming a file of the execution folder, its long loops draw their bars
+there (:mod:`balloonlqr.studies.progress`), and :func:`_relay` copies them to stderr; without it
+the variable is removed, so the notebook's outputs never hold a bar.
 """
 
 from __future__ import annotations
@@ -17,7 +21,9 @@ import logging
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -27,6 +33,7 @@ from jupyter_client.manager import AsyncKernelManager
 from nbclient.exceptions import DeadKernelError
 
 from ..model.params import PERTURB_ENV
+from ..studies.progress import PROGRESS_ENV
 from .common import NotebookFailed, UsageError
 
 __all__ = ["KERNEL", "NotebookFailed", "kernel_manager", "execute", "install"]
@@ -63,7 +70,7 @@ def _join_streams(outputs: list) -> list:
     return joined
 
 
-def kernel_manager(log: Path, launched: list, perturb: float = 0.0):
+def kernel_manager(log: Path, launched: list, perturb: float = 0.0, progress_file: Path | None = None):
     """A kernel manager class whose kernels write their stderr to ``log`` and get δ = ``perturb``.
 
     The kernel's own warnings (transport, and the tracebacks of its message loop when it is
@@ -71,15 +78,19 @@ def kernel_manager(log: Path, launched: list, perturb: float = 0.0):
     error output instead.  The kernel's environment holds ``BALLOONLQR_PERTURB`` = δ when
     δ ≠ 0 and never otherwise (the command's own environment is left alone).  Each manager
     is appended to ``launched``, so that :func:`_stop_kernels` can make sure no kernel outlives
-    the run.
+    the run.  ``BALLOONLQR_PROGRESS`` names ``progress_file`` when one is given, and is removed
+    otherwise.
     """
 
     class QuietKernelManager(AsyncKernelManager):
         async def start_kernel(self, **kw: Any) -> None:
             env = dict(kw.pop("env", None) or os.environ)
             env.pop(PERTURB_ENV, None)
+            env.pop(PROGRESS_ENV, None)
             if perturb:
                 env[PERTURB_ENV] = repr(float(perturb))
+            if progress_file is not None:
+                env[PROGRESS_ENV] = str(progress_file)
             launched.append(self)
             with open(log, "ab") as fh:  # the child gets its own copy of the descriptor
                 await super().start_kernel(env=env, stderr=fh, **kw)
@@ -140,17 +151,56 @@ def _stop_kernels(launched: list) -> None:
                 pass
 
 
+@contextlib.contextmanager
+def _relay(path: Path, stream=None):
+    """Copy what the kernel's progress bars write to ``path`` onto ``stream`` (stderr), as it arrives.
+
+    A thread polls the file every :data:`RELAY_POLL_S` seconds while the block runs, and copies
+    the rest when it ends.
+    """
+    stream = stream or sys.stderr
+    path.touch()
+    stop = threading.Event()
+
+    def pump():
+        with open(path, encoding="utf-8", errors="replace", newline="") as fh:   # keep the bars' \r
+            while True:
+                chunk = fh.read()
+                if chunk:
+                    stream.write(chunk)
+                    stream.flush()
+                elif stop.is_set():
+                    return
+                else:
+                    stop.wait(RELAY_POLL_S)
+
+    thread = threading.Thread(target=pump, name="balloonlqr-progress", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
+
+
+#: Seconds between two looks at the kernel's progress file.
+RELAY_POLL_S = 0.2
+
+
 def _papermill(path: Path, nb_tmp: Path, values: Mapping[str, Any], tmp: Path, *, progress: bool,
                perturb: float, out_dir: Path) -> None:
     """Run papermill in ``tmp``; a failing cell or a dead kernel becomes :class:`NotebookFailed`."""
     launched: list = []
+    bars = tmp / "progress.txt" if progress else None
     try:
         with _library_log(tmp / "kernel.log"), contextlib.ExitStack() as cleanup:
             cleanup.callback(_stop_kernels, launched)
+            if bars is not None:
+                cleanup.enter_context(_relay(bars))
             pm.execute_notebook(str(path), str(nb_tmp), parameters=dict(values), kernel_name=KERNEL,
                                 cwd=str(tmp), progress_bar=progress, log_output=False,
                                 start_timeout=KERNEL_START_GUARD_S,
-                                kernel_manager_class=kernel_manager(tmp / "kernel.log", launched, perturb))
+                                kernel_manager_class=kernel_manager(tmp / "kernel.log", launched, perturb, bars))
     except DeadKernelError:
         raise NotebookFailed(f"{path.name}: the kernel died during execution (see the cell that was "
                              f"running); nothing was written to {out_dir}") from None

@@ -257,9 +257,9 @@ def sensitivity_runs(params: BalloonParams, gains: dict, *, friction: float, mot
     return out
 
 
-def _rel(a: float, b: float) -> float:
-    """Relative change of a from b."""
-    return a / b - 1.0
+def _rel(a: float, b: float) -> float | None:
+    """Relative change of a from b; ``None`` when b is zero (a step without overshoot: no relative change exists)."""
+    return None if b == 0 else a / b - 1.0
 
 
 def _friction_smaller(table: dict) -> bool:

@@ -19,9 +19,9 @@ from dataclasses import replace
 
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
 
 from ...model.params import BalloonParams
+from ..progress import bar
 from ..uncertainty import Spec
 from .chunk import ChunkTask, run_chunk
 from .scenario import Design, Scenario
@@ -97,17 +97,19 @@ def chunk_tasks(n: int, chunk_size: int, seed: int | None, *, u: np.ndarray | No
                       **common) for i, s in enumerate(starts)]
 
 
-def map_chunks(fn, tasks, scheduler: str, *, n_workers: int = 2, progress: bool = False) -> list:
+def map_chunks(fn, tasks, scheduler: str, *, n_workers: int = 2, desc: str = "chunks") -> list:
     """``[fn(t) for t in tasks]``, in order: in-process, on a LocalCluster, or on a Dask scheduler.
 
     On a cluster each task runs numba with one thread (a worker has one).  A LocalCluster's
     scheduler and workers keep their scratch space (Dask's ``dask-scratch-space``) in a temporary
     folder of their own, removed after the cluster has closed, so that nothing is left in ``$TMPDIR``.
+    When the command shows progress (:mod:`~balloonlqr.studies.progress`), a bar named ``desc``
+    counts the chunks done, in-process and on a cluster alike.
     """
     scheduler = check_scheduler("scheduler", scheduler)
     if scheduler == "none":
-        return [fn(t) for t in (tqdm(tasks, leave=False, desc="chunks") if progress else tasks)]
-    from dask.distributed import Client, LocalCluster, progress as dask_progress  # a cluster only: 0.5 s to import
+        return [fn(t) for t in bar(tasks, desc, total=len(tasks))]
+    from dask.distributed import Client, LocalCluster, as_completed  # a cluster only: 0.5 s to import
 
     tasks = [replace(t, threads=1) for t in tasks]
     with contextlib.ExitStack() as stack:
@@ -121,21 +123,21 @@ def map_chunks(fn, tasks, scheduler: str, *, n_workers: int = 2, progress: bool 
         else:
             client = stack.enter_context(Client(scheduler))
         futures = client.map(fn, tasks, pure=False)
-        if progress:
-            dask_progress(futures)
+        for _ in bar(as_completed(futures), desc, total=len(futures)):
+            pass
         return client.gather(futures)
 
 
 def run_tasks(tasks: list[ChunkTask], scheduler: str = "none", *, n_workers: int = 2,
-              progress: bool = False) -> pd.DataFrame:
+              desc: str = "chunks") -> pd.DataFrame:
     """Run the chunks with :func:`~balloonlqr.studies.montecarlo.chunk.run_chunk`; one row per sample, in order."""
-    parts = map_chunks(run_chunk, tasks, scheduler, n_workers=n_workers, progress=progress)
+    parts = map_chunks(run_chunk, tasks, scheduler, n_workers=n_workers, desc=desc)
     return pd.DataFrame({k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
 
 
 def run_study(n_samples: int, seed: int, spec: Spec, scenario: Scenario, nominal: BalloonParams,
               design: Design, *, chunk_size: int = 500, scheduler: str = "none", n_workers: int = 2,
-              progress: bool = False, full: bool = True) -> pd.DataFrame:
+              desc: str = "Monte Carlo chunks", full: bool = True) -> pd.DataFrame:
     """Run every sample; one row per sample (see :func:`~balloonlqr.studies.montecarlo.chunk.run_chunk`).
 
     Parameters
@@ -155,12 +157,12 @@ def run_study(n_samples: int, seed: int, spec: Spec, scenario: Scenario, nominal
     scheduler : str
         ``"none"``, ``"local"`` (a ``LocalCluster`` of ``n_workers``
         processes) or a Dask scheduler's address.
-    progress : bool
-        Show tqdm's bar (in-process) or Dask's progress bar.
+    desc : str
+        The name of the chunks' progress bar, shown when the command shows progress.
     full : bool
         False: the step run and its linearised stability only (no Eq. (46),
         μ variation or hold), as the benchmark times it.
     """
     tasks = chunk_tasks(n_samples, chunk_size, seed, spec=spec, scenario=scenario, nominal=nominal, design=design,
                         full=full)
-    return run_tasks(tasks, scheduler, n_workers=n_workers, progress=progress)
+    return run_tasks(tasks, scheduler, n_workers=n_workers, desc=desc)

@@ -41,7 +41,7 @@ def metric_values(table: pd.DataFrame, metric: str, t_final: float) -> np.ndarra
 
 def sensitivity(spec: Spec, scenario: Scenario, nominal: BalloonParams, design: Design, *, base_samples: int,
                 seed: int, chunk_size: int = 500, scheduler: str = "none", n_workers: int = 2,
-                progress: bool = False) -> dict:
+                desc: str = "Sobol chunks") -> dict:
     """Sobol indices (SALib) of the step metrics over the spec's parameters.
 
     SALib's Sobol design (``SALib.sample.sobol``, Saltelli's scheme, no
@@ -62,7 +62,7 @@ def sensitivity(spec: Spec, scenario: Scenario, nominal: BalloonParams, design: 
     U = sobol_sample.sample(problem, base_samples, calc_second_order=False, seed=seed)
     tasks = chunk_tasks(len(U), chunk_size, None, u=U, spec=spec, scenario=scenario, nominal=nominal, design=design,
                         full=False)
-    table = run_tasks(tasks, scheduler, n_workers=n_workers, progress=progress)
+    table = run_tasks(tasks, scheduler, n_workers=n_workers, desc=desc)
     out: dict = {"base_samples": int(base_samples), "n_runs": int(len(U)), "metrics": {}}
     for metric in SENSITIVITY_METRICS:
         Y = metric_values(table, metric, scenario.t_final)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..progress import bar
 from .config import REQUIREMENT_ARCSEC, SOURCES, check_sources, loop_sources
 from .runs import hold_metrics, run
 from .setup import setup
@@ -53,7 +54,8 @@ def error_budget(loop, params, gain, *, sources=SOURCES, **kw) -> dict:
     jobs["all"] = list(applicable)
     for s in applicable:
         jobs[f"without:{s}"] = [x for x in applicable if x != s]
-    runs = {k: run(setup(loop, params, gain, sources=v, **kw)) for k, v in jobs.items()}
+    runs = {k: run(setup(loop, params, gain, sources=v, **kw)) for k, v in bar(jobs.items(), f"{loop} error budget",
+                                                                               total=len(jobs))}
     met = {k: hold_metrics(r) for k, r in runs.items()}
     return {
         "none": met["none"],

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from ...model.dynamics import PHI, QD, QG, UD
+from ..progress import bar
 from .config import LOOPS, SOURCES, PointingConfig, loop_sources
 from .runs import hold_metrics, reference_run, run
 from .setup import Setup, setup
@@ -45,7 +46,7 @@ def stiction_checks(params, gains, *, config=None, duration_s=30.0, seed=0, dt=0
     """
     cfg = config or PointingConfig()
     ref_rows = []
-    for label, loop, scenario, src in REFERENCE_CASES:
+    for label, loop, scenario, src in bar(REFERENCE_CASES, "reference checks"):
         s = setup(loop, params, gains[loop], sources=src, config=cfg, scenario=scenario, duration_s=duration_s,
                   seed=seed, dt=dt, substeps=substeps)
         a, b = run(s), reference_run(s, **REFERENCE_SOLVER)
@@ -74,7 +75,7 @@ def holding_drift(params, gains, *, config=None, dt=0.1, substeps=40, fraction=0
     """
     cfg = config or PointingConfig()
     out = {}
-    for loop, name in (("decoupler_only", "decoupler"), ("elevation", "elevation")):
+    for loop, name in bar((("decoupler_only", "decoupler"), ("elevation", "elevation")), "holding-drift runs"):
         s = setup(loop, params, gains[loop], sources=["stiction"], config=cfg, duration_s=duration_s, dt=dt,
                   substeps=substeps)
         T_S = s.bearings[0].breakaway
@@ -93,10 +94,13 @@ def seed_spread(params, gains, *, sources=SOURCES, duration_s=3600.0, n_seeds=4,
     """The all-sources hold rms over ``n_seeds`` seeds spawned from ``seed``: min, max, mean per loop."""
     children = np.random.SeedSequence(seed).spawn(n_seeds)
     out = {}
+    runs = bar([(loop, c) for loop in LOOPS for c in children], "seed-spread runs")
+    vals = {loop: [] for loop in LOOPS}
+    for loop, c in runs:
+        vals[loop].append(hold_metrics(run(setup(loop, params, gains[loop], sources=loop_sources(loop, sources),
+                                                 duration_s=duration_s, seed=int(c.generate_state(1)[0]),
+                                                 **kw)))["rms_error_arcsec"])
     for loop in LOOPS:
-        src = loop_sources(loop, sources)
-        vals = [hold_metrics(run(setup(loop, params, gains[loop], sources=src, duration_s=duration_s,
-                                       seed=int(c.generate_state(1)[0]), **kw)))["rms_error_arcsec"]
-                for c in children]
-        out[loop] = {"min": float(min(vals)), "max": float(max(vals)), "mean": float(np.mean(vals))}
+        v = vals[loop]
+        out[loop] = {"min": float(min(v)), "max": float(max(v)), "mean": float(np.mean(v))}
     return out

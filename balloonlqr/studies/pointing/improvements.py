@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ...design import synthesis
+from ..progress import bar
 from .config import DESIGN_LOOP, LOOPS, SENSOR_FIELDS, SOURCES, PointingConfig, loop_sources
 from .runs import hold_metrics, run
 from .setup import setup
@@ -35,13 +36,12 @@ def improvements(params, weights, *, sources=SOURCES, duration_s=3600.0, config=
         "friction feed-forward": (loop_gains(params, weights, dt), dt, cfg, 1.0),
         "state weights ×100": (loop_gains(params, heavier, dt), dt, cfg, 0.0),
     }
-    out = {}
-    for name, (g, d, c, ff) in variants.items():
-        out[name] = {}
-        for loop in LOOPS:
-            s = setup(loop, params, g[loop], sources=loop_sources(loop, sources), duration_s=duration_s, config=c,
-                      dt=d, friction_feedforward=ff, **kw)
-            out[name][loop] = hold_metrics(run(s))
+    out = {name: {} for name in variants}
+    for name, loop in bar([(name, loop) for name in variants for loop in LOOPS], "improvement runs"):
+        g, d, c, ff = variants[name]
+        s = setup(loop, params, g[loop], sources=loop_sources(loop, sources), duration_s=duration_s, config=c,
+                  dt=d, friction_feedforward=ff, **kw)
+        out[name][loop] = hold_metrics(run(s))
     return out
 
 

@@ -12,13 +12,13 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from tqdm import tqdm
 
 from ...model.dynamics import VG, VW
 from ...sim import metrics
 from ...sim import stickslip as ss
 from ...sim.engine import SimulationError
 from ...sim.stickslip_reference import simulate_events
+from ..progress import bar
 from .config import ARCSEC, HOLD_WINDOW_S, REQUIREMENT_ARCSEC, RPM
 from .setup import Setup
 
@@ -91,9 +91,9 @@ def reference_run(s: Setup, **solver) -> Run:
     return Run.of(s, simulate_events(s.model, s.continuous, **solver))
 
 
-def run_many(setups: Sequence[Setup], *, progress: bool = False) -> list[Run]:
-    """Run several setups (in order); with ``progress``, show a tqdm bar."""
-    return [run(s) for s in (tqdm(setups, leave=False) if progress else setups)]
+def run_many(setups: Sequence[Setup], *, desc: str = "pointing runs") -> list[Run]:
+    """Run several setups (in order), with a progress bar when the command shows one (:mod:`~balloonlqr.studies.progress`)."""
+    return [run(s) for s in bar(setups, desc, total=len(setups))]
 
 
 def hold_metrics(r: Run) -> dict:
