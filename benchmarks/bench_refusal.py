@@ -4,8 +4,11 @@ For each refusal below, runs ``python -m balloonlqr run ...`` REPEAT times (wall
 and best), and once more through ``balloonlqr.cli.main.main`` in a ``python -c`` that then prints
 which of python-control, SciPy's signal package, Matplotlib, numba and Dask are in
 ``sys.modules``.  The target is at most 3 s on 2 cores for a refusal of a name, a type or a
-range.  Every refusal today imports the chapter's module, and with it the numerics its
-validators use; papermill and Jupyter are imported only once the values have passed.  The load
+range.  Every refusal imports the chapter's module, and with it numpy, SciPy's linear algebra and
+integrators, and numba (the compiled engines' decorators run at import); python-control,
+Matplotlib, pandas and SALib are bound lazily (:mod:`balloonlqr.lazy`) and load only when a
+computation or a figure reads them; papermill and Jupyter are imported only once the values have
+passed.  The load
 average is printed beside the times, since they depend on what else the machine runs.
 
     .venv/bin/python benchmarks/bench_refusal.py [REPEAT]
@@ -22,7 +25,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 #: The numerics a name or type refusal should not import.
-HEAVY = ("control", "scipy.signal", "matplotlib", "numba", "dask")
+HEAVY = ("control", "scipy.signal", "matplotlib", "pandas", "SALib", "numba", "dask")
 #: (kind, arguments of ``balloonlqr run``)
 REFUSALS = [
     ("type", ["time_responses", "-p", "mimo_duration_s", "fast"]),
@@ -34,12 +37,14 @@ REFUSALS = [
 ]
 
 
-#: ``balloonlqr run ARGS`` through the entry point, then the packages of HEAVY loaded, as JSON.
+#: ``balloonlqr run ARGS`` through the entry point, then the packages of HEAVY executed, as JSON (a module
+#: that :mod:`balloonlqr.lazy` bound but nothing has read yet does not count).
 PROBE = """
 import json, sys
 from balloonlqr.cli import main
 rc = main.main(["run", *sys.argv[1:]])
-print(json.dumps({"rc": rc, "heavy": [h for h in %r if h in sys.modules]}))
+loaded = lambda m: m is not None and type(m).__name__ != "_LazyModule"   # bound by balloonlqr.lazy, not executed
+print(json.dumps({"rc": rc, "heavy": [h for h in %r if loaded(sys.modules.get(h))]}))
 """ % (HEAVY,)
 
 

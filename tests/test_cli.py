@@ -184,6 +184,13 @@ def test_files_then_pairs(tmp_path):
         params_io.parse_overrides([], [str(f)])
 
 
+def test_a_parameter_file_may_merge_a_mapping_with_an_anchor(tmp_path):
+    """Issue 18, defect 1: a YAML merge key (``<<: *b``) failed with "could not determine a constructor"."""
+    f = tmp_path / "p.yaml"
+    f.write_text("base: &b {g: 32.2, K_D: 0.3105}\nplant:\n  <<: *b\n  K_D: 0.3\n")
+    assert params_io.load_yaml(f.read_text(), "f")["plant"] == {"g": 32.2, "K_D": 0.3}
+
+
 @pytest.mark.parametrize("content, message", [
     ("dt: 0.1\ndt: 0.2\n", "is not valid YAML: the key 'dt' is given twice (line 2, column 1)"),
     ("plant: {g: 1, g: 2}\n", "is not valid YAML: the key 'g' is given twice"),

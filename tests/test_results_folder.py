@@ -9,6 +9,7 @@ the chapter computes anything.
 """
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -73,9 +74,15 @@ def test_papermill_by_hand_writes_beside_the_output_or_refuses_and_leaves_the_re
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"{BY_HAND}.json", "out.ipynb"]
     assert json.loads((tmp_path / f"{BY_HAND}.json").read_text())["parameters"]["notebook"] == \
         params_class(BY_HAND)().record()
-    # without the flag, from the repository's root: refused in the first cell, before the chapter computes
-    r = _papermill(str(tmp_path / "refused.ipynb"))
-    assert r.returncode == 1
-    assert f"ValueError: results_dir = None: the working directory, {REPO}, is a folder of the repository" in r.stderr
-    assert not (tmp_path / f"{BY_HAND}.json").with_name("refused.json").exists()
-    assert _status() == before        # nothing landed in the repository
+    # as the issue ran it, `papermill notebooks/X.ipynb out.ipynb` from the repository's root: refused in the
+    # first cell, before the chapter computes; papermill's own output notebook is ignored by git (/*.ipynb)
+    out = REPO / f"out-{os.getpid()}.ipynb"
+    try:
+        r = _papermill(out.name)
+        assert r.returncode == 1
+        assert r.stderr.rstrip().splitlines()[-1].startswith(
+            f"ValueError: results_dir = None: the working directory, {REPO}, is a folder of the repository")
+        assert not (REPO / f"{BY_HAND}.json").exists()
+        assert _status() == before        # nothing landed in the repository that git sees
+    finally:
+        out.unlink(missing_ok=True)

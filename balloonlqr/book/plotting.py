@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import contextlib
 
-import matplotlib as mpl
-import matplotlib.pyplot as plt
 import numpy as np
+
+from .. import lazy
+
+mpl = lazy.module("matplotlib")  # executed at first use (balloonlqr.lazy)
+plt = lazy.module("matplotlib.pyplot")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot", "provenance", "show",
            "pointing_hold_figure", "pointing_drive_figure", "budget_figure", "windup_figure"]

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from functools import partial
 from typing import ClassVar
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..book import plotting, report, results
@@ -16,6 +15,9 @@ from ..model.params import ASSUMED, BalloonParams, assumed_parameter_derivation,
 from . import costs
 from .base import ASSUMED_FIELDS, ChapterParams, assumed_plant, check_plant, param, plant_params
 from .bounds import Size, Sizes
+from .. import lazy
+
+plt = lazy.module("matplotlib.pyplot")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["Params", "Dynamics", "compute"]
 

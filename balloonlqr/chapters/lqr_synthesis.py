@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from functools import partial
 from typing import ClassVar
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..book import plotting, report, results
@@ -16,6 +15,9 @@ from ..model.params import BalloonParams
 from ..studies import claims
 from .base import WeightParams, check_plant, param, plant_params
 from .bounds import DT_NOTE, check_design_models, check_sample_rule
+from .. import lazy
+
+plt = lazy.module("matplotlib.pyplot")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["Params", "Synthesis", "compute"]
 

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-import pandas as pd
 
 from ..book import plotting, report, results
 from ..design import loops, problem, study, synthesis
@@ -29,6 +28,10 @@ from . import costs
 from .base import ParameterError, WeightParams, check_plant, param, plant_params
 from .bounds import (COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_design_models,
                      check_sample_rule)
+
+from .. import lazy
+
+pd = lazy.module("pandas")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["Params", "Samples", "MonteCarlo", "setup", "SAMPLES_SUFFIX", "write_samples", "spec_table",
            "back_emf_text", "yield_table", "certification_table", "worst_table", "sensitivity_table", "ecdf_panels",

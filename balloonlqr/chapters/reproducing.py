@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import matplotlib.pyplot as plt
 
 from ..book import bookpages, plotting, report, results
 from ..design import study, synthesis
@@ -14,6 +13,9 @@ from ..model.params import BalloonParams
 from ..sim import closed_loop, engine, metrics
 from . import listing
 from .base import ChapterParams, param
+from .. import lazy
+
+plt = lazy.module("matplotlib.pyplot")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["Params", "Reproducing", "compute"]
 

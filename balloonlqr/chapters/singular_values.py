@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from functools import cached_property, partial
 from typing import ClassVar
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..book import plotting, report, results
@@ -26,6 +25,9 @@ from ..studies import claims
 from . import costs
 from .base import WeightParams, check_plant, param, plant_params
 from .bounds import Size, Sizes, check_design_models
+from .. import lazy
+
+plt = lazy.module("matplotlib.pyplot")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["Params", "SingularValues", "CertifiedLoop", "compute", "REVIEW_POINTS"]
 

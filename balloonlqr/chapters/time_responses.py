@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..book import plotting, report, results
@@ -24,6 +23,9 @@ from ..studies import budget, claims
 from . import costs
 from .base import ASSUMED_FIELDS, WeightParams, assumed_plant, check_plant, param, plant_params
 from .bounds import COMMAND_NOTE, DT_NOTE, Size, Sizes, check_command, check_sample_rule
+from .. import lazy
+
+plt = lazy.module("matplotlib.pyplot")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["Params", "TimeResponses", "compute", "sec5_evidence", "ELEVATION_T_FINAL"]
 

@@ -29,8 +29,11 @@ from .common import NOTEBOOK_DIR, UsageError
 
 __all__ = ["CoreSchemaResolver", "load_yaml", "parse_overrides", "chapter_params", "check_values", "list_text"]
 
-#: The tags of the YAML 1.2 core schema (YAML 1.2.2, Sec. 10.3.2), in the order they are tried.
+#: The tags of the YAML 1.2 core schema (YAML 1.2.2, Sec. 10.3.2), in the order they are tried, and the
+#: merge key ``<<`` (not in the core schema, but kept by ruamel.yaml's own YAML 1.2 resolver: a file may
+#: say ``<<: *base`` to reuse a mapping).
 _CORE_SCHEMA = (
+    ("tag:yaml.org,2002:merge", r"<<", "<"),
     ("tag:yaml.org,2002:null", r"~|null|Null|NULL|", "~nN"),
     ("tag:yaml.org,2002:bool", r"true|True|TRUE|false|False|FALSE", "tTfF"),
     ("tag:yaml.org,2002:int", r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+", "-+0123456789"),

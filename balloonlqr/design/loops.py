@@ -17,11 +17,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 
 from ..model import design_models as models
 from . import robustness as rb, synthesis
+from .. import lazy
+
+ct = lazy.module("control")  # executed at first use (balloonlqr.lazy)
 
 __all__ = [
     "LOOP_MODELS",

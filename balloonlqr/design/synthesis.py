@@ -23,13 +23,16 @@ import math
 from dataclasses import dataclass
 from typing import Mapping
 
-import control as ct
 import numpy as np
 import scipy.linalg as sla
 
 from ..model.design_models import LOOP_NAMES, design_model, pbh_test
 from .problem import (R_COND_MAX, as_interval, as_matrix, as_weight, care_residual, check_detectable, check_dt,
                       check_problem, dare_residual, vanloan_weights)
+
+from .. import lazy
+
+ct = lazy.module("control")  # executed at first use (balloonlqr.lazy)
 
 __all__ = [
     "padded_lqr",

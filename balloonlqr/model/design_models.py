@@ -24,10 +24,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 
 from .params import BalloonParams
+from .. import lazy
+
+ct = lazy.module("control")  # executed at first use (balloonlqr.lazy)
 
 __all__ = [
     "LOOPS",

@@ -32,10 +32,12 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
-from scipy import stats
 
+from .. import lazy
 from ..model.params import BalloonParams
 from ..model.torsion import k_BD_for_period
+
+stats = lazy.module("scipy.stats")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["KINDS", "Distribution", "Spec", "DEFAULT_SPEC", "STRESS_DISTRIBUTIONS", "REASONS", "TORSION_PERIOD_RANGE_S",
            "default_spec", "parse_spec", "factors", "params_from_factors"]

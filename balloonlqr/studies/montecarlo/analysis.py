@@ -10,14 +10,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
-from scipy import stats
 
 from ...model import torsion
 from ...model.params import BalloonParams
 from ...sim import metrics
 from .. import pointing
 from .scenario import Scenario
+from ... import lazy
+
+pd = lazy.module("pandas")  # executed at first use (balloonlqr.lazy)
+stats = lazy.module("scipy.stats")
 
 __all__ = ["SPECIFICATIONS", "CONFIDENCE", "WORST_COLUMNS", "peak_drive", "binomial_ci", "pass_columns",
            "summarise", "worst_samples", "with_factors", "hold_summary", "settling_split", "torsion_periods"]

@@ -18,13 +18,15 @@ import tempfile
 from dataclasses import replace
 
 import numpy as np
-import pandas as pd
 
 from ...model.params import BalloonParams
 from ..progress import bar
 from ..uncertainty import Spec
 from .chunk import ChunkTask, run_chunk
 from .scenario import Design, Scenario
+from ... import lazy
+
+pd = lazy.module("pandas")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["SCHEDULERS", "check_scheduler", "chunk_seeds", "chunk_tasks", "map_chunks", "run_tasks", "run_study"]
 

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
-from SALib.analyze import sobol as sobol_analyze
-from SALib.sample import sobol as sobol_sample
 
 from ...model.params import BalloonParams
 from ..uncertainty import Spec
 from .analysis import peak_drive
 from .scenario import Design, Scenario
 from .scheduling import chunk_tasks, run_tasks
+from ... import lazy
+
+pd = lazy.module("pandas")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["SENSITIVITY_METRICS", "check_base_samples", "metric_values", "sensitivity"]
 
@@ -59,6 +59,9 @@ def sensitivity(spec: Spec, scenario: Scenario, nominal: BalloonParams, design: 
     """
     d = len(spec.names)
     problem = {"num_vars": d, "names": list(spec.names), "bounds": [[0.0, 1.0]] * d}
+    from SALib.analyze import sobol as sobol_analyze  # here, not at import: SALib loads pandas (0.65 s)
+    from SALib.sample import sobol as sobol_sample
+
     U = sobol_sample.sample(problem, base_samples, calc_second_order=False, seed=seed)
     tasks = chunk_tasks(len(U), chunk_size, None, u=U, spec=spec, scenario=scenario, nominal=nominal, design=design,
                         full=False)
