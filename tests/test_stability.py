@@ -230,3 +230,53 @@ def test_eq46_of_a_batch_of_plants_is_the_test_at_their_variations():
     assert st.eq46_plant_gaps(lp, [P], W)[0] > 100                 # the nominal plant: an error of round-off
     with pytest.raises(ValueError, match="pairs"):
         st.varied_plants(P, [(1.0, 2.0, 3.0)])
+
+
+# -- Eq. (46) certificates that a grid cannot fool (issue 19, E) ----------------------------------------------
+
+#: Sample 8649 of the Monte Carlo chapter's default run (seed 2026): its Eq. (46) gap is +0.0038 dB on
+#: the chapter's 20-per-decade grid and -0.0095 dB at 0.24 rad/s, between two of its points.
+SAMPLE_8649 = {"I_G": 16072.441214289516, "I_W": 259.0498601543174, "mu_D": 0.03490322291015815,
+               "mu_W": 0.07946310794958725, "K_D": 0.31763852919082014, "K_W": 0.9670306681998392,
+               "L_D": 0.0027553152163177154, "L_W": 0.004892220414621255, "R_D": 1.046403342086262,
+               "R_W": 1.4197932206739412, "I_B": 25644826.49056503, "I_D": 60.05981394757919,
+               "I_BH": 1050.211089956396, "k_BD": 6.478567468451363, "k_GBH": 674.4250660173885,
+               "Kb_D": 0.430348975032724, "Kb_W": 1.3204434826825113}
+
+
+def _monte_carlo_design():
+    from balloonlqr.chapters import monte_carlo as chapter
+    from balloonlqr.studies import montecarlo as mc
+    P = chapter.Params()
+    return P, chapter.setup(P), mc
+
+
+def test_a_dip_between_two_grid_points_no_longer_certifies_a_plant():
+    P, study_, mc = _monte_carlo_design()
+    w = np.asarray(mc.eq46_omega(P.eq46_points_per_decade))
+    lt, plant = study_.design.loop_transfer, dataclasses.replace(study_.params, **SAMPLE_8649)
+    grid_only = st.eq46_plant_gaps(lt, [plant], w, refine_below_db=-np.inf)[0]
+    refined = st.eq46_plant_gaps(lt, [plant], w)[0]
+    assert 0.0037 < grid_only < 0.0038                                  # the grid's points miss the dip
+    assert -0.0096 < refined < -0.0095                                  # the dip: not certified
+    fine = st.eq46_plant_gaps(lt, [plant], np.asarray(mc.eq46_omega(10 * P.eq46_points_per_decade)),
+                              refine_below_db=-np.inf)[0]
+    assert refined <= fine < 0
+
+
+def test_the_refined_certificates_are_those_of_a_ten_times_finer_grid():
+    """1,000 samples of the Monte Carlo chapter's default run (its first two chunks): the refined verdicts
+    on the chapter's grid equal those of a grid ten times finer, and no refined gap lies above that grid's."""
+    from balloonlqr.studies import uncertainty as uq
+    P, study_, mc = _monte_carlo_design()
+    seeds = mc.chunk_seeds(P.seed, P.n_samples // P.chunk_size)[:2]
+    u = np.vstack([np.random.default_rng(s).random((P.chunk_size, len(study_.spec.names))) for s in seeds])
+    plants = uq.params_from_factors(study_.spec, uq.factors(study_.spec, u), study_.params)
+    lt = study_.design.loop_transfer
+    refined = st.eq46_plant_gaps(lt, plants, np.asarray(mc.eq46_omega(P.eq46_points_per_decade)))
+    fine = st.eq46_plant_gaps(lt, plants, np.asarray(mc.eq46_omega(10 * P.eq46_points_per_decade)),
+                              refine_below_db=-np.inf)
+    assert len(plants) == 1000
+    np.testing.assert_array_equal(refined > 0, fine > 0)
+    near = fine < st.EQ46_REFINE_BELOW_DB
+    assert near.sum() >= 5 and np.all(refined[near] <= fine[near] + 1e-9)

@@ -46,6 +46,7 @@ import numpy as np
 
 from ..model import design_models as models
 from . import robustness as rb
+from .eq46 import EQ46_REFINE_BELOW_DB, eq46_plant_gaps
 from .loops import LoopTransfer
 from .mu import MU_COMPLEX_FRACTION, k_mu, lft_response, mu_peak, mu_upper_bound
 from ..model.params import MOTORS, BalloonParams
@@ -53,7 +54,8 @@ from ..model.params import MOTORS, BalloonParams
 __all__ = [
     "PARAMETERS", "BISECTION_TOL", "per_decade_grid", "ParametricLoop", "parametric_loop",
     "closed_loop_matrices", "spectral_abscissa", "closed_loop_max_real", "closed_loop_matrix",
-    "max_real_eigenvalue", "check_grid", "variation_grid", "stability_map", "eq46_plant_gaps", "varied_plants",
+    "max_real_eigenvalue", "check_grid", "variation_grid", "stability_map", "EQ46_REFINE_BELOW_DB", "eq46_plant_gaps",
+    "varied_plants",
     "eq46_gaps", "eq46_map", "lft_response", "MU_COMPLEX_FRACTION", "mu_upper_bound", "mu_peak", "bisect_box",
     "k_exact", "k_exact_independent", "k_eq46", "k_mu", "certified_boxes",
 ]
@@ -331,54 +333,6 @@ def stability_map(pl: ParametricLoop, friction, motor_constant) -> np.ndarray:
     return max_real_eigenvalue(pl, f[:, None], k[None, :])
 
 
-def eq46_plant_gaps(lp: LoopTransfer, plants: Sequence[BalloonParams], omega) -> np.ndarray:
-    """The margin of the test of Eq. (46) for each plant, in dB; the test certifies the plant where it is > 0.
-
-    ``min_ω [20 log10 σ(T) - 20 log10 σ̄(L_p)]`` with ``T`` of Eq. (45) of the
-    nominal loop ``lp`` and ``L_p = G⁻¹ G* - I`` of Eqs. (48)-(51) for the
-    plant's design model (the same model kind as ``lp``), with the nominal
-    gain.  Both loop responses come from the Hessenberg solve of
-    :func:`~balloonlqr.design.robustness.loop_response`: the same matrix as
-    Eq. (51) (``tests/test_robustness.py`` checks the two against each other),
-    ten times faster than the dense solves of
-    :func:`~balloonlqr.design.robustness.multiplicative_error`.
-
-    Parameters
-    ----------
-    lp : LoopTransfer
-        The nominal loop.
-    plants : sequence of BalloonParams
-        The perturbed plants.
-    omega : array_like
-        The frequency grid, rad/s.
-
-    Examples
-    --------
-    The decoupler-only loop with twice the friction is certified; with four
-    times the friction and a fifth of the motor constant it is not:
-
-    >>> from balloonlqr.design import loops, study
-    >>> p = BalloonParams()
-    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
-    >>> w = per_decade_grid(1e-3, 1e2, 10)
-    >>> g = eq46_plant_gaps(lp, [p.varied(friction=1.0), p.varied(friction=3.0, motor_constant=-0.8)], w)
-    >>> (g > 0).tolist()
-    [True, False]
-    """
-    w = rb.check_omega(omega)
-    G = rb.loop_response(lp.A, lp.B, lp.K, w)
-    sv_T = rb.db(rb.inverse_return_difference_sv(G)[:, -1])
-    motor = lp.loop_model != "design"
-    eye = np.eye(G.shape[-1])
-    gaps = np.empty(len(plants))
-    for i, p in enumerate(plants):
-        star = models.design_model(lp.loop, p, motor=motor)
-        Lp = np.linalg.solve(G, rb.loop_response(np.asarray(star.A), np.asarray(star.B), lp.K, w)) - eye
-        with np.errstate(divide="ignore"):                  # L_p = 0 (the nominal plant): no error, gap +inf
-            gaps[i] = np.min(sv_T - rb.db(rb.singular_values(Lp)[:, 0]))
-    return gaps
-
-
 def varied_plants(params: BalloonParams, points) -> list[BalloonParams]:
     """``params`` with the friction and motor constants of all motors varied by each ``(δ_f, δ_k)`` of ``points``.
 
@@ -534,7 +488,7 @@ def k_eq46(lp: LoopTransfer, params: BalloonParams, omega, n_box: int = 3,
     >>> p = BalloonParams()
     >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
     >>> k_eq46(lp, p, per_decade_grid(1e-3, 1e2, 5))
-    0.6579
+    0.635
     """
     w = rb.check_omega(omega)
 
@@ -579,7 +533,7 @@ def certified_boxes(lp: LoopTransfer, params: BalloonParams, omega, mu_omega, *,
     >>> w = per_decade_grid(1e-3, 1e2, 5)
     >>> b = certified_boxes(lp, p, w, w)
     >>> b["k_mu"], b["k_exact"], b["k_eq46"]
-    (0.6982, 0.754, 0.6579)
+    (0.6982, 0.754, 0.635)
     """
     pl = parametric_loop(lp, params)
     peak, w_peak, wm, mu = mu_peak(pl, mu_omega, complex_fraction)
