@@ -280,3 +280,18 @@ def test_the_refined_certificates_are_those_of_a_ten_times_finer_grid():
     np.testing.assert_array_equal(refined > 0, fine > 0)
     near = fine < st.EQ46_REFINE_BELOW_DB
     assert near.sum() >= 5 and np.all(refined[near] <= fine[near] + 1e-9)
+
+
+@pytest.mark.parametrize("loop", ["siso", "elevation"])
+def test_the_refined_mu_peak_is_not_beaten_by_a_ten_times_finer_grid(loop):
+    """The same rule for μ (issue 19, E): the peak of the singular-value chapter's grid, refined around its
+    maximum (:func:`balloonlqr.design.mu.mu_peak`), is at least the largest bound on a grid ten times
+    finer, so the certified box ``k_mu`` is the same.  (The MIMO loop holds too, 1.232050 against
+    1.232049, but its fine grid costs 15-25 s of SLICOT calls, so it is not repeated here.)"""
+    sv = singular_values.Params()
+    lp = loops.build_loop(loop, "motor", P, *study.weights(loop))
+    pl = st.parametric_loop(lp, P)
+    peak = st.mu_peak(pl, st.per_decade_grid(sv.omega_min, sv.omega_max, sv.mu_points_per_decade))[0]
+    fine = st.mu_upper_bound(pl, st.per_decade_grid(sv.omega_min, sv.omega_max, 10 * sv.mu_points_per_decade))
+    assert peak >= fine.max() - 1e-9
+    assert st.k_mu(peak) == st.k_mu(max(peak, float(fine.max())))
