@@ -118,10 +118,12 @@ def mu_upper_bound(pl: ParametricLoop, omega, complex_fraction: float = MU_COMPL
 
 def mu_peak(pl: ParametricLoop, omega, complex_fraction: float = MU_COMPLEX_FRACTION,
             refine: int = 2) -> tuple[float, float, np.ndarray, np.ndarray]:
-    """The peak of :func:`mu_upper_bound` over ω = 0 and ``omega``, refined around the grid's maximum.
+    """The peak of :func:`mu_upper_bound` over ω = 0 and ``omega``, refined around the grid's maxima.
 
-    Each of ``refine`` passes evaluates 21 frequencies between the neighbours
-    of the current maximum.
+    Each of ``refine`` passes evaluates 21 frequencies between the neighbours of every local
+    maximum within :data:`MU_REFINE_WITHIN` of the largest, so that a peak the grid samples
+    below its top is not missed (a grid ten times finer does not raise it;
+    ``tests/test_stability.py``).
 
     Returns
     -------
@@ -144,15 +146,26 @@ def mu_peak(pl: ParametricLoop, omega, complex_fraction: float = MU_COMPLEX_FRAC
     for _ in range(refine):
         order = np.argsort(w)
         w, mu = w[order], mu[order]
-        i = int(np.argmax(mu))
-        lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
-        extra = np.linspace(lo, hi, 23)[1:-1]
+        extra = np.concatenate([np.linspace(w[max(i - 1, 0)], w[min(i + 1, w.size - 1)], 23)[1:-1]
+                                for i in _peaks_to_refine(mu)])
         w = np.concatenate([w, extra])
         mu = np.concatenate([mu, mu_upper_bound(pl, extra, complex_fraction)])
     order = np.argsort(w)
     w, mu = w[order], mu[order]
     i = int(np.argmax(mu))
     return float(mu[i]), float(w[i]), w, mu
+
+
+#: Every local maximum of the μ bound within this fraction of the largest is refined: a peak that the grid
+#: samples below its top could be the true maximum.
+MU_REFINE_WITHIN = 0.1
+
+
+def _peaks_to_refine(mu: np.ndarray) -> list[int]:
+    """The grid indices of the local maxima of ``mu`` within :data:`MU_REFINE_WITHIN` of its largest value."""
+    top, n = float(mu.max()), mu.size
+    return [i for i in range(n) if mu[i] >= (1 - MU_REFINE_WITHIN) * top
+            and (i == 0 or mu[i] >= mu[i - 1]) and (i == n - 1 or mu[i] >= mu[i + 1])]
 
 
 def k_mu(mu_peak: float) -> float:
