@@ -24,9 +24,9 @@ __all__ = ["EQ46_REFINE_BELOW_DB", "eq46_plant_gaps"]
 
 
 #: A plant's Eq. (46) gap is refined around every local minimum of its grid curve below this margin, dB.
-#: Between two grid points the gap dips by at most 0.016 dB over the Monte Carlo chapter's 10⁴ default
-#: samples (against a grid 100 times finer); 0.5 dB keeps a factor 30 above that, and the refinement
-#: costs nothing where no certificate is at stake.
+#: Over the 76 samples of the Monte Carlo chapter's default run whose grid margin lies within 1 dB, the
+#: margin dips by at most 0.016 dB between grid points (against a grid 100 times finer); 0.5 dB keeps a
+#: factor 30 above that, and no refinement is spent where no certificate is at stake.
 EQ46_REFINE_BELOW_DB = 0.5
 
 
