@@ -38,6 +38,8 @@ book: $(STAMP)
 #           _build/perturbed.log, its exit status in _build/perturbed.rc), then the docstring
 #           examples of model/, design/ and sim/ (pytest --doctest-modules) and TESTS_A, which use
 #           neither execution (their log in _build/tests-a.log).
+# Each pipeline has one core, so numba and BLAS run one thread each (a second would only contend
+# for the core the other pipeline uses).
 # Every step runs even when an earlier one failed, and make test fails if any did.  The timeouts
 # given to nbval only guard against a hang (1 h); core 1 waits for the perturbed execution by
 # its exit-status file, however long it takes.  The last step checks that the tests changed
@@ -54,6 +56,7 @@ test: $(STAMP)
 	rm -rf $(NBVAL_DIR) $(PERTURBED_DIR) _build/perturbed.rc && mkdir -p $(NBVAL_DIR) && cp book/*.ipynb $(NBVAL_DIR)/
 	@rc=0; \
 	export BALLOONLQR_TEST_FRESH=$(NBVAL_DIR) BALLOONLQR_TEST_PERTURBED=$(PERTURBED_DIR); \
+	export NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1; \
 	{ $(BIN)/balloonlqr verify --perturb 1e-12 --out $(PERTURBED_DIR) > _build/perturbed.log 2>&1; \
 	  echo $$? > _build/perturbed.rc; r=0; \
 	  $(BIN)/python -m pytest --doctest-modules -p no:cacheprovider balloonlqr/model balloonlqr/design \

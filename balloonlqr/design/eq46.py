@@ -10,7 +10,6 @@ local minimum of a plant's margin near zero is searched for between its neighbou
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
@@ -30,40 +29,77 @@ __all__ = ["EQ46_REFINE_BELOW_DB", "eq46_plant_gaps"]
 EQ46_REFINE_BELOW_DB = 0.5
 
 
-def _eq46_curve(lp: LoopTransfer, star, w, G=None, sv_T=None) -> np.ndarray:
-    """The Eq. (46) margin of one plant's design model ``star`` at each frequency of ``w``, dB.
+#: Points evaluated inside each bracket per pass of the refinement, and the passes: each pass narrows the
+#: bracket around the smallest point by (16 + 1)/2 = 8.5, so seven take a bracket of two grid intervals at
+#: 20 points per decade (0.1 decade) below 2e-8 decade, where the margin is flat to round-off.
+_ZOOM_POINTS = 16
+_ZOOM_PASSES = 7
+
+#: Plants per vectorised solve (bounds the memory of one batch to about 20 MB).
+_BATCH = 64
+
+
+def _eq46_curves(lp: LoopTransfer, A, B, w, G, sv_T) -> np.ndarray:
+    """The Eq. (46) margin of each design model ``(A[p], B[p])`` at each frequency, dB; shape of ``w``.
 
     ``20 log10 σ(T) - 20 log10 σ̄(L_p)``, with ``T`` of Eq. (45) and ``L_p = G⁻¹ G* - I`` of
-    Eqs. (48)-(51); ``G`` and ``sv_T`` (the nominal loop's response and σ(T) in dB on ``w``) are
-    computed when not given.
+    Eqs. (48)-(51); ``G`` and ``sv_T`` are the nominal loop's response and σ(T) in dB at the
+    same frequencies (``w`` of shape (N,), shared, or (P, N), each plant's own).
     """
-    if G is None:
-        G = rb.loop_response(lp.A, lp.B, lp.K, w)
-        sv_T = rb.db(rb.inverse_return_difference_sv(G)[:, -1])
-    Lp = np.linalg.solve(G, rb.loop_response(np.asarray(star.A), np.asarray(star.B), lp.K, w)) - np.eye(G.shape[-1])
+    Ls = rb.loop_responses(A, B, lp.K, w)
+    Lp = np.linalg.solve(G, Ls) - np.eye(Ls.shape[-1])
     with np.errstate(divide="ignore"):                  # L_p = 0 (the nominal plant): no error, gap +inf
-        return sv_T - rb.db(rb.singular_values(Lp)[:, 0])
+        return sv_T - rb.db(rb.singular_values(Lp)[..., 0])
 
 
-def _refined_minimum(lp: LoopTransfer, star, w, curve, below: float) -> float:
-    """The smallest margin of ``curve`` (on the grid ``w``), each local minimum below ``below`` refined.
+def _nominal(lp: LoopTransfer, w):
+    """The nominal loop's response and σ(T) of Eq. (45) in dB at the frequencies ``w`` (any shape)."""
+    G = rb.loop_response(lp.A, lp.B, lp.K, w.ravel())
+    sv_T = rb.db(rb.inverse_return_difference_sv(G)[:, -1])
+    return G.reshape(*w.shape, *G.shape[1:]), sv_T.reshape(w.shape)
 
-    A local minimum at grid point i is searched for between its neighbours (the grid's ends at
-    the ends) by a bounded Brent minimisation in log10 ω (:func:`scipy.optimize.minimize_scalar`),
-    so that a dip between two grid points cannot certify a plant the test does not certify.
+
+def _brackets(w, curves, below: float):
+    """The (plant, grid index) of every local minimum of ``curves`` below ``below``, and its bracket in log10 ω.
+
+    A minimum at grid point i is bracketed by its neighbours (the grid's ends at the ends).
     """
-    from scipy.optimize import minimize_scalar
+    n = curves.shape[1]
+    padded = np.pad(curves, ((0, 0), (1, 1)), constant_values=np.inf)
+    local = (curves <= padded[:, :-2]) & (curves <= padded[:, 2:]) & (curves < below)
+    plant, i = np.nonzero(local)
+    x = np.log10(w)
+    return plant, x[np.maximum(i - 1, 0)], x[np.minimum(i + 1, n - 1)]
 
-    best = float(np.min(curve))
-    n = curve.size
-    for i in np.flatnonzero(curve < below):
-        if (i > 0 and curve[i - 1] < curve[i]) or (i < n - 1 and curve[i + 1] < curve[i]):
-            continue                                    # not a local minimum
-        lo, hi = math.log10(w[max(i - 1, 0)]), math.log10(w[min(i + 1, n - 1)])
-        r = minimize_scalar(lambda x: float(_eq46_curve(lp, star, np.array([10.0 ** x]))[0]), bounds=(lo, hi),
-                            method="bounded", options={"xatol": 1e-7})
-        best = min(best, float(r.fun))
+
+def _refined_minima(lp: LoopTransfer, A, B, lo, hi) -> np.ndarray:
+    """The smallest margin of each model ``(A[q], B[q])`` within its bracket ``[lo[q], hi[q]]`` of log10 ω.
+
+    A vectorised zoom: each pass evaluates :data:`_ZOOM_POINTS` frequencies evenly inside every
+    bracket, together with its ends, and narrows the bracket to the neighbours of its smallest point
+    (:data:`_ZOOM_PASSES` passes).  Returns the smallest margin evaluated in each bracket.
+    """
+    best = np.full(lo.size, np.inf)
+    t = np.linspace(0.0, 1.0, _ZOOM_POINTS + 2)
+    rows = np.arange(lo.size)
+    for _ in range(_ZOOM_PASSES):
+        x = lo[:, None] + (hi - lo)[:, None] * t
+        w = 10.0 ** x
+        curves = _eq46_curves(lp, A, B, w, *_nominal(lp, w))
+        j = np.argmin(curves, axis=1)
+        best = np.minimum(best, curves[rows, j])
+        lo, hi = x[rows, np.maximum(j - 1, 0)], x[rows, np.minimum(j + 1, t.size - 1)]
     return best
+
+
+def _gaps(lp: LoopTransfer, A, B, w, G, sv_T, below: float) -> np.ndarray:
+    """:func:`eq46_plant_gaps` of the design models ``(A[p], B[p])``, refined below ``below`` dB."""
+    curves = _eq46_curves(lp, A, B, w, G, sv_T)
+    gaps = curves.min(axis=1)
+    plant, lo, hi = _brackets(w, curves, below)
+    if plant.size:
+        np.minimum.at(gaps, plant, _refined_minima(lp, A[plant], B[plant], lo, hi))
+    return gaps
 
 
 def eq46_plant_gaps(lp: LoopTransfer, plants: Sequence[BalloonParams], omega, *,
@@ -81,7 +117,7 @@ def eq46_plant_gaps(lp: LoopTransfer, plants: Sequence[BalloonParams], omega, *,
 
     The minimum over ω is taken on the grid, then refined: every local minimum of a plant's
     curve below ``refine_below_db`` is searched for between its neighbouring grid points
-    (:func:`_refined_minimum`), so that the verdict does not depend on where the grid's
+    (:func:`_refined_minima`), so that the verdict does not depend on where the grid's
     points fall (a 10× finer grid changes none; ``tests/test_stability.py``).
 
     Parameters
@@ -111,13 +147,10 @@ def eq46_plant_gaps(lp: LoopTransfer, plants: Sequence[BalloonParams], omega, *,
     [True, False]
     """
     w = rb.check_omega(omega)
-    G = rb.loop_response(lp.A, lp.B, lp.K, w)
-    sv_T = rb.db(rb.inverse_return_difference_sv(G)[:, -1])
+    G, sv_T = _nominal(lp, w)
     motor = lp.loop_model != "design"
     gaps = np.empty(len(plants))
-    for i, p in enumerate(plants):
-        star = models.design_model(lp.loop, p, motor=motor)
-        curve = _eq46_curve(lp, star, w, G, sv_T)
-        gaps[i] = _refined_minimum(lp, star, w, curve, refine_below_db) if curve.min() < refine_below_db \
-            else curve.min()
+    for start in range(0, len(plants), _BATCH):
+        A, B = zip(*(models.design_matrices(lp.loop, p, motor=motor) for p in plants[start:start + _BATCH]))
+        gaps[start:start + len(A)] = _gaps(lp, np.array(A), np.array(B), w, G, sv_T, refine_below_db)
     return gaps

@@ -25,7 +25,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
+
+from .frequency_response import (_check_loop, _pencil, _resolvent_times, _solve, check_omega, loop_response,
+                                 loop_responses)
 
 __all__ = [
     "check_omega",
@@ -34,6 +36,7 @@ __all__ = [
     "min_grid_points",
     "check_frequency_grid",
     "loop_response",
+    "loop_responses",
     "singular_values",
     "return_difference_sv",
     "inverse_return_difference_sv",
@@ -57,39 +60,6 @@ def db(x):
     (20.0, -6.0206)
     """
     return 20.0 * np.log10(x)
-
-
-def check_omega(omega) -> np.ndarray:
-    """Validate a frequency grid (rad/s): non-empty, 1-D, finite and > 0.
-
-    ω = 0 is refused because the design loops contain integrators, so
-    ``(jωI - A)`` is singular there and L is infinite.
-
-    Examples
-    --------
-    >>> check_omega(2.0).tolist()
-    [2.0]
-    >>> check_omega([0.0, 1.0])
-    Traceback (most recent call last):
-    ...
-    ValueError: omega must be > 0, got 0.0: at ω = 0 the loop's integrators make (jωI - A) singular and L infinite
-    """
-    try:
-        w = np.asarray(omega, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"omega must be an array of frequencies in rad/s, got {omega!r}") from None
-    w = np.atleast_1d(w)
-    if w.ndim != 1 or w.size == 0:
-        raise ValueError(f"omega must be a non-empty 1-D array of frequencies, got shape {w.shape}")
-    if not np.all(np.isfinite(w)):
-        raise ValueError("omega must hold finite frequencies")
-    if np.any(w <= 0):
-        bad = float(w[w <= 0][0])
-        raise ValueError(
-            f"omega must be > 0, got {bad!r}: at ω = 0 the loop's integrators make "
-            "(jωI - A) singular and L infinite"
-        )
-    return w
 
 
 def frequency_grid(omega_min: float, omega_max: float, n: int) -> np.ndarray:
@@ -177,119 +147,6 @@ def check_frequency_grid(omega_min: float, omega_max: float, n_omega: int, name:
             f"{omega_min:g} to {omega_max:g} rad/s ({MIN_POINTS_PER_DECADE} per decade over {decades:.3g} "
             "decades), or the narrow dip of σ(I + L) is missed (at 5 per decade its minimum comes out "
             "up to 0.25 dB too high)")
-
-
-def _pencil(A, w):
-    """The stack ``jωI - A`` over the grid, shape (nω, n, n)."""
-    A = np.asarray(A, dtype=float)
-    n = A.shape[0]
-    M = np.empty((w.size, n, n), dtype=complex)
-    M[:] = -A
-    idx = np.arange(n)
-    M[:, idx, idx] += 1j * w[:, None]
-    return M
-
-
-def _solve(M, R):
-    """``M⁻¹ R`` for a stack M and a matrix or stack R."""
-    R = np.asarray(R)
-    if R.ndim == 2:
-        R = np.broadcast_to(R.astype(complex), (M.shape[0], *R.shape))
-    try:
-        return np.linalg.solve(M, R)
-    except np.linalg.LinAlgError:
-        raise ValueError("(jωI - A) is singular at a frequency of the grid: "
-                         "A has an eigenvalue on the imaginary axis there") from None
-
-
-def _resolvent_times(A, B, w):
-    """``(jωI - A)⁻¹ B`` for every ω of the grid, shape (nω, n, m)."""
-    return _solve(_pencil(A, w), np.asarray(B, dtype=float))
-
-
-def _check_loop(A, B, K):
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    K = np.atleast_2d(np.asarray(K, dtype=float))
-    n = A.shape[0]
-    if A.ndim != 2 or A.shape != (n, n):
-        raise ValueError(f"A must be square, got shape {A.shape}")
-    if B.ndim != 2 or B.shape[0] != n:
-        raise ValueError(f"B must have {n} rows to match A, got shape {B.shape}")
-    if K.shape != (B.shape[1], n):
-        raise ValueError(f"K must be {B.shape[1]}x{n} to match A and B, got shape {K.shape}")
-    return A, B, K
-
-
-def _hessenberg_solve(H, Bh, w):
-    """``(jωI - H)⁻¹ Bh`` for all ω, with H upper Hessenberg (Laub, 1981).
-
-    Gaussian elimination with partial pivoting between adjacent rows, which is
-    all a Hessenberg matrix needs, then back substitution: O(n²) work per
-    frequency instead of O(n³).  The frequency is the last, contiguous axis,
-    so every step is one vectorised operation over the whole grid.
-
-    Returns
-    -------
-    ndarray, shape (nω, n, m)
-    """
-    n, m = Bh.shape
-    N = w.size
-    M = np.empty((n, n + m, N), dtype=complex)
-    M[:, :n, :] = -H[:, :, None]
-    M[:, n:, :] = Bh[:, :, None]
-    idx = np.arange(n)
-    M[idx, idx, :] += 1j * w
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k in range(n - 1):
-            top, bot = M[k, k:, :], M[k + 1, k:, :]
-            swap = np.abs(bot[0]) > np.abs(top[0])
-            new_top = np.where(swap, bot, top)
-            new_bot = np.where(swap, top, bot)
-            new_bot -= (new_bot[0] / new_top[0]) * new_top
-            M[k, k:, :], M[k + 1, k:, :] = new_top, new_bot
-        X = np.empty((n, m, N), dtype=complex)
-        for k in range(n - 1, -1, -1):
-            rhs = M[k, n:, :] - np.einsum("jw,jmw->mw", M[k, k + 1:n, :], X[k + 1:])
-            X[k] = rhs / M[k, k, :]
-    if not np.all(np.isfinite(X)):
-        raise ValueError("(jωI - A) is singular at a frequency of the grid: "
-                         "A has an eigenvalue on the imaginary axis there")
-    return np.moveaxis(X, -1, 0)
-
-
-def loop_response(A, B, K, omega) -> np.ndarray:
-    """Loop transfer matrix broken at the plant input, ``L(jω) = K (jωI - A)⁻¹ B``.
-
-    Parameters
-    ----------
-    A, B : array_like
-        Plant (n×n, n×m).
-    K : array_like
-        State-feedback gain (m×n), ``v = -Kx``.
-    omega : array_like
-        Frequencies, rad/s (> 0).
-
-    Returns
-    -------
-    ndarray, shape (nω, m, m)
-
-    Examples
-    --------
-    A first-order loop, ``L(s) = 2/(s + 1)``, so ``L(j) = 1 - j``:
-
-    >>> L = loop_response([[-1.0]], [[1.0]], [[2.0]], [1.0])
-    >>> L.shape, complex(np.round(L[0, 0, 0], 12))
-    ((1, 1, 1), (1-1j))
-    """
-    A, B, K = _check_loop(A, B, K)
-    w = check_omega(omega)
-    # Balance first (a diagonal similarity, exact in floating point): the motor
-    # and gondola time scales differ by six decades, and without it the
-    # orthogonal Hessenberg reduction loses relative accuracy.
-    Ab, (scale, perm) = sla.matrix_balance(A, permute=False, separate=True)
-    H, U = sla.hessenberg(Ab, calc_q=True)
-    return ((K * scale) @ U) @ _hessenberg_solve(H, U.T @ (B / scale[:, None]), w)
 
 
 def singular_values(M) -> np.ndarray:

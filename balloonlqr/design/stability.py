@@ -149,8 +149,7 @@ def closed_loop_matrices(lp: LoopTransfer, plants: Sequence[BalloonParams]) -> n
     motor = lp.loop_model != "design"
     out = np.empty((len(plants), *lp.A.shape))
     for i, p in enumerate(plants):
-        sys_ = models.design_model(lp.loop, p, motor=motor)
-        A, B = np.asarray(sys_.A), np.asarray(sys_.B)
+        A, B = models.design_matrices(lp.loop, p, motor=motor)
         if A.shape != lp.A.shape or B.shape != lp.B.shape:
             raise ValueError("the loop's plant does not match its design model")
         out[i] = A - B @ lp.K

@@ -40,6 +40,7 @@ __all__ = [
     "decoupler_only_design",
     "mimo_azimuth_design",
     "design_model",
+    "design_matrices",
     "PBHResult",
     "pbh_test",
     "LABELS_TEX",
@@ -72,8 +73,8 @@ def _params(params: BalloonParams | None) -> BalloonParams:
     return params
 
 
-def _build(A, B, states, inputs, n_motor, motor, name):
-    """Return the model as printed, or with its ``n_motor`` motor states removed.
+def _reduce(A, B, states, inputs, n_motor, motor):
+    """(A, B) and the state and input names as printed, or with the ``n_motor`` motor states removed.
 
     Removing the motor dynamics keeps the mechanical rows of (A, B) and turns
     the columns of A that multiply the current-rate states into the columns
@@ -87,16 +88,14 @@ def _build(A, B, states, inputs, n_motor, motor, name):
         n = A.shape[0] - n_motor
         inputs = list(states[n:])
         A, B, states = A[:n, :n], A[:n, n:], list(states[:n])
-    return ct.ss(
-        A,
-        B,
-        np.eye(A.shape[0]),
-        np.zeros((A.shape[0], B.shape[1])),
-        states=list(states),
-        inputs=list(inputs),
-        outputs=list(states),
-        name=name + ("" if motor else "_nomotor"),
-    )
+    return A, B, list(states), list(inputs)
+
+
+def _build(A, B, states, inputs, n_motor, motor, name):
+    """The model of :func:`_reduce` as a :class:`control.StateSpace` (C = I, D = 0)."""
+    A, B, states, inputs = _reduce(A, B, states, inputs, n_motor, motor)
+    return ct.ss(A, B, np.eye(A.shape[0]), np.zeros((A.shape[0], B.shape[1])), states=states, inputs=inputs,
+                 outputs=states, name=name + ("" if motor else "_nomotor"))
 
 
 def _one_motor_axis(g, mu, K, I, Kb, L, R, *, sign: int):
@@ -147,10 +146,12 @@ def elevation_design(params: BalloonParams | None = None, *, motor: bool = True)
     >>> bool(np.isclose(m.A[2, 2], -p.g * p.mu_E / p.I_E))
     True
     """
-    p = _params(params)
+    return _build(*_elevation(_params(params)), motor, "elevation")
+
+
+def _elevation(p: BalloonParams):
     A, B = _one_motor_axis(p.g, p.mu_E, p.K_E, p.I_E, p.Kb_E, p.L_E, p.R_E, sign=+1)
-    states = ["E_phi", "E_phidot", "phiddot", "di_E"]
-    return _build(A, B, states, ["du_E"], 1, motor, "elevation")
+    return A, B, ["E_phi", "E_phidot", "phiddot", "di_E"], ["du_E"], 1
 
 
 def decoupler_only_design(params: BalloonParams | None = None, *, motor: bool = True) -> ct.StateSpace:
@@ -182,10 +183,12 @@ def decoupler_only_design(params: BalloonParams | None = None, *, motor: bool = 
     >>> round(float(np.linalg.eigvals(m.A).real.min()), 8)
     -8.014e-05
     """
-    p = _params(params)
+    return _build(*_decoupler_only(_params(params)), motor, "decoupler_only")
+
+
+def _decoupler_only(p: BalloonParams):
     A, B = _one_motor_axis(p.g, p.mu_D, p.K_D, p.I_G, p.Kb_D, p.L_D, p.R_D, sign=-1)
-    states = ["E_psi", "E_psidot", "psiddot", "di_D"]
-    return _build(A, B, states, ["du_D"], 1, motor, "decoupler_only")
+    return A, B, ["E_psi", "E_psidot", "psiddot", "di_D"], ["du_D"], 1
 
 
 def mimo_azimuth_design(params: BalloonParams | None = None, *, motor: bool = True) -> ct.StateSpace:
@@ -223,7 +226,10 @@ def mimo_azimuth_design(params: BalloonParams | None = None, *, motor: bool = Tr
     >>> mimo_azimuth_design(p, motor=False).input_labels
     ['di_W', 'di_D']
     """
-    p = _params(params)
+    return _build(*_mimo_azimuth(_params(params)), motor, "mimo_azimuth")
+
+
+def _mimo_azimuth(p: BalloonParams):
     g = p.g
     A = [
         [0, -1, 0, 0, 0, 0, 0],
@@ -239,7 +245,7 @@ def mimo_azimuth_design(params: BalloonParams | None = None, *, motor: bool = Tr
     B[5, 0] = 1 / p.L_W
     B[6, 1] = 1 / p.L_D
     states = ["E_thetadot", "thetaddot", "E_psi", "E_psidot", "psiddot", "di_W", "di_D"]
-    return _build(A, B, states, ["du_W", "du_D"], 2, motor, "mimo_azimuth")
+    return A, B, states, ["du_W", "du_D"], 2
 
 
 _BUILDERS = {
@@ -247,6 +253,7 @@ _BUILDERS = {
     "siso": decoupler_only_design,
     "elevation": elevation_design,
 }
+_MATRICES = {"mimo": _mimo_azimuth, "siso": _decoupler_only, "elevation": _elevation}
 
 
 def design_model(loop: str, params: BalloonParams | None = None, *, motor: bool = True) -> ct.StateSpace:
@@ -271,6 +278,27 @@ def design_model(loop: str, params: BalloonParams | None = None, *, motor: bool 
     except (KeyError, TypeError):
         raise ValueError(f"loop must be one of {LOOPS}, got {loop!r}") from None
     return builder(params, motor=motor)
+
+
+def design_matrices(loop: str, params: BalloonParams | None = None, *, motor: bool = True):
+    """The ``(A, B)`` arrays of :func:`design_model`, without building a :class:`control.StateSpace`.
+
+    For the batched tests that build thousands of perturbed models (the Monte Carlo samples of
+    the Eq. (46) test): the arrays are the same, at a hundredth of the cost.
+
+    Examples
+    --------
+    >>> A, B = design_matrices("mimo", motor=False)
+    >>> m = design_model("mimo", motor=False)
+    >>> bool(np.array_equal(A, m.A) and np.array_equal(B, m.B))
+    True
+    """
+    try:
+        matrices = _MATRICES[loop]
+    except (KeyError, TypeError):
+        raise ValueError(f"loop must be one of {LOOPS}, got {loop!r}") from None
+    A, B, *_ = _reduce(*matrices(_params(params)), motor)
+    return A, B
 
 
 @dataclass(frozen=True)

@@ -466,9 +466,10 @@ def free_motion(p: BalloonParams, y0, t_final: float, n_out: int = 1001, *, rtol
     check_t_final("t_final", t_final)
 
     def f(t, y):
-        yd = np.empty(10)
-        yd[:5], yd[5:] = y[5:], absolute_accelerations(p, y[:5], y[5:], 0.0, 0.0)
-        return yd
+        # the one-state path of absolute_accelerations, called directly: the same operations, without
+        # its checks, which cost two thirds of each of the integrator's ~10^5 calls
+        y = y.tolist()
+        return np.array(y[5:] + list(_accelerations(p, y[:5], y[5:], 0.0, 0.0, math.sin)))
 
     t_eval = np.linspace(0.0, t_final, n_out)
     sol = solve_ivp(f, (0.0, t_final), np.asarray(y0, dtype=float), method="DOP853", rtol=rtol,
