@@ -102,7 +102,7 @@ def line_of(text: str, chapter: str, name: str) -> str:
     ("time_responses", "mimo_duration_s", "4.0e+5", "mimo_duration_s = 400000.0: above the bound 300000 s (this run would need "
                                             "about 38 min of one core and 8.1 GiB"),
     ("dynamics", "conservation_duration_s", "1.0e+7", "conservation_duration_s = 10000000.0: above the bound 190000 s"),
-    ("pointing_accuracy", "hold_duration_s", "1.0e+6", "hold_duration_s = 1000000.0: above the bound 30000 s (this run would "
+    ("pointing_accuracy", "hold_duration_s", "1.0e+6", "hold_duration_s = 1000000.0: above the bound 20000 s (this run would "
                                                   "need about 2.9 h of one core and 260 GiB"),
     ("pointing_accuracy", "substeps", "1000", "substeps = 1000: above the bound 400"),
     ("monte_carlo", "sobol_base_samples", "1048576", "sobol_base_samples = 1048576: above the bound 16384"),

@@ -222,9 +222,11 @@ def test_the_chapter_defaults_are_the_studys():
 
 
 def test_the_chapter_record_on_short_runs(capsys):
-    short = chapter.Params.from_values({"hold_duration_s": 120.0, "slew_duration_s": 60.0, "reference_duration_s": 2.0})
+    short = chapter.Params.from_values({"hold_duration_s": 120.0, "slew_duration_s": 60.0, "reference_duration_s": 2.0,
+                                        "envelope_duration_s": 70.0, "envelope_seeds": 1, "envelope_rates_deg_s": [0.4],
+                                        "envelope_amplitudes_deg": [0.0, 5.0], "envelope_coulomb_factors": [1.0]})
     ch = chapter.start(short)
-    for section in ("check_friction", "hold", "show_drive", "seed_spread", "error_budget", "noise_levels",
+    for section in ("check_friction", "hold", "show_drive", "seed_spread", "error_budget", "envelope", "noise_levels",
                     "slews", "improvements", "show_verdict"):
         getattr(ch, section)()
     rec = json.loads(results.dumps(ch.record()))

@@ -53,10 +53,11 @@ def _leaves(x, path=""):
 
 def _expected_classes() -> dict:
     """The count of each class over every book file, recomputed from the files alone."""
-    counts = dict.fromkeys(["numbers", "statistics", "bounds", "infinities", "exact", "machine"], 0)
+    counts = dict.fromkeys(["numbers", "statistics", "yields", "bounds", "infinities", "exact", "machine"], 0)
     for path in sorted(BOOK.glob("*.json")):
         res = json.loads(path.read_text(encoding="utf-8"))
         patterns = [re.compile(p) for p in res.get("statistical", {}).get("keys", [])]
+        yields = [re.compile(p) for p in res.get("statistical", {}).get("absolute", {}).get("keys", [])]
         for key, value in _leaves(res):
             if key.split(".")[0].split("[")[0] in ("environment", "statistical"):
                 counts["machine"] += 1
@@ -64,6 +65,8 @@ def _expected_classes() -> dict:
                 counts["bounds"] += 1
             elif value in ("inf", "-inf"):
                 counts["infinities"] += 1
+            elif isinstance(value, (int, float)) and not isinstance(value, bool) and any(p.fullmatch(key) for p in yields):
+                counts["yields"] += 1
             elif isinstance(value, (int, float)) and not isinstance(value, bool):
                 counts["statistics" if any(p.fullmatch(key) for p in patterns) else "numbers"] += 1
             else:
@@ -72,7 +75,8 @@ def _expected_classes() -> dict:
 
 
 #: How the report opens the description of each class.
-NOUNS = {"numbers": "numbers ", "statistics": "chaotic statistics ", "bounds": "round-off bounds ",
+NOUNS = {"numbers": "numbers ", "statistics": "chaotic statistics ", "yields": "yields over seeds ",
+         "bounds": "round-off bounds ",
          "infinities": "infinities ", "exact": "strings, booleans and nulls ", "machine": "values of the machine's"}
 
 

@@ -17,7 +17,7 @@ mpl = lazy.module("matplotlib")  # executed at first use (balloonlqr.lazy)
 plt = lazy.module("matplotlib.pyplot")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["RC", "style", "eigenvalue_map", "singular_value_plot", "response_plot", "provenance", "show",
-           "pointing_hold_figure", "pointing_drive_figure", "budget_figure", "windup_figure"]
+           "pointing_hold_figure", "pointing_drive_figure", "budget_figure", "windup_figure", "envelope_figure"]
 
 #: Matplotlib settings shared by every figure.  ``svg.hashsalt`` and a fixed
 #: figure DPI keep saved images byte-identical between builds.
@@ -313,4 +313,35 @@ def sobol_figure(sens: dict):
     axes[0][0].invert_yaxis()
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
+    return fig
+
+
+def envelope_figure(panels: list, *, x, y, xlabel: str, ylabel: str, lines: dict):
+    """Yield maps side by side: one panel per loop, the yield of 0.1° in each cell, with reference lines.
+
+    Parameters
+    ----------
+    panels : list of (title, yield array (len(y), len(x)))
+    x, y : sequence of float
+        The cells' values on the horizontal and vertical axes (the cells are drawn at equal spacing,
+        labelled with these values).
+    lines : dict
+        ``{label: (xs, ys)}`` drawn on every panel in the axes' value coordinates.
+    """
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.0), sharey=True, squeeze=False)
+    xi, yi = np.arange(len(x)), np.arange(len(y))
+    for ax, (title, yld) in zip(axes[0], panels):
+        im = ax.pcolormesh(xi, yi, np.asarray(yld, dtype=float), vmin=0.0, vmax=1.0, cmap="RdYlGn", shading="nearest")
+        for (label, (lx, ly)), ls in zip(lines.items(), ("--", ":", "-.")):  # value -> cell coordinates
+            ax.plot(np.interp(lx, x, xi), np.interp(ly, y, yi), color="k", ls=ls, lw=1.6, label=label)
+        ax.set_xticks(xi, [f"{v:g}" for v in x])
+        ax.set_yticks(yi, [f"{v:g}" for v in y])
+        ax.set_xlabel(xlabel)
+        ax.set_title(title)
+        ax.grid(False)
+        ax.set_xlim(-0.5, len(x) - 0.5)
+        ax.set_ylim(-0.5, len(y) - 0.5)
+    axes[0][0].set_ylabel(ylabel)
+    axes[0][-1].legend(loc="upper right", fontsize=8)
+    fig.colorbar(im, ax=axes[0].tolist(), label="yield of 0.1° over the seeds")
     return fig

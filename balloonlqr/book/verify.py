@@ -77,13 +77,15 @@ PARAMETERS_KEY = "parameters"
 #: The one key of a mapping that records a round-off-sized quantity by its bound (``{"below": 1e-12}``).
 BOUND_KEYS = ("below", "above")
 #: The classes of :class:`Rule`, in the order of the report.
-RULE_KINDS = ("number", "statistical", "bound", "infinity", "exact", "one side", "provenance")
+RULE_KINDS = ("number", "statistical", "yield", "bound", "infinity", "exact", "one side", "provenance")
 
 #: Per class of :class:`Rule`: the value named in the singular and the plural, and how it is compared.
 _RULE_WORDS = {
     "number": ("number", "numbers", "within {rule}"),
     "statistical": ("chaotic statistic (the reference's `statistical` keys)",
                     "chaotic statistics (the reference's `statistical` keys)", "within {rule} ({percent:g} % relative)"),
+    "yield": ("yield over seeds (the reference's `statistical.absolute` keys)",
+              "yields over seeds (the reference's `statistical.absolute` keys)", "within {rule}"),
     "bound": ('round-off bound {"below"|"above": b}', 'round-off bounds {"below"|"above": b}',
               "on the same side, b within {rule}"),
     "infinity": ('infinity ("inf"/"-inf")', 'infinities ("inf"/"-inf")', "equal"),
@@ -103,7 +105,8 @@ class Rule:
     kind : str
         One of :data:`RULE_KINDS`: ``"number"`` (``|a - b| <= atol + rtol |b|``, ``b`` the
         reference), ``"statistical"`` (the same with the reference's ``statistical.rtol`` where
-        it is the larger), ``"bound"`` (a ``{"below": b}`` or ``{"above": b}`` record: the same
+        it is the larger), ``"yield"`` (the same with ``statistical.absolute.atol`` where it is the
+        larger: a fraction of seeds, which round-off may move by whole seeds), ``"bound"`` (a ``{"below": b}`` or ``{"above": b}`` record: the same
         side, ``b`` by the number rule), ``"infinity"`` (``"inf"``/``"-inf"`` on either side:
         equal), ``"exact"`` (strings, booleans, ``null``, or values of different types: equal),
         ``"one side"`` (a key or list item the other side lacks: always a difference) and
@@ -168,15 +171,21 @@ def _number(x):
     return None
 
 
-def _statistical(reference: Any) -> tuple[float, list]:
-    """The reference's statistical tolerance and the key patterns it applies to (none: ``(0, [])``)."""
+def _statistical(reference: Any) -> tuple[float, list, float, list]:
+    """The reference's statistical tolerance and the key patterns it applies to, and its absolute tolerance
+    (``statistical.absolute``: ``{"atol", "keys"}``) and the patterns of that (none: ``(0, [], 0, [])``)."""
     if not isinstance(reference, dict) or not isinstance(reference.get(STATISTICAL_KEY), dict):
-        return 0.0, []
+        return 0.0, [], 0.0, []
     spec = reference[STATISTICAL_KEY]
     r = spec.get("rtol")
     if not _is_number(r) or not math.isfinite(r) or r < 0:
         raise ValueError(f"the reference's {STATISTICAL_KEY}.rtol must be a finite number >= 0, got {r!r}")
-    return float(r), [re.compile(k) for k in spec.get("keys", [])]
+    absolute = spec.get("absolute") or {}
+    a = absolute.get("atol", 0.0)
+    if not _is_number(a) or not math.isfinite(a) or a < 0:
+        raise ValueError(f"the reference's {STATISTICAL_KEY}.absolute.atol must be a finite number >= 0, got {a!r}")
+    return (float(r), [re.compile(k) for k in spec.get("keys", [])], float(a),
+            [re.compile(k) for k in absolute.get("keys", [])])
 
 
 def _is_bound(x) -> bool:
@@ -196,17 +205,20 @@ class _Walk:
     strip_stem: bool = False
     provenance: tuple = ()
     tally: Counter | None = None
+    stat_atol: float = 0.0
+    abs_patterns: list = field(default_factory=list)
 
-    def rule(self, kind: str, rtol: float | None = None, note: bool = False) -> Rule:
+    def rule(self, kind: str, rtol: float | None = None, note: bool = False, atol: float | None = None) -> Rule:
         """The :class:`Rule` applied to one value (``"provenance"`` under a provenance key), counted."""
-        rule = Rule("provenance") if note else Rule(kind, rtol, None if rtol is None else self.atol)
+        atol = self.atol if atol is None else atol
+        rule = Rule("provenance") if note else Rule(kind, rtol, None if rtol is None else atol)
         if self.tally is not None:
             self.tally[rule] += 1
         return rule
 
-    def statistical(self, path: str) -> bool:
+    def statistical(self, path: str, patterns=None) -> bool:
         key = path.split(".", 1)[1] if self.strip_stem else path
-        return any(p.fullmatch(key) for p in self.patterns)
+        return any(p.fullmatch(key) for p in (self.patterns if patterns is None else patterns))
 
 
 def _walk(ref: Any, cand: Any, path: str, ctx: _Walk, top: bool = True, note: bool = False
@@ -219,11 +231,13 @@ def _walk(ref: Any, cand: Any, path: str, ctx: _Walk, top: bool = True, note: bo
             if r != c:
                 yield Difference(path, ref, cand, None, rule)
             return
-        kind, rt = "number", ctx.rtol
-        if ctx.patterns and ctx.statistical(path):
+        kind, rt, at = "number", ctx.rtol, ctx.atol
+        if ctx.abs_patterns and ctx.statistical(path, ctx.abs_patterns):
+            kind, at = "yield", max(ctx.atol, ctx.stat_atol)
+        elif ctx.patterns and ctx.statistical(path):
             kind, rt = "statistical", max(ctx.rtol, ctx.stat_rtol)
-        rule = ctx.rule(kind, rt, note)
-        tol = ctx.atol + rt * abs(r)
+        rule = ctx.rule(kind, rt, note, at)
+        tol = at + rt * abs(r)
         if abs(r - c) > tol:
             yield Difference(path, ref, cand, tol, rule)
         return
@@ -298,8 +312,8 @@ def compare(reference: Any, candidate: Any, *, rtol: float = RTOL, atol: float =
         Empty when the two agree.
     """
     _check_tolerances(rtol, atol)
-    r, keys = _statistical(reference)
-    ctx = _Walk(rtol, atol, r, keys, bool(path), tuple(provenance), tally)
+    r, keys, a, abs_keys = _statistical(reference)
+    ctx = _Walk(rtol, atol, r, keys, bool(path), tuple(provenance), tally, a, abs_keys)
     return list(_walk(reference, candidate, path, ctx))
 
 

@@ -93,9 +93,12 @@ def time_responses(P) -> Estimate:
 #: and, taken whole, the time); dt 0.1 -> 0.05 s: as hold_duration_s doubled; slew_duration_s 600 -> 3600 s:
 #: +7.8 s, +9 MB (2.6 ms, 3 kB per second); reference_duration_s 30 -> 90 s: +12.3 s (0.2 s per second of the
 #: event-based solve_ivp reference).  The run-length terms scale with (0.1 s / dt) · (substeps / 40).
+#: The envelope maps: 0.11 ms per second of each of their holds on one thread (the MIMO hour's 0.39 s), and
+#: per seed the disturbance inputs of every substep (twice: the seed's setup and the batch's stack).
 POINTING = {"fixed_s": 4.0, "fixed_bytes": 300 * _MiB, "hold_s_per_s": 1.05e-2, "hold_bytes_per_s": 2.75e5,
             "hold_bytes_substep_share": 0.71, "slew_s_per_s": 2.9e-3, "slew_bytes_per_s": 3.3e3,
-            "reference_s_per_s": 0.22}
+            "reference_s_per_s": 0.22, "envelope_s_per_run_s": 1.1e-4, "envelope_bytes_per_seed_s": 1.3e4,
+            "envelope_bytes_per_run_s": 2e2}
 
 
 def pointing(P) -> Estimate:
@@ -103,10 +106,15 @@ def pointing(P) -> Estimate:
     c = POINTING
     rate, sub = 0.1 / P.dt, P.substeps / 40
     mem = rate * (1 - c["hold_bytes_substep_share"] + c["hold_bytes_substep_share"] * sub)
+    runs = 2 * P.envelope_seeds * len(P.envelope_amplitudes_deg) * (len(P.envelope_rates_deg_s)
+                                                                    + len(P.envelope_coulomb_factors))
     seconds = c["fixed_s"] + rate * sub * (c["hold_s_per_s"] * P.hold_duration_s + c["slew_s_per_s"] * P.slew_duration_s
-                                           + c["reference_s_per_s"] * P.reference_duration_s)
-    return Estimate(seconds, c["fixed_bytes"] + mem * (c["hold_bytes_per_s"] * P.hold_duration_s
-                                                       + c["slew_bytes_per_s"] * P.slew_duration_s))
+                                           + c["reference_s_per_s"] * P.reference_duration_s
+                                           + c["envelope_s_per_run_s"] * runs * P.envelope_duration_s)
+    envelope_bytes = rate * P.envelope_duration_s * (c["envelope_bytes_per_seed_s"] * sub * P.envelope_seeds
+                                                     + c["envelope_bytes_per_run_s"] * runs)
+    return Estimate(seconds, c["fixed_bytes"] + envelope_bytes + mem * (c["hold_bytes_per_s"] * P.hold_duration_s
+                                                                        + c["slew_bytes_per_s"] * P.slew_duration_s))
 
 
 # -- 07_monte_carlo ---------------------------------------------------------------------------

@@ -497,7 +497,7 @@ class MonteCarlo:
                 f"{report.settling(self.nominal['settling_time_s'])} s, so the overshoot specification is "
                 f"{self.scenario.overshoot_limit_deg:.4g}°.\n"
                 f"locked-decoupler torsion periods of the samples: {periods.min():.1f}–{periods.max():.1f} s "
-                f"({100 * np.mean((periods < lo) | (periods > hi)):.1f} % outside EBEX's {lo:g}–{hi:g} s)")
+                f"({100 * np.mean((periods < lo) | (periods > hi)):.1f} % outside EBEX 2013's {lo:g}–{hi:g} s)")
 
     def certification_text(self) -> str:
         modes = mc.neutral_modes(self.scenario, self.params, self.design)

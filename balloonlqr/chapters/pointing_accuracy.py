@@ -30,8 +30,9 @@ from ..model.torsion import k_BD_for_period, torsion_period_locked
 from ..model.params import BalloonParams
 from ..sim import closed_loop, discretize
 from ..studies import pointing as pt
+from ..studies.pointing import envelope as pe
 from ..studies.progress import bar
-from . import costs
+from . import costs, pointing_envelope as penv
 from .base import WeightParams, check_plant, param, plant_params
 from .bounds import COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_sample_rule
 
@@ -46,7 +47,8 @@ SPREAD_SEEDS = 4
 #: The run lengths and the substeps, and their bounds (:func:`balloonlqr.chapters.costs.pointing`); dt sets
 #: their cost too.
 SIZES = Sizes(costs.pointing, (Size("hold_duration_s", "s"), Size("slew_duration_s", "s"), Size("reference_duration_s", "s"),
-                               Size("substeps")), costs=("dt",))
+                               Size("substeps"), Size("envelope_duration_s", "s"), Size("envelope_seeds")),
+              costs=("dt", "envelope_amplitudes_deg", "envelope_rates_deg_s", "envelope_coulomb_factors"))
 
 
 def _config(name: str, help: str):
@@ -102,11 +104,23 @@ class Params(WeightParams):
     balloon_rate_deg_s: float = _config("balloon_rate_deg_s", "balloon's steady turn rate (EBEX 2013: 0.2-0.6)")
     wind_torque_rms: float = _config("wind_torque_rms", "rms wind torque on the balloon")
     wind_correlation_s: float = _config("wind_correlation_s", "its correlation time")
-    torsion_amplitude_deg: float = _config("torsion_amplitude_deg", "flight-train torsion amplitude (EBEX 2013: "
-                                           "tens of degrees)")
-    torsion_period_s: float = _config("torsion_period_s", "flight-train torsion period (EBEX 2013: 58-79 s)")
+    torsion_amplitude_deg: float = _config("torsion_amplitude_deg", "flight-train torsion amplitude (a guess; EBEX 2013, "
+                                           "a free payload: tens of degrees)")
+    torsion_period_s: float = _config("torsion_period_s", "flight-train torsion period (EBEX 2013: 79 ± 12 s "
+                                      "observed, 58 s modelled)")
     feedforward_deadband_deg_s: float = _config("feedforward_deadband_deg_s", "rate below which the friction "
                                                 "feed-forward counts a bearing as stuck")
+    envelope_amplitudes_deg: list[float] = param([0.0, 2.0, 4.0, 5.0, 8.0, 15.0, 30.0], "torsion amplitudes of the "
+                                                 "envelope maps", unit="deg", check=partial(pe.check_axis, closed=True))
+    envelope_rates_deg_s: list[float] = param([0.1, 0.2, 0.4, 0.6, 0.8], "balloon rates of the first envelope map",
+                                              unit="deg/s", check=pe.check_axis)
+    envelope_coulomb_factors: list[float] = param([0.25, 0.5, 1.0, 2.0, 3.0], "factors on every Coulomb torque of the "
+                                                  "second envelope map", check=pe.check_axis)
+    envelope_seeds: int = param(5, "seeds per cell of the envelope maps (spawned from seed); the yield is over them",
+                                check=pe.check_envelope_seeds, limit=SIZES.note("envelope_seeds"))
+    envelope_duration_s: float = param(300.0, "length of each envelope hold", unit="s", check=pt.check_hold_length,
+                                       limit=SIZES.note("envelope_duration_s"))
+    envelope_wind: bool = param(False, "wind in the envelope maps (False: each cell's balloon keeps its rate)")
     plant: dict = param({}, "Table 1 / assumed-parameter overrides, e.g. {k_BD: 5.34}", check=check_plant)
 
 
@@ -256,11 +270,21 @@ class Pointing:
         rank = pt.rank_improvements(imp, "mimo")
         print(f"MIMO: the most helpful change is {rank[0]}, the next {rank[1]}")
 
+    def envelope(self) -> None:
+        """The verdict as two maps (twist amplitude × balloon rate, Coulomb torque × amplitude), the conditions."""
+        env = self.computed["envelope"] = penv.compute(self)
+        with plotting.style():
+            for fig in penv.figures(self.P, env):
+                self.figure(fig)
+        self.show(penv.envelope_text(self.P, env))
+
     def show_verdict(self) -> None:
         """The chapter's answer to Sec. VI, from this run's numbers."""
         c = self.computed
         self.show(verdict_text(pt.verdict(c["modes"]), c["modes"], c["improvements"], self.P.sources,
                                       c["budget"]))
+        if "envelope" in c:
+            self.show(penv.headline(self.P, c["envelope"]))
 
     # -- the results file -----------------------------------------------------------------
 
@@ -272,6 +296,7 @@ class Pointing:
             noise_levels=c["noise_levels"], improvements=c["improvements"], check=c["check"], spread=c["spread"],
             torsion={"locked_period_s": torsion.torsion_period_locked(self.params),
                      "k_BD_for_ebex": [torsion.k_BD_for_period(self.params, T) for T in EBEX_PERIODS_S]},
+            envelope=penv.envelope_records(self.P, c["envelope"]), yield_atol=penv.yield_tolerance(c["envelope"]),
             parameters={"notebook": self.P.record(), "plant": self.params.as_dict()})
 
     def save(self, directory=".") -> None:
@@ -290,7 +315,7 @@ def start(P: Params) -> Pointing:
 #: What a table shows for a chaotic statistic that is not a headline value (the figure and the results
 #: file carry it).
 CHAOTIC_MARK = "†"
-#: The flight-train torsion periods EBEX 2013 measured, s (longest, shortest).
+#: EBEX 2013's flight-train torsion periods, s: observed (79 ± 12 s) and from its bifilar model (58 s).
 EBEX_PERIODS_S = (79.0, 58.0)
 #: The bound below which a holding drift is round-off, rad.
 DRIFT_BOUND_RAD = 1e-12
@@ -337,7 +362,7 @@ def torsion_text(params) -> str:
     T_locked = torsion_period_locked(params)
     k_ebex = [k_BD_for_period(params, T) for T in EBEX_PERIODS_S]
     return (f"locked-decoupler torsion period with k_BD = {params.k_BD:g} lbf·ft/rad: {T_locked:.1f} s; "
-            f"EBEX's 58–79 s would need k_BD = {k_ebex[0]:.2f}–{k_ebex[1]:.2f} lbf·ft/rad, "
+            f"EBEX's observed 79 s and modelled 58 s would need k_BD = {k_ebex[0]:.2f}–{k_ebex[1]:.2f} lbf·ft/rad, "
             f"{params.k_BD / k_ebex[1]:.0f}–{params.k_BD / k_ebex[0]:.0f} times softer "
             "(a longer flight train, or a larger balloon-plus-train inertia than the gondola alone)")
 
@@ -496,7 +521,7 @@ def budget_records(budget: dict, sources) -> list[dict]:
     return out
 
 
-def statistical_spec() -> dict:
+def statistical_spec(yield_atol: float = 0.0) -> dict:
     """The results file's ``statistical`` record: which keys are chaotic statistics, and their tolerance.
 
     Every error, voltage and time statistic of a run (the round-off-sized
@@ -520,6 +545,10 @@ def statistical_spec() -> dict:
         ],
         "why": "stick-slip statistics depend on round-off in their last digits: a 1e-12 change of the plant "
                "moves them by up to 2 % (see the pointing chapter)",
+        "absolute": {"atol": yield_atol, "keys": [r"(coulomb_)?envelope\.\w+_yield\[\d+\]\[\d+\]"],
+                     "why": "a cell's yield moves by one seed for every seed whose peak lies within the statistical "
+                            "tolerance of 0.1°; atol is the largest fraction of a cell's seeds that do "
+                            "(pointing_envelope.yield_tolerance)"},
     }
 
 
@@ -545,7 +574,7 @@ def bounded(obj):
 
 
 def chapter_results(*, modes, budget, sources, slew, windup, noise_levels, improvements, check, spread, torsion,
-                    parameters) -> dict:
+                    envelope, yield_atol, parameters) -> dict:
     """The pointing chapter's results file: the keys the chapter documents, round-off-sized values as bounds."""
     out = {
         "modes": {loop: {k: v for k, v in m.items() if k != "stick_events"}
@@ -561,7 +590,8 @@ def chapter_results(*, modes, budget, sources, slew, windup, noise_levels, impro
                                                           for k, v in check["holding_drift_rad"].items()}},
         "torsion": torsion,
         "seed_spread": spread,
-        "statistical": statistical_spec(),
+        **envelope,
+        "statistical": statistical_spec(yield_atol),
         "parameters": parameters,
     }
     return bounded(out)

@@ -22,6 +22,8 @@ from ..model.params import BalloonParams
 from ..sim.closed_loop import azimuth_loop
 from ..sim.engine import SimulationError, simulate
 from ..sim.metrics import step_metrics
+from ..studies import pointing
+from ..studies.pointing import envelope
 from ..studies.claims import (FINAL_ERROR_MAX_DEG, INTEGRAL_GAIN_MAX, INTEGRAL_WEIGHT_PROBE, MOTOR_GAIN_RATIO_MAX,
                               SUMMARY_GRID, agreement, compare_eigenvalues, compare_gains, compare_margins,
                               fig7_overspeed, motor_dynamics_cost, sec5_figures, sec5_response_claims,
@@ -224,8 +226,13 @@ def _response_claims(params: BalloonParams, designs: dict) -> list[dict]:
                                f"(P to {report.num(r['P'][1], 1)})" for e, r in over.items()),
                      "not checkable (figure lost); not diagnostic: axis ticks bound the plot, not the "
                      "curve, and both command-entry structures fit under them"))
+    cfg = pointing.PointingConfig()
     rows.append(_row("VI", "pointing accuracy of 0.1 deg or better", "potential",
-                     "needs all the nonlinearities (friction stiction, pendulum modes)", "not checkable yet"))
+                     "the pointing chapter, with every nonlinearity: the azimuth loops meet it while the flight "
+                     "train's twist stays below Ω_B P/(2π) = "
+                     f"{report.sig(envelope.boundary_amplitude_deg(cfg.balloon_rate_deg_s, cfg.torsion_period_s), 3)}° "
+                     f"(Ω_B = {cfg.balloon_rate_deg_s:g}°/s, P = {cfg.torsion_period_s:g} s, both assumed), and miss "
+                     "above it; its envelope maps where", "conditional (beyond the paper)"))
     return rows
 
 

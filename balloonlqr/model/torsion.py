@@ -3,7 +3,7 @@
 With the decoupler motor locked, the gondola and the decoupler body turn
 together on the suspension's torsional stiffness ``k_BD`` (Table 1): a
 pendulum of inertia ``I_D + I_G``.  Its period is what balloon flights
-measure (EBEX 2013 saw 58-79 s); with the decoupler free, the gondola is
+measure (EBEX 2013 observed 79 ± 12 s; its bifilar model gives 58 s); with the decoupler free, the gondola is
 isolated and only the light decoupler body swings (the 1.9 s mode of the
 dynamics chapter).  Inertias are in lbm·ft² and ``k_BD`` in lbf·ft/rad, so
 the factor ``g`` (ft/s², Table 1) turns lbm into slugs.
@@ -63,7 +63,7 @@ def torsion_period_locked(p: BalloonParams) -> float:
 
     Examples
     --------
-    Table 1's suspension is stiffer than EBEX 2013's (58-79 s):
+    Table 1's suspension is stiffer than EBEX 2013's (79 ± 12 s observed):
 
     >>> round(torsion_period_locked(BalloonParams()), 2)
     14.13

@@ -46,13 +46,14 @@ compiled path against a plain matrix recursion.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .stickslip_model import (Amplifiers, Controller, Disturbances, Friction, Model, Outputs, Plant, Sensors,
+from .stickslip_model import (Amplifiers, Batch, Controller, Disturbances, Friction, Model, Outputs, Plant, Sensors,
                               Springs, contiguous, new_outputs, open_loop)
 
 __all__ = ["Plant", "Friction", "Springs", "Controller", "Amplifiers", "Sensors", "Disturbances", "Model",
-           "Outputs", "simulate", "new_outputs", "contiguous", "open_loop", "run_kernel"]
+           "Outputs", "Batch", "simulate", "simulate_batch", "new_outputs", "contiguous", "open_loop", "run_kernel",
+           "batch_kernel"]
 
 
 # -- the controller at a sample --------------------------------------------------------------
@@ -286,9 +287,12 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
                 x[i] = xn[i]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_kernel(pl, fr, sp, ct, am, se, di, out):
     """Step one run (the seven parts of a :class:`Model`), fill ``out`` (:class:`Outputs`).
+
+    It releases the GIL, so that several runs may step at once on Python threads
+    (:func:`balloonlqr.studies.pointing.runs.run_many`).
 
     Returns 0, or the index of the sample where the state diverged (non-finite
     or beyond 1e9) plus one.
@@ -354,3 +358,66 @@ def simulate(model: Model) -> tuple[Outputs, int]:
     """
     out = new_outputs(model)
     return out, int(run_kernel(*model, out))
+
+
+# -- many runs of one plant at once (the pointing envelope) ---------------------------------------------------
+
+
+@njit(cache=True, parallel=True)
+def batch_kernel(pl, fr, sp, ct, am, se, di, x0, stuck0, u0, Tc, Ts, seed_of, noise, d, amp, unit_twist, error):
+    """Step the runs of a :class:`Batch` on one model: run r is :func:`run_kernel` on its own inputs.
+
+    Fills ``error[r]`` (the pointing error at the samples, rad) and returns each run's code; the runs are
+    spread over numba's threads.
+    """
+    R, nt, n = x0.shape[0], pl.nsamples + 1, x0.shape[1]
+    code = np.zeros(R, dtype=np.int64)
+    for r in prange(R):
+        dr = d[seed_of[r]].copy()
+        if dr.shape[1] > 0:
+            for s in range(dr.shape[0]):
+                dr[s, 0] = amp[r] * unit_twist[s]
+        out = Outputs(error[r], np.empty((nt, n)), np.empty((nt - 1, u0.shape[1])),
+                      np.empty((nt - 1, ct.ctrl.shape[0])), np.zeros(nt - 1, dtype=np.bool_),
+                      np.zeros(stuck0.shape[1], dtype=np.int64))
+        code[r] = run_kernel(
+            Plant(pl.Phi, pl.Gam, x0[r], pl.angle, pl.command, pl.nsamples, pl.n_sub),
+            Friction(fr.on, fr.Sv, Tc[r], Ts[r], fr.vs, stuck0[r], fr.Lx, fr.Lw, fr.Pimp), sp,
+            Controller(ct.dt, ct.ctrl, u0[r], ct.Ki, ct.Kp, ct.Ce, ct.ce, ct.Cp, ct.cp, ct.p0, ct.antiwindup, ct.Kaw,
+                       ct.delay, ct.ff_row, ct.ff_volts, ct.ff_band),
+            am, Sensors(se.C, noise[seed_of[r]], se.lsb), Disturbances(dr), out)
+    return code
+
+
+def simulate_batch(model: Model, batch: Batch) -> tuple[np.ndarray, np.ndarray]:
+    """Run the R runs of ``batch`` on ``model`` in one call of the compiled engine.
+
+    Run r is ``model`` with its start, its bearings' torques, its seed's noise and disturbances, and its
+    twist amplitude taken from ``batch`` (:class:`Batch`): to the last bit the run :func:`simulate` gives
+    for that model alone (``tests/test_envelope.py``).
+
+    Returns
+    -------
+    error : ndarray (R, nsamples + 1)
+        Each run's pointing error at the samples, rad.
+    code : ndarray (R,)
+        0, or the sample where the run diverged plus one.
+
+    Examples
+    --------
+    Two runs of the halving model of :func:`simulate`, from x = 1 and x = 4:
+
+    >>> md = open_loop([[0.5]], [[0.0]], [1.0], nsamples=2)
+    >>> b = Batch.of(md, x0=[[1.0], [4.0]])
+    >>> error, code = simulate_batch(md, b)
+    >>> code.tolist(), (-error).tolist()
+    ([0, 0], [[1.0, 0.5, 0.25], [4.0, 2.0, 1.0]])
+    """
+    md = contiguous(model)
+    f = np.ascontiguousarray
+    error = np.empty((batch.x0.shape[0], md.plant.nsamples + 1))
+    code = batch_kernel(*md, f(batch.x0, dtype=float), f(batch.stuck0, dtype=np.bool_), f(batch.u0, dtype=float),
+                        f(batch.Tc, dtype=float), f(batch.Ts, dtype=float), f(batch.seed_of, dtype=np.int64),
+                        f(batch.noise, dtype=float), f(batch.d, dtype=float), f(batch.amp, dtype=float),
+                        f(batch.unit_twist, dtype=float), error)
+    return error, code

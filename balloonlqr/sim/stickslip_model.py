@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["Plant", "Friction", "Springs", "Controller", "Amplifiers", "Sensors", "Disturbances", "Model",
-           "Outputs", "new_outputs", "contiguous", "open_loop"]
+           "Outputs", "Batch", "new_outputs", "contiguous", "open_loop"]
 
 
 class Plant(NamedTuple):
@@ -224,6 +224,55 @@ class Outputs(NamedTuple):
     u_unlimited: np.ndarray
     saturated: np.ndarray
     stick_events: np.ndarray
+
+
+class Batch(NamedTuple):
+    """What differs between the R runs that :func:`balloonlqr.sim.stickslip.simulate_batch` steps on one model.
+
+    Attributes
+    ----------
+    x0, stuck0, u0 : ndarray (R, n), (R, nb), (R, m)
+        Each run's start: state, stuck bearings, amplifier outputs.
+    Tc, Ts : ndarray (R, nb)
+        Each run's kinetic and breakaway torques.
+    seed_of : ndarray (R,) of int64
+        Which of the S seeds each run reads.
+    noise, d : ndarray (S, nsamples, ny), (S, nsamples · n_sub, nd)
+        Each seed's sensor noise and disturbance inputs ...
+    amp, unit_twist : ndarray (R,), (nsamples · n_sub,)
+        ... whose first input is replaced by ``amp[r] · unit_twist`` (the flight train's imposed twist).
+    """
+
+    x0: np.ndarray
+    stuck0: np.ndarray
+    u0: np.ndarray
+    Tc: np.ndarray
+    Ts: np.ndarray
+    seed_of: np.ndarray
+    noise: np.ndarray
+    d: np.ndarray
+    amp: np.ndarray
+    unit_twist: np.ndarray
+
+    @classmethod
+    def of(cls, model: Model, **changes) -> "Batch":
+        """R runs of ``model`` itself (R from the first array given), with ``changes``; one seed, no twist."""
+        R = len(next(iter(changes.values()))) if changes else 1
+        nsub = model.disturbances.d.shape[0]
+        rows = {"x0": model.plant.x0, "stuck0": model.friction.stuck0, "u0": model.controller.u0,
+                "Tc": model.friction.Tc, "Ts": model.friction.Ts}
+        fields = {k: np.repeat(np.asarray(v)[None], R, axis=0) for k, v in rows.items()}
+        d = np.array(model.disturbances.d, dtype=float)
+        amp = np.zeros(R)
+        if d.shape[1]:                                  # keep the model's first input: amp 1 on itself
+            amp[:] = 1.0
+            unit = d[:, 0].copy()
+        else:
+            unit = np.zeros(nsub)
+        fields.update(seed_of=np.zeros(R, dtype=np.int64), noise=np.asarray(model.sensors.noise)[None], d=d[None],
+                      amp=amp, unit_twist=unit)
+        fields.update({k: np.asarray(v) for k, v in changes.items()})
+        return cls(**fields)
 
 
 def new_outputs(model: Model) -> Outputs:

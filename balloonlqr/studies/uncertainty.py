@@ -50,7 +50,8 @@ KINDS = {
     "fixed": (set(), {}),
 }
 
-#: Torsion period of the flight train with the decoupler locked, measured on EBEX 2013, s.
+#: Torsion periods of the flight train with the decoupler locked, s: EBEX 2013's bifilar model (58 s) and its
+#: observation (79 s, ± 12 s).
 TORSION_PERIOD_RANGE_S = (58.0, 79.0)
 
 
@@ -147,7 +148,8 @@ REASONS = {
     "I_B": "the envelope's mass and radius depend on the balloon chosen: a ratio, ×0.5…×2",
     "I_D": "the decoupler body is guessed from its parts: a ratio, ×0.5…×2",
     "I_BH": "the hopper empties as ballast is dropped: ×0.2…×1",
-    "k_BD": "flight data: EBEX 2013 measured a locked torsion period of 58-79 s, which this range gives",
+    "k_BD": "flight data: EBEX 2013 observed a torsion period of 79 ± 12 s (its bifilar model: 58 s); this range "
+            "gives 58-79 s",
     "k_GBH": "the hopper suspension is guessed from k = W r²/L: a ratio, ×0.5…×2",
 }
 

@@ -17,13 +17,15 @@ Sec. II with every error source of :data:`SOURCES` that is switched on:
     one sample of computation delay: the output computed at a sample is
     applied at the next;
 ``balloon_rotation``
-    the balloon turning steadily (EBEX 2013: a turn every 10-30 min);
+    the balloon turning steadily (EBEX 2013: 0.2-0.6 °/s);
 ``wind``
     a random torque on the balloon, a first-order Gauss-Markov process;
 ``flight_train_torsion``
-    the flight train's torsional oscillation (EBEX 2013: periods of 58-79 s,
-    tens of degrees), as a prescribed twist of the suspension above the
-    decoupler.
+    the flight train's torsional oscillation, as a prescribed twist of the
+    suspension above the decoupler (EBEX 2013, a payload free to rotate in
+    azimuth: tens of degrees, a period of 79 ± 12 s observed and 58 s from its
+    bifilar model; the amplitude above an isolated gondola is a guess, which
+    the envelope maps sweep).
 
 The last three act on the azimuth axis only: the paper's elevation axis
 (Eqs. (20)-(21)) is driven by nothing but its motor.
@@ -45,12 +47,13 @@ checks), :mod:`.setup` (a run assembled by small builders for the compiled
 engine of :mod:`balloonlqr.sim.stickslip`), :mod:`.runs` (running it, the
 hold and slew figures), :mod:`.budget` (the error budget and the verdict),
 :mod:`.checks` (the friction model's checks, the seed spread) and
-:mod:`.improvements` (what would buy accuracy).
+:mod:`.improvements` (what would buy accuracy) and :mod:`.envelope` (the verdict as maps over the
+twist amplitude, the balloon's rate and the Coulomb torques, batched through the compiled engine).
 """
 
 from .budget import ANCHORS, ROUND_OFF_ARCSEC, STATISTICAL_RTOL, chaotic, error_budget, rss_alone, verdict
 from .checks import (REFERENCE_CASES, REFERENCE_SOLVER, REFERENCE_TOLERANCE, held_open, holding_drift, seed_spread,
-                     stiction_checks)
+                     spawned_seeds, stiction_checks)
 from .config import (ARCSEC, AZIMUTH_SOURCES, CONFIG_NOTES, DESIGN_LOOP, HOLD_WINDOW_S, LOOPS, REQUIREMENT_ARCSEC,
                      RPM, SCENARIOS, SENSOR_FIELDS, SOURCES, PointingConfig, check_config_field, check_hold_length,
                      check_loop, check_positive, check_scenario, check_seed, check_sources, check_substeps,
@@ -67,5 +70,5 @@ __all__ = [
     "check_seed", "check_substeps", "Setup", "setup", "Run", "run", "run_many", "reference_run", "hold_metrics",
     "slew_metrics", "ANCHORS", "ROUND_OFF_ARCSEC", "STATISTICAL_RTOL", "error_budget", "rss_alone", "verdict",
     "chaotic", "REFERENCE_TOLERANCE", "REFERENCE_SOLVER", "REFERENCE_CASES", "stiction_checks", "holding_drift", "held_open",
-    "seed_spread", "loop_gains", "improvements", "rank_improvements", "torsion_period_locked", "k_BD_for_period",
+    "seed_spread", "spawned_seeds", "loop_gains", "improvements", "rank_improvements", "torsion_period_locked", "k_BD_for_period",
 ]

@@ -9,11 +9,12 @@ the input (:func:`chaotic`).  Such statistics are compared within
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
-from ..progress import bar
 from .config import REQUIREMENT_ARCSEC, SOURCES, check_sources, loop_sources
-from .runs import hold_metrics, run
+from .runs import hold_metrics, run_many
 from .setup import setup
 
 __all__ = ["ANCHORS", "ROUND_OFF_ARCSEC", "STATISTICAL_RTOL", "error_budget", "rss_alone", "verdict", "chaotic"]
@@ -54,8 +55,9 @@ def error_budget(loop, params, gain, *, sources=SOURCES, **kw) -> dict:
     jobs["all"] = list(applicable)
     for s in applicable:
         jobs[f"without:{s}"] = [x for x in applicable if x != s]
-    runs = {k: run(setup(loop, params, gain, sources=v, **kw)) for k, v in bar(jobs.items(), f"{loop} error budget",
-                                                                               total=len(jobs))}
+    made = run_many([partial(setup, loop, params, gain, sources=v, **kw) for v in jobs.values()],
+                    desc=f"{loop} error budget")
+    runs = dict(zip(jobs, made))
     met = {k: hold_metrics(r) for k, r in runs.items()}
     return {
         "none": met["none"],

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+from functools import partial
 
 import numpy as np
 
 from ...model.dynamics import PHI, QD, QG, UD
 from ..progress import bar
 from .config import LOOPS, SOURCES, PointingConfig, loop_sources
-from .runs import hold_metrics, reference_run, run
+from .runs import hold_metrics, reference_run, run, run_many
 from .setup import Setup, setup
 
 __all__ = ["REFERENCE_TOLERANCE", "REFERENCE_SOLVER", "REFERENCE_CASES", "stiction_checks", "holding_drift",
@@ -90,16 +91,27 @@ def holding_drift(params, gains, *, config=None, dt=0.1, substeps=40, fraction=0
     return out
 
 
+def spawned_seeds(seed: int, n: int) -> list[int]:
+    """``n`` seeds spawned from ``seed`` (:meth:`numpy.random.SeedSequence.spawn`, one word of each child's state).
+
+    Examples
+    --------
+    >>> s = spawned_seeds(2026, 3)
+    >>> len(set(s)), s == spawned_seeds(2026, 3)
+    (3, True)
+    """
+    return [int(c.generate_state(1)[0]) for c in np.random.SeedSequence(seed).spawn(n)]
+
+
 def seed_spread(params, gains, *, sources=SOURCES, duration_s=3600.0, n_seeds=4, seed=0, **kw) -> dict:
     """The all-sources hold rms over ``n_seeds`` seeds spawned from ``seed``: min, max, mean per loop."""
-    children = np.random.SeedSequence(seed).spawn(n_seeds)
     out = {}
-    runs = bar([(loop, c) for loop in LOOPS for c in children], "seed-spread runs")
+    cases = [(loop, c) for loop in LOOPS for c in spawned_seeds(seed, n_seeds)]
+    made = run_many([partial(setup, loop, params, gains[loop], sources=loop_sources(loop, sources),
+                             duration_s=duration_s, seed=c, **kw) for loop, c in cases], desc="seed-spread runs")
     vals = {loop: [] for loop in LOOPS}
-    for loop, c in runs:
-        vals[loop].append(hold_metrics(run(setup(loop, params, gains[loop], sources=loop_sources(loop, sources),
-                                                 duration_s=duration_s, seed=int(c.generate_state(1)[0]),
-                                                 **kw)))["rms_error_arcsec"])
+    for (loop, _), r in zip(cases, made):
+        vals[loop].append(hold_metrics(r)["rms_error_arcsec"])
     for loop in LOOPS:
         v = vals[loop]
         out[loop] = {"min": float(min(v)), "max": float(max(v)), "mean": float(np.mean(v))}

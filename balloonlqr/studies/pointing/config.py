@@ -147,8 +147,8 @@ CONFIG_NOTES = {
                   "f ≈ 0.001"),
     "static_ratio": ("stiction", "", "breakaway over kinetic torque; 1.1-2 is the usual range for rolling "
                      "bearings (friction.STATIC_RATIO_RANGE)"),
-    "stribeck_deg_s": ("stiction", "deg/s", "the rate over which friction falls from T_S to T_C; "
-                       "a few mrad/s is typical of lubricated bearings"),
+    "stribeck_deg_s": ("stiction", "deg/s", "the rate over which friction falls from T_S to T_C: "
+                       "0.87 mrad/s, a guess (no source for these bearings)"),
     "voltage_limit_V": ("saturation", "V", "a 28 V bus with a few volts of amplifier headroom"),
     "current_limit_D_A": ("saturation", "A", "a torque-motor amplifier of 5 A: 1.55 lbf·ft at K_D"),
     "current_limit_W_A": ("saturation", "A", "the same amplifier; the Fig. 6 step needs 4.95 A of the wheel"),
@@ -166,13 +166,15 @@ CONFIG_NOTES = {
     "elevation_lsb_arcsec": ("quantization", "arcsec", "a 16-bit shaft encoder"),
     "gyro_lsb_deg_s": ("quantization", "deg/s", "a 12-bit converter over ±5 °/s"),
     "tach_lsb_rpm": ("quantization", "rpm", "a 0.01 rpm count"),
-    "balloon_rate_deg_s": ("balloon_rotation", "deg/s", "EBEX 2013: a full turn every 10-30 min, "
-                           "0.2-0.6 °/s; the middle value"),
+    "balloon_rate_deg_s": ("balloon_rotation", "deg/s", "EBEX 2013: 0.2-0.6 °/s; the middle value"),
     "wind_torque_rms": ("wind", "lbf·ft", "makes the balloon's rate wander by ≈ 0.06 °/s rms, a fraction "
                         "of its turn rate"),
     "wind_correlation_s": ("wind", "s", "gusts and shear changing over a minute"),
-    "torsion_amplitude_deg": ("flight_train_torsion", "deg", "EBEX 2013: tens of degrees"),
-    "torsion_period_s": ("flight_train_torsion", "s", "EBEX 2013: 58-79 s; the middle value"),
+    "torsion_amplitude_deg": ("flight_train_torsion", "deg", "a guess, swept by the envelope maps: EBEX 2013 "
+                              "saw tens of degrees, but on a payload free to rotate in azimuth; no source "
+                              "gives the twist above an isolated gondola"),
+    "torsion_period_s": ("flight_train_torsion", "s", "EBEX 2013: 79 ± 12 s observed, 58 s from its bifilar "
+                         "model; a value between"),
     "feedforward_deadband_deg_s": ("(feed-forward)", "deg/s", "the rate resolution of a shaft encoder read "
                                    "at 10 Hz; below it the bearing counts as stuck and nothing is fed forward"),
 }

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 from ...design import synthesis
-from ..progress import bar
 from .config import DESIGN_LOOP, LOOPS, SENSOR_FIELDS, SOURCES, PointingConfig, loop_sources
-from .runs import hold_metrics, run
+from .runs import hold_metrics, run_many
 from .setup import setup
 
 __all__ = ["loop_gains", "improvements", "rank_improvements"]
@@ -36,12 +37,15 @@ def improvements(params, weights, *, sources=SOURCES, duration_s=3600.0, config=
         "friction feed-forward": (loop_gains(params, weights, dt), dt, cfg, 1.0),
         "state weights ×100": (loop_gains(params, heavier, dt), dt, cfg, 0.0),
     }
-    out = {name: {} for name in variants}
-    for name, loop in bar([(name, loop) for name in variants for loop in LOOPS], "improvement runs"):
+    cases = [(name, loop) for name in variants for loop in LOOPS]
+
+    def job(name, loop):
         g, d, c, ff = variants[name]
-        s = setup(loop, params, g[loop], sources=loop_sources(loop, sources), duration_s=duration_s, config=c,
-                  dt=d, friction_feedforward=ff, **kw)
-        out[name][loop] = hold_metrics(run(s))
+        return setup(loop, params, g[loop], sources=loop_sources(loop, sources), duration_s=duration_s, config=c,
+                     dt=d, friction_feedforward=ff, **kw)
+    out = {name: {} for name in variants}
+    for (name, loop), r in zip(cases, run_many([partial(job, *c) for c in cases], desc="improvement runs")):
+        out[name][loop] = hold_metrics(r)
     return out
 
 

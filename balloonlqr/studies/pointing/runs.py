@@ -8,9 +8,11 @@ after the first :data:`~balloonlqr.studies.pointing.config.HOLD_WINDOW_S`.
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
+import numba
 import numpy as np
 
 from ...model.dynamics import VG, VW
@@ -91,9 +93,15 @@ def reference_run(s: Setup, **solver) -> Run:
     return Run.of(s, simulate_events(s.model, s.continuous, **solver))
 
 
-def run_many(setups: Sequence[Setup], *, desc: str = "pointing runs") -> list[Run]:
-    """Run several setups (in order), with a progress bar when the command shows one (:mod:`~balloonlqr.studies.progress`)."""
-    return [run(s) for s in bar(setups, desc, total=len(setups))]
+def run_many(jobs: Sequence[Callable[[], Setup]], *, desc: str = "pointing runs") -> list[Run]:
+    """Build and run each job's :class:`Setup`, on as many threads as numba's (the engine releases the GIL).
+
+    ``jobs`` are callables that return a setup; the runs come back in their order, the same runs as one
+    after the other would give (each is the compiled engine on its own inputs), with a progress bar when
+    the command shows one (:mod:`~balloonlqr.studies.progress`).
+    """
+    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
+        return list(bar(pool.map(lambda job: run(job()), jobs), desc, total=len(jobs)))
 
 
 def hold_metrics(r: Run) -> dict:

@@ -39,7 +39,7 @@ from .config import (ARCSEC, DESIGN_LOOP, LOOPS, RPM, SOURCES, PointingConfig, c
                      check_sources)
 
 __all__ = ["Setup", "setup", "closed_loop", "sensors", "friction_columns", "stuck_set_matrices",
-           "disturbances", "steady_state", "controller", "amplifiers", "noise_streams"]
+           "disturbances", "twist_wave", "steady_state", "controller", "amplifiers", "noise_streams"]
 
 
 @dataclass(frozen=True)
@@ -203,7 +203,7 @@ def disturbances(cfg: PointingConfig, on: set, rng_wind, *, nsamples: int, subst
     w_T = 2 * math.pi / cfg.torsion_period_s
     wind = np.zeros(nsamples)
     if a_T:
-        d[:, 0] = a_T * np.sin(w_T * ((np.arange(nsub) + 0.5) * h))
+        d[:, 0] = a_T * twist_wave(w_T, nsub, h)
     if "wind" in on:
         phi = math.exp(-dt / cfg.wind_correlation_s)
         white = rng_wind.standard_normal(nsamples)
@@ -213,6 +213,11 @@ def disturbances(cfg: PointingConfig, on: set, rng_wind, *, nsamples: int, subst
             wind[k] = phi * wind[k - 1] + scale * white[k]
         d[:, 1] = np.repeat(wind, substeps)
     return d, wind, (a_T, w_T)
+
+
+def twist_wave(w_T: float, nsub: int, h: float) -> np.ndarray:
+    """``sin(ω_T t)`` at the middle of each of ``nsub`` substeps of length ``h``: the imposed twist per unit amplitude."""
+    return np.sin(w_T * ((np.arange(nsub) + 0.5) * h))
 
 
 def steady_state(loop: str, p: BalloonParams, lp, cfg: PointingConfig, on: set, Sv, bearings, *,
