@@ -32,8 +32,7 @@ def main():
     seeds = pt.spawned_seeds(P.seed, P.envelope_seeds)
     configs = [cfg.replace(torsion_amplitude_deg=a, balloon_rate_deg_s=w)
                for a in P.envelope_amplitudes_deg for w in P.envelope_rates_deg_s]
-    kw = dict(sources=penv.sources(P), duration_s=P.envelope_duration_s, dt=P.dt, substeps=P.substeps,
-              flywheel_rpm=P.flywheel_rpm, command_deg=P.command_deg)
+    kw = penv.run_settings(ch)
     n = len(configs) * len(seeds)
     print(f"MIMO envelope map: {len(configs)} cells x {len(seeds)} seeds = {n} holds of {P.envelope_duration_s:g} s, "
           f"{numba.get_num_threads()} numba threads")

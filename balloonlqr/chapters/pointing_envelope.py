@@ -14,7 +14,7 @@ from ..book import plotting, report
 from ..studies import pointing as pt
 from ..studies.pointing import envelope as pe
 
-__all__ = ["ENVELOPE_LOOPS", "LOOP_TITLES", "sources", "compute", "figures", "envelope_text", "headline", "envelope_records", "yield_tolerance"]
+__all__ = ["ENVELOPE_LOOPS", "LOOP_TITLES", "sources", "run_settings", "compute", "figures", "envelope_text", "headline", "envelope_records", "yield_tolerance"]
 
 #: The loops the maps cover: the azimuth loops (the elevation axis sees neither the twist nor the balloon).
 ENVELOPE_LOOPS = ("mimo", "decoupler_only")
@@ -27,12 +27,18 @@ def sources(P) -> list:
     return [s for s in P.sources if P.envelope_wind or s != "wind"]
 
 
+def run_settings(ch) -> dict:
+    """The keywords of every envelope hold: the chapter's shared settings (``ch.common``) but the configuration
+    and the seed, which each cell and seed sets, with the envelope's sources and length."""
+    common = {k: v for k, v in ch.common.items() if k not in ("config", "seed")}
+    return {**common, "sources": sources(ch.P), "duration_s": ch.P.envelope_duration_s}
+
+
 def compute(ch) -> dict:
     """Both maps for both azimuth loops, with the chapter's settings (``ch``: the chapter's study)."""
     P, cfg = ch.P, ch.P.config
     seeds = pt.spawned_seeds(P.seed, P.envelope_seeds)
-    kw = dict(seeds=seeds, sources=sources(P), duration_s=P.envelope_duration_s, dt=P.dt, substeps=P.substeps,
-              flywheel_rpm=P.flywheel_rpm, command_deg=P.command_deg)
+    kw = dict(seeds=seeds, **run_settings(ch))
     rate_map = {loop: pe.envelope(loop, ch.params, ch.gains[loop], cfg, amplitudes_deg=P.envelope_amplitudes_deg,
                                   rates_deg_s=P.envelope_rates_deg_s, **kw) for loop in ENVELOPE_LOOPS}
     coulomb_map = {loop: pe.coulomb_envelope(loop, ch.params, ch.gains[loop], cfg, factors=P.envelope_coulomb_factors,
