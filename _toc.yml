@@ -15,6 +15,7 @@ parts:
     chapters:
       - file: book/06_pointing_accuracy
       - file: book/07_monte_carlo
+      - file: book/10_pointing_design
   - caption: Reference
     chapters:
       - file: book/08_errata

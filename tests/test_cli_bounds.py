@@ -147,7 +147,8 @@ def test_the_listing_states_each_bound():
         assert "at most " in line_of(text, chapter, name), (chapter, name)
 
 
-SIZED = ["01_dynamics", "04_singular_values", "05_time_responses", "06_pointing_accuracy", "07_monte_carlo"]
+SIZED = ["01_dynamics", "04_singular_values", "05_time_responses", "06_pointing_accuracy", "07_monte_carlo",
+         "10_pointing_design"]
 
 
 @pytest.mark.parametrize("stem", SIZED)
@@ -304,7 +305,7 @@ def test_an_old_duration_name_is_refused_naming_the_new_one(capsys, stub, tmp_pa
 
 @pytest.mark.parametrize("chapter, name, why", [
     ("time_responses", "n_omega", " (a parameter of singular_values, not of time_responses)"),
-    ("lqr_synthesis", "seed", " (a parameter of pointing_accuracy, monte_carlo, not of lqr_synthesis)"),
+    ("lqr_synthesis", "seed", " (a parameter of pointing_accuracy, monte_carlo, pointing_design, not of lqr_synthesis)"),
     ("pointing_accuracy", "t_final", " (the former name of time_responses's mimo_duration_s, monte_carlo's "
                                      "step_duration_s)"),
     ("monte_carlo", "progress", " (removed: balloonlqr run shows the chunks' progress itself (--no-progress "

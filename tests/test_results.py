@@ -13,12 +13,12 @@ import pytest
 from balloonlqr.book import report, results
 
 
-def test_infinities_are_strings():
-    assert results.to_jsonable(math.inf) == "inf"
-    assert results.to_jsonable(-np.inf) == "-inf"
-    assert results.to_jsonable(np.float32("inf")) == "inf"
-    assert results.to_jsonable({"gain_margin_db": [-5.6, np.inf]}) == {"gain_margin_db": [-5.6, "inf"]}
-    assert json.loads(results.dumps({"x": -math.inf})) == {"x": "-inf"}
+def test_infinities_are_records_not_strings():
+    assert results.to_jsonable(math.inf) == {"infinite": 1}
+    assert results.to_jsonable(-np.inf) == {"infinite": -1}
+    assert results.to_jsonable(np.float32("inf")) == {"infinite": 1}
+    assert results.to_jsonable({"gain_margin_db": [-5.6, np.inf]}) == {"gain_margin_db": [-5.6, {"infinite": 1}]}
+    assert json.loads(results.dumps({"x": -math.inf})) == {"x": {"infinite": -1}}
 
 
 def test_negative_zero_is_written_as_zero():
@@ -68,7 +68,7 @@ def test_none_is_null():
 def test_complex_numbers_are_pairs():
     assert results.to_jsonable(3 - 4j) == [3.0, -4.0]
     assert results.to_jsonable(np.complex128(-0.0 + 1 / 3 * 1j)) == [0.0, 0.333333333333]
-    assert results.to_jsonable(complex(math.inf, -1.0)) == ["inf", -1.0]
+    assert results.to_jsonable(complex(math.inf, -1.0)) == [{"infinite": 1}, -1.0]
     assert results.to_jsonable(np.array([1 + 2j, -1j])) == [[1.0, 2.0], [0.0, -1.0]]
 
 
@@ -157,10 +157,25 @@ def _strings(obj, path=""):
 @pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "book").glob("*.json")),
                          ids=lambda p: p.stem)
 def test_no_committed_result_holds_a_number_as_a_string(path):
-    """A round-off-sized quantity is recorded as {"below": bound} or {"above": bound}, never as text."""
+    """A round-off-sized quantity is recorded as {"below": bound} or {"above": bound}, an infinity as
+    {"infinite": ±1}: never as text, nor as a string that reads as a number ("inf", "1e-3"; issue 19, D)."""
     bad = [(p, s) for p, s in _strings(json.loads(path.read_text())) if re.match(r"\s*[<>≤≥≈]", s)
-           or "1/eps" in s or "(not <" in s]
+           or "1/eps" in s or "(not <" in s or _reads_as_number(s)]
     assert bad == [], bad[:5]
+
+
+def _reads_as_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def test_the_string_check_catches_numbers_as_text():
+    found = [s for _, s in _strings({"a": [1.0, "inf", {"b": "1e-3"}], "c": "mimo", "d": "< 0.001"})
+             if _reads_as_number(s) or re.match(r"\s*[<>≤≥≈]", s)]
+    assert found == ["inf", "1e-3", "< 0.001"]
 
 
 def test_bounds_are_recorded_as_numbers():
@@ -168,3 +183,4 @@ def test_bounds_are_recorded_as_numbers():
     assert results.below(-2e-9, 1e-12) == -2e-9
     assert report.condition_value(1e17) == {"above": report.round_sig(1 / report.EPS, 3)}
     assert report.condition_value(1234.5678) == 1230.0
+

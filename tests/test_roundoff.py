@@ -47,7 +47,10 @@ def test_results_survive_a_round_off_perturbation(perturbed_runs, stem):
     ref = json.loads((BOOK / f"{stem}.json").read_text(encoding="utf-8"))
     new = json.loads((perturbed_runs / f"{stem}.json").read_text(encoding="utf-8"))
     assert new["parameters"]["plant"] != ref["parameters"]["plant"]  # the perturbation did arrive
-    assert verify.compare(ref, new, path=stem) == []
+    # the statistical record says how the run is judged (its derived tolerances are measured again by the
+    # perturbed run): as for `balloonlqr verify`, its differences are notes
+    diffs = verify.compare(ref, new, path=stem, provenance=verify.PROVENANCE_KEYS)
+    assert [d for d in diffs if d.rule.kind != "provenance"] == []
 
 
 def test_verify_command_accepts_the_perturbed_run(perturbed_runs, capsys):

@@ -33,8 +33,11 @@ def test_nested_paths_and_structure():
 
 
 def test_exact_types_and_infinities():
-    assert verify.compare({"a": "inf"}, {"a": "inf"}) == []
-    assert verify.compare({"a": "inf"}, {"a": 1e300}) != []
+    inf = {"infinite": 1}
+    assert verify.compare({"a": inf}, {"a": inf}) == []
+    assert verify.compare({"a": inf}, {"a": 1e300}) != []
+    assert verify.compare({"a": inf}, {"a": {"infinite": -1}}) != []
+    assert verify.compare({"a": "inf"}, {"a": inf}) == []                # an older file's string reads the same
     assert verify.compare({"a": True}, {"a": 1}) != []          # a bool is not a number
     assert verify.compare({"a": None}, {"a": 0.0}) != []         # "did not settle" is not 0
     assert verify.compare({"a": 3}, {"a": 3.0}) == []
@@ -100,3 +103,11 @@ def test_a_fresh_run_displays_what_the_book_shows(fresh_runs, stem):
 def test_results_files_are_ordinary_files(fresh_runs):
     for path in fresh_runs.glob("[0-9][0-9]_*.json"):
         assert path.stat().st_mode & 0o777 == 0o644, path.name
+
+
+def test_a_statistical_group_has_its_own_tolerance():
+    """statistical.groups: keys whose measured round-off spread asks for a wider tolerance than the file's."""
+    ref = {"a": 100.0, "b": 100.0, "statistical": {"rtol": 0.1, "keys": ["a", "b"],
+                                                   "groups": [{"rtol": 0.4, "keys": ["b"]}]}}
+    assert verify.compare(ref, {**ref, "a": 109.0, "b": 139.0}) == []
+    assert [d.path for d in verify.compare(ref, {**ref, "a": 111.0, "b": 141.0})] == ["a", "b"]

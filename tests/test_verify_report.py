@@ -39,7 +39,7 @@ def _save(folder: Path, stem: str, res: dict) -> None:
 
 def _leaves(x, path=""):
     """(path, value) of every value compared: a ``{"below"|"above": b}`` record is one value."""
-    if isinstance(x, dict) and len(x) == 1 and next(iter(x)) in ("below", "above"):
+    if isinstance(x, dict) and len(x) == 1 and next(iter(x)) in ("below", "above", "infinite"):
         yield path, x
     elif isinstance(x, dict):
         for k, v in x.items():
@@ -56,15 +56,16 @@ def _expected_classes() -> dict:
     counts = dict.fromkeys(["numbers", "statistics", "yields", "bounds", "infinities", "exact", "machine"], 0)
     for path in sorted(BOOK.glob("*.json")):
         res = json.loads(path.read_text(encoding="utf-8"))
-        patterns = [re.compile(p) for p in res.get("statistical", {}).get("keys", [])]
+        spec = res.get("statistical", {})
+        patterns = [re.compile(p) for p in spec.get("keys", []) + [k for g in spec.get("groups", []) for k in g["keys"]]]
         yields = [re.compile(p) for p in res.get("statistical", {}).get("absolute", {}).get("keys", [])]
         for key, value in _leaves(res):
             if key.split(".")[0].split("[")[0] in ("environment", "statistical"):
                 counts["machine"] += 1
+            elif value in ({"infinite": 1}, {"infinite": -1}):
+                counts["infinities"] += 1
             elif isinstance(value, dict):
                 counts["bounds"] += 1
-            elif value in ("inf", "-inf"):
-                counts["infinities"] += 1
             elif isinstance(value, (int, float)) and not isinstance(value, bool) and any(p.fullmatch(key) for p in yields):
                 counts["yields"] += 1
             elif isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -88,7 +89,8 @@ def _classes(line: str) -> tuple[int, dict, dict]:
     for part in m.group(2).split("; "):
         n, text = part.split(" ", 1)
         (name,) = [k for k, noun in NOUNS.items() if text.startswith(noun)]
-        counts[name], texts[name] = int(n), text
+        counts[name] = counts.get(name, 0) + int(n)             # a class may come with several tolerances
+        texts[name] = texts[name] + "; " + text if name in texts else text
     return int(m.group(1)), counts, texts
 
 
@@ -109,8 +111,8 @@ def test_a_statistic_within_10_percent_passes_and_the_line_says_by_which_toleran
     (line,) = [x for x in lines if x.startswith("reproduced: ")]
     assert line.startswith(f"reproduced: {len(list(BOOK.glob('*.json')))} results files of {run} agree with book/ (")
     _, counts, texts = _classes(line)
-    assert texts["statistics"] == ("chaotic statistics (the reference's `statistical` keys) "
-                                   "within |a - b| <= 1e-09 + 0.1 |b| (10 % relative)")
+    assert texts["statistics"].startswith("chaotic statistics (the reference's `statistical` keys) "
+                                          "within |a - b| <= 1e-09 + 0.1 |b| (10 % relative)")
     assert texts["numbers"] == f"numbers {DEFAULT_RULE}"
     expected = _expected_classes()
     assert counts["statistics"] == expected["statistics"] > 50      # 06 and 07 both name theirs

@@ -40,6 +40,16 @@ LANDING_FIGURES = (
 )
 
 
+def _shown(claim: dict, key: str) -> str:
+    """A claim's value as the summary shows it: its text, or its number with its unit."""
+    if f"{key}_text" in claim:
+        return claim[f"{key}_text"]
+    v = claim[key]
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return f"{v:g}" + (f" {claim[key + '_unit']}" if f"{key}_unit" in claim else "")
+    return str(v)
+
+
 def scoreboard(summary: dict) -> str:
     """Markdown: how many of the paper's claims are matched, differ or cannot be checked."""
     counts = summary["counts"]
@@ -52,7 +62,7 @@ def scoreboard(summary: dict) -> str:
         lines.append("")
         for c in differ:
             where = c["section"] if c["section"].startswith("Table") else f"Sec. {c['section']}"
-            lines.append(f"* {where}, {c['claim']}: paper {c['paper']}, this study {c['ours']}.")
+            lines.append(f"* {where}, {c['claim']}: paper {_shown(c, 'paper')}, this study {_shown(c, 'ours')}.")
     return "\n".join(lines)
 
 

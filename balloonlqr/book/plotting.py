@@ -345,3 +345,24 @@ def envelope_figure(panels: list, *, x, y, xlabel: str, ylabel: str, lines: dict
     axes[0][-1].legend(loc="upper right", fontsize=8)
     fig.colorbar(im, ax=axes[0].tolist(), label="yield of 0.1° over the seeds")
     return fig
+
+
+def series_figure(panels: list, *, xlabel: str):
+    """Panels of time series side by side: ``panels`` is a list of ``(title, ylabel, curves, hlines, log)``.
+
+    ``curves`` is a list of ``(label, t, y)``, drawn in the line styles of :func:`response_plot`;
+    ``hlines`` is ``{label: level}``, drawn dotted grey; ``log`` puts the y axis on a log scale.
+    """
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 3.6), squeeze=False)
+    for ax, (title, ylabel, curves, hlines, log) in zip(axes[0], panels):
+        for (label, t, y), ls in zip(curves, ("-", "--", ":", "-.")):
+            ax.plot(t, y, ls=ls, lw=1.2, label=label)
+        for (label, level), ls in zip(hlines.items(), (":", "-.")):
+            ax.axhline(level, color="0.4", ls=ls, lw=1.0, label=label)
+        if log:
+            ax.set_yscale("log")
+        ax.set_title(title)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=8)
+    return fig

@@ -306,10 +306,20 @@ def show(markdown: str, source: str | None = None) -> None:
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
-def decade(x) -> str:
-    """The decade that holds x > 0, ``10³–10⁴``: for chaotic quantities, whose digits round-off moves."""
+def decade(x, split: float | None = None) -> str:
+    """The decade that holds x > 0, ``10³–10⁴``: for chaotic quantities, whose digits round-off moves.
+
+    With ``split`` inside the decade (a requirement), the half of it on x's side: the span shown never
+    straddles the requirement.
+
+    >>> decade(4780.0), decade(600.0, split=360.0), decade(60.0, split=360.0), decade(200.0, split=360.0)
+    ('10³–10⁴', '360–10³', '10¹–10²', '10²–360')
+    """
     x = float(x)
     if not (np.isfinite(x) and x > 0):
         return "—" if np.isnan(x) else str(x)
     k = int(np.floor(np.log10(x)))
-    return f"10{str(k).translate(_SUPERSCRIPT)}–10{str(k + 1).translate(_SUPERSCRIPT)}"
+    lo, hi = f"10{str(k).translate(_SUPERSCRIPT)}", f"10{str(k + 1).translate(_SUPERSCRIPT)}"
+    if split is not None and 10.0**k < split < 10.0**(k + 1):
+        return f"{lo}–{split:g}" if x < split else f"{split:g}–{hi}"
+    return f"{lo}–{hi}"

@@ -4,9 +4,10 @@ Encoding rules, the same for every chapter:
 
 * NumPy arrays become nested lists, states and rows in the paper's order;
 * complex numbers become ``[re, im]`` pairs;
-* infinities (an infinite gain margin) are written as the strings
-  ``"inf"`` and ``"-inf"``, which JSON can hold; NaN is refused, with a
-  message that names where it sits;
+* infinities (an infinite gain margin) are written as the records
+  ``{"infinite": 1}`` and ``{"infinite": -1}`` (JSON has no infinity, and a
+  numeric key never holds a string); NaN is refused, with a message that
+  names where it sits;
 * ``null`` (Python ``None``) marks a quantity that does not exist, and only
   that: a ``settling_time_s`` of a step response that never entered its ±2 %
   band within the run ("did not settle", see
@@ -31,13 +32,14 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tempfile
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "below", "atomic_write", "save"]
+__all__ = ["SIGNIFICANT_DIGITS", "to_jsonable", "dumps", "below", "shown", "atomic_write", "save"]
 
 SIGNIFICANT_DIGITS = 12
 
@@ -49,7 +51,7 @@ def _where(path: str) -> str:
 def _float(x: float, path: str = ""):
     x = float(x)
     if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
+        return {"infinite": 1 if x > 0 else -1}
     if math.isnan(x):
         raise ValueError(f"results must not contain NaN ({_where(path)})")
     x = float(f"{x:.{SIGNIFICANT_DIGITS}g}")
@@ -106,6 +108,44 @@ def below(x, bound: float):
     """
     x = float(x)
     return {"below": float(bound)} if abs(x) < bound else x
+
+
+_NUMBER = re.compile(r"^[-+−]?(\d+\.?\d*|\.\d+)([eE][-+−]?\d+)?$")
+
+
+def _as_number(text: str):
+    t = text.strip()
+    return float(t.replace("−", "-")) if _NUMBER.match(t) else None
+
+
+def shown(record: Mapping[str, Any], keys) -> dict:
+    """A row of a displayed table for the results file: its ``keys`` that show numbers hold the numbers.
+
+    A cell that shows one number (``"-0.92"``, ``"−6.5839e-01"``), a list of them (``"0.4927, -0.8538"``),
+    or one with a unit after it (``"0.373 %"``, ``"−5 dB"``) becomes the number or the list, and the unit
+    goes to ``<key>_unit``; any other text is kept.  The numbers are the digits the page shows, so a numeric
+    key never holds a string.
+
+    >>> shown({"ours": "0.4927, -0.8538", "paper": "−5 dB", "claim": "a"}, ["ours", "paper", "claim"])
+    {'ours': [0.4927, -0.8538], 'paper': -5.0, 'paper_unit': 'dB', 'claim': 'a'}
+    """
+    out = {}
+    for k, v in record.items():
+        out[k] = v
+        if k not in keys or not isinstance(v, str):
+            continue
+        parts = [p.strip() for p in v.split(",")]
+        nums = [_as_number(p) for p in parts]
+        if len(parts) > 1 and all(n is not None for n in nums):
+            out[k] = nums
+            continue
+        head, _, unit = v.strip().partition(" ")
+        n = _as_number(head)
+        if n is not None and (not unit or re.fullmatch(r"[%°\w/·]+", unit)):
+            out[k] = n
+            if unit:
+                out[f"{k}_unit"] = unit
+    return out
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:

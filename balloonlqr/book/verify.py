@@ -88,7 +88,7 @@ _RULE_WORDS = {
               "yields over seeds (the reference's `statistical.absolute` keys)", "within {rule}"),
     "bound": ('round-off bound {"below"|"above": b}', 'round-off bounds {"below"|"above": b}',
               "on the same side, b within {rule}"),
-    "infinity": ('infinity ("inf"/"-inf")', 'infinities ("inf"/"-inf")', "equal"),
+    "infinity": ('infinity {"infinite": ±1}', 'infinities {"infinite": ±1}', "equal"),
     "exact": ("string, boolean or null", "strings, booleans and nulls", "equal"),
     "one side": ("key or list item", "keys or list items", "on one side only (always a difference)"),
     "provenance": ("value of the machine's record", "values of the machine's record",
@@ -107,8 +107,8 @@ class Rule:
         reference), ``"statistical"`` (the same with the reference's ``statistical.rtol`` where
         it is the larger), ``"yield"`` (the same with ``statistical.absolute.atol`` where it is the
         larger: a fraction of seeds, which round-off may move by whole seeds), ``"bound"`` (a ``{"below": b}`` or ``{"above": b}`` record: the same
-        side, ``b`` by the number rule), ``"infinity"`` (``"inf"``/``"-inf"`` on either side:
-        equal), ``"exact"`` (strings, booleans, ``null``, or values of different types: equal),
+        side, ``b`` by the number rule), ``"infinity"`` (``{"infinite": ±1}`` on either side:
+        equal; the strings ``"inf"``/``"-inf"`` of older files are read the same), ``"exact"`` (strings, booleans, ``null``, or values of different types: equal),
         ``"one side"`` (a key or list item the other side lacks: always a difference) and
         ``"provenance"`` (any value under :data:`PROVENANCE_KEYS`, when :func:`compare` is told
         of them: its differences are notes).
@@ -163,29 +163,41 @@ def _is_number(x) -> bool:
 
 
 def _number(x):
-    """A JSON number, or the encoded infinities ``"inf"``/``"-inf"`` as floats."""
+    """A JSON number, or an encoded infinity as a float: ``{"infinite": ±1}`` (or the strings ``"inf"``/``"-inf"``
+    that older results files hold)."""
     if _is_number(x):
         return float(x)
-    if x in ("inf", "-inf"):
+    if isinstance(x, dict) and len(x) == 1 and x.get("infinite") in (1, -1) and not isinstance(x["infinite"], bool):
+        return math.inf * x["infinite"]
+    if isinstance(x, str) and x in ("inf", "-inf"):
         return float(x)
     return None
 
 
+def _rtol(where: str, r) -> float:
+    if not _is_number(r) or not math.isfinite(r) or r < 0:
+        raise ValueError(f"the reference's {where} must be a finite number >= 0, got {r!r}")
+    return float(r)
+
+
 def _statistical(reference: Any) -> tuple[float, list, float, list]:
-    """The reference's statistical tolerance and the key patterns it applies to, and its absolute tolerance
-    (``statistical.absolute``: ``{"atol", "keys"}``) and the patterns of that (none: ``(0, [], 0, [])``)."""
+    """The reference's statistical tolerance, the key patterns it applies to as ``(pattern, rtol)`` (with those of
+    ``statistical.groups``: ``[{"rtol", "keys"}]``, keys whose measured round-off spread asks for a tolerance of
+    their own), and its absolute tolerance (``statistical.absolute``: ``{"atol", "keys"}``) and the patterns of
+    that (none: ``(0, [], 0, [])``)."""
     if not isinstance(reference, dict) or not isinstance(reference.get(STATISTICAL_KEY), dict):
         return 0.0, [], 0.0, []
     spec = reference[STATISTICAL_KEY]
-    r = spec.get("rtol")
-    if not _is_number(r) or not math.isfinite(r) or r < 0:
-        raise ValueError(f"the reference's {STATISTICAL_KEY}.rtol must be a finite number >= 0, got {r!r}")
+    r = _rtol(f"{STATISTICAL_KEY}.rtol", spec.get("rtol"))
+    patterns = [(re.compile(k), r) for k in spec.get("keys", [])]
+    for i, g in enumerate(spec.get("groups") or []):
+        g_r = _rtol(f"{STATISTICAL_KEY}.groups[{i}].rtol", g.get("rtol"))
+        patterns += [(re.compile(k), g_r) for k in g.get("keys", [])]
     absolute = spec.get("absolute") or {}
     a = absolute.get("atol", 0.0)
     if not _is_number(a) or not math.isfinite(a) or a < 0:
         raise ValueError(f"the reference's {STATISTICAL_KEY}.absolute.atol must be a finite number >= 0, got {a!r}")
-    return (float(r), [re.compile(k) for k in spec.get("keys", [])], float(a),
-            [re.compile(k) for k in absolute.get("keys", [])])
+    return r, patterns, float(a), [re.compile(k) for k in absolute.get("keys", [])]
 
 
 def _is_bound(x) -> bool:
@@ -216,16 +228,25 @@ class _Walk:
             self.tally[rule] += 1
         return rule
 
-    def statistical(self, path: str, patterns=None) -> bool:
-        key = path.split(".", 1)[1] if self.strip_stem else path
-        return any(p.fullmatch(key) for p in (self.patterns if patterns is None else patterns))
+    def _key(self, path: str) -> str:
+        return path.split(".", 1)[1] if self.strip_stem else path
+
+    def statistical(self, path: str, patterns) -> bool:
+        """Whether ``path`` matches one of ``patterns`` (compiled)."""
+        return any(p.fullmatch(self._key(path)) for p in patterns)
+
+    def statistical_rtol(self, path: str) -> float | None:
+        """The largest relative tolerance of the statistical patterns that ``path`` matches (None: none)."""
+        key = self._key(path)
+        rts = [r for p, r in self.patterns if p.fullmatch(key)]
+        return max(rts) if rts else None
 
 
 def _walk(ref: Any, cand: Any, path: str, ctx: _Walk, top: bool = True, note: bool = False
           ) -> Iterator[Difference]:
     """The differences of ``cand`` from ``ref`` at ``path``; each value compared is counted by its :class:`Rule`."""
     r, c = _number(ref), _number(cand)
-    if r is not None and c is not None:        # two numbers, or an infinity ("inf"/"-inf") on either side
+    if r is not None and c is not None:        # two numbers, or an infinity on either side
         if math.isinf(r) or math.isinf(c):
             rule = ctx.rule("infinity", note=note)
             if r != c:
@@ -234,8 +255,8 @@ def _walk(ref: Any, cand: Any, path: str, ctx: _Walk, top: bool = True, note: bo
         kind, rt, at = "number", ctx.rtol, ctx.atol
         if ctx.abs_patterns and ctx.statistical(path, ctx.abs_patterns):
             kind, at = "yield", max(ctx.atol, ctx.stat_atol)
-        elif ctx.patterns and ctx.statistical(path):
-            kind, rt = "statistical", max(ctx.rtol, ctx.stat_rtol)
+        elif ctx.patterns and (rt_s := ctx.statistical_rtol(path)) is not None:
+            kind, rt = "statistical", max(ctx.rtol, rt_s)
         rule = ctx.rule(kind, rt, note, at)
         tol = at + rt * abs(r)
         if abs(r - c) > tol:

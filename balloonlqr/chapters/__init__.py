@@ -25,6 +25,7 @@ MODULES = {
     "07_monte_carlo": "monte_carlo",
     "08_errata": "errata",
     "09_reproducing": "reproducing",
+    "10_pointing_design": "pointing_design",
 }
 
 

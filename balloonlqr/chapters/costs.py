@@ -21,8 +21,8 @@ import math
 
 from .bounds import Estimate
 
-__all__ = ["DYNAMICS", "SINGULAR_VALUES", "TIME_RESPONSES", "POINTING", "MONTE_CARLO",
-           "dynamics", "singular_values", "time_responses", "pointing", "monte_carlo"]
+__all__ = ["DYNAMICS", "SINGULAR_VALUES", "TIME_RESPONSES", "POINTING", "MONTE_CARLO", "POINTING_DESIGN",
+           "dynamics", "singular_values", "time_responses", "pointing", "monte_carlo", "pointing_design"]
 
 _MiB = 2**20
 
@@ -164,3 +164,25 @@ def monte_carlo(P) -> Estimate:
     workers = P.n_workers if P.scheduler == "local" else 0
     seconds = client_s + steps * per_sample + P.hold_samples * c["hold_interval_s"] * hold_intervals
     return Estimate(seconds, client_bytes + max(workers, 1) * task_bytes + workers * c["worker_bytes"])
+
+
+# -- 10_pointing_design -----------------------------------------------------------------------------
+
+#: Defaults (4 designs, 100 samples and 7 x 5 cells x 5 seeds of 300 s holds, dt = 0.1 s, 40 substeps), December
+#: 2026 at this commit, two threads: 3.9 s (envelope) and 4.6 s (100 samples) of wall time per design, about
+#: 0.13 ms (envelope, one batch) and 0.31 ms (a sample's own setup and run) of one core per simulated second;
+#: the disk margins and the imports about 8 s.  Memory: the batch's disturbance inputs per seed and substep
+#: (as the pointing chapter's envelope), and a sample's run while it is measured.
+POINTING_DESIGN = {"fixed_s": 10.0, "fixed_bytes": 400 * _MiB, "envelope_s_per_run_s": 1.4e-4,
+                   "sample_s_per_run_s": 3.4e-4, "envelope_bytes_per_seed_s": 1.3e4, "designs": 4}
+
+
+def pointing_design(P) -> Estimate:
+    """The design chapter: per design, its envelope map's and its samples' holds, per simulated second."""
+    c = POINTING_DESIGN
+    rate, sub = 0.1 / P.dt, P.substeps / 40
+    cells = len(P.envelope_amplitudes_deg) * len(P.envelope_rates_deg_s) * P.envelope_seeds
+    seconds = c["fixed_s"] + c["designs"] * rate * sub * P.design_hold_duration_s * (
+        c["envelope_s_per_run_s"] * cells + c["sample_s_per_run_s"] * P.mc_samples)
+    return Estimate(seconds, c["fixed_bytes"] + rate * sub * P.design_hold_duration_s * c["envelope_bytes_per_seed_s"]
+                    * P.envelope_seeds)

@@ -88,7 +88,8 @@ class Errata:
 
     def record(self) -> dict:
         """The results record of ``08_errata.json``."""
-        return {"errata": paper.ERRATA, "recomputed": [dict(zip(EVIDENCE_KEYS, r)) for r in self.rows],
+        return {"errata": paper.ERRATA, "recomputed": [results.shown(dict(zip(EVIDENCE_KEYS, r)), ("value", "compare_value"))
+                                                      for r in self.rows],
                 "parameters": {"notebook": self.P.record(), "plant": self.params.as_dict()}}
 
     def save(self, directory=".") -> None:

@@ -32,7 +32,9 @@ from ..sim import closed_loop, discretize
 from ..studies import pointing as pt
 from ..studies.pointing import envelope as pe
 from ..studies.progress import bar
-from . import costs, pointing_envelope as penv
+from . import costs, pointing_disturbances as pdist, pointing_envelope as penv
+from .pointing_records import (DRIFT_BOUND_RAD, bounded, budget_records, chapter_results, feedforward_group, record,
+                               statistical_spec)
 from .base import WeightParams, check_plant, param, plant_params
 from .bounds import COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_sample_rule
 
@@ -102,14 +104,21 @@ class Params(WeightParams):
     gyro_lsb_deg_s: float = _config("gyro_lsb_deg_s", "rate gyro quantisation step (12 bits over ±5 deg/s)")
     tach_lsb_rpm: float = _config("tach_lsb_rpm", "tachometer quantisation step")
     balloon_rate_deg_s: float = _config("balloon_rate_deg_s", "balloon's steady turn rate (EBEX 2013: 0.2-0.6)")
-    wind_torque_rms: float = _config("wind_torque_rms", "rms wind torque on the balloon")
+    wind_torque_rms: float = _config("wind_torque_rms", "rms wind torque on the balloon (random_walk only)")
     wind_correlation_s: float = _config("wind_correlation_s", "its correlation time")
+    balloon_rate_model: str = _config("balloon_rate_model", "how the wind moves the balloon's rate (or random_walk)")
+    balloon_rate_sigma_deg_s: float = _config("balloon_rate_sigma_deg_s", "its standard deviation (Gauss-Markov)")
+    balloon_rate_correlation_s: float = _config("balloon_rate_correlation_s", "its correlation time (Gauss-Markov)")
     torsion_amplitude_deg: float = _config("torsion_amplitude_deg", "flight-train torsion amplitude (a guess; EBEX 2013, "
                                            "a free payload: tens of degrees)")
     torsion_period_s: float = _config("torsion_period_s", "flight-train torsion period (EBEX 2013: 79 ± 12 s "
                                       "observed, 58 s modelled)")
+    torsion_model: str = _config("torsion_model", "the torsion as a prescribed twist (or mode: released)")
     feedforward_deadband_deg_s: float = _config("feedforward_deadband_deg_s", "rate below which the friction "
                                                 "feed-forward counts a bearing as stuck")
+    encoder_bits: int = _config("encoder_bits", "the bearing encoder the feed-forward reads")
+    friction_estimate_errors: list[float] = param([0.5, 0.8, 1.0, 1.2], "the feed-forward's friction estimate over "
+                                                  "the true T_C, each run", check=pe.check_axis)
     envelope_amplitudes_deg: list[float] = param([0.0, 2.0, 4.0, 5.0, 8.0, 15.0, 30.0], "torsion amplitudes of the "
                                                  "envelope maps", unit="deg", check=partial(pe.check_axis, closed=True))
     envelope_rates_deg_s: list[float] = param([0.1, 0.2, 0.4, 0.6, 0.8], "balloon rates of the first envelope map",
@@ -278,6 +287,11 @@ class Pointing:
                 self.figure(fig)
         self.show(penv.envelope_text(self.P, env))
 
+    def flight_disturbances(self) -> None:
+        """The torsion released as a mode, the balloon's rate bounded, the feed-forward on its encoder."""
+        dist = self.computed["disturbances"] = pdist.compute(self)
+        pdist.show(self, dist)
+
     def show_verdict(self) -> None:
         """The chapter's answer to Sec. VI, from this run's numbers."""
         c = self.computed
@@ -297,6 +311,8 @@ class Pointing:
             torsion={"locked_period_s": torsion.torsion_period_locked(self.params),
                      "k_BD_for_ebex": [torsion.k_BD_for_period(self.params, T) for T in EBEX_PERIODS_S]},
             envelope=penv.envelope_records(self.P, c["envelope"]), yield_atol=penv.yield_tolerance(c["envelope"]),
+            disturbances=pdist.records(c["disturbances"]) if "disturbances" in c else None,
+            groups=[feedforward_group(c["disturbances"]["feedforward"]["roundoff_spread"])] if "disturbances" in c else (),
             parameters={"notebook": self.P.record(), "plant": self.params.as_dict()})
 
     def save(self, directory=".") -> None:
@@ -317,22 +333,21 @@ def start(P: Params) -> Pointing:
 CHAOTIC_MARK = "†"
 #: EBEX 2013's flight-train torsion periods, s: observed (79 ± 12 s) and from its bifilar model (58 s).
 EBEX_PERIODS_S = (79.0, 58.0)
-#: The bound below which a holding drift is round-off, rad.
-DRIFT_BOUND_RAD = 1e-12
 
 
 def show_arcsec(value, sources, *, headline: bool = True) -> str:
     """An error statistic for the book: a bound if round-off-sized, else 3 digits if not chaotic.
 
     A chaotic one shows its decade when ``headline`` (the chapter's headline
-    values lie well inside their decades), else :data:`CHAOTIC_MARK`.
+    values lie well inside their decades), split at the 0.1° requirement where
+    the decade holds it (``10²–360``, ``360–10³``), else :data:`CHAOTIC_MARK`.
     """
     if value is None:
         return "n/a"
     if value < pt.ROUND_OFF_ARCSEC:
         return "< 0.001"
     if pt.chaotic(sources):
-        return report.decade(value) if headline else CHAOTIC_MARK
+        return report.decade(value, split=pt.REQUIREMENT_ARCSEC) if headline else CHAOTIC_MARK
     return report.sig(value, 3)
 
 
@@ -345,7 +360,7 @@ def config_table(cfg: pt.PointingConfig) -> str:
     for f in dataclasses.fields(cfg):
         source, unit, why = pt.CONFIG_NOTES[f.name]
         v = getattr(cfg, f.name)
-        rows.append([source, f"`{f.name}`", str(v) if isinstance(v, bool) else report.sig(v, 6), unit, why])
+        rows.append([source, f"`{f.name}`", str(v) if isinstance(v, (bool, str)) else report.sig(v, 6), unit, why])
     return report.markdown_table(["source", "parameter", "value", "unit", "why this value"], rows)
 
 
@@ -499,99 +514,3 @@ def verdict_text(verdict: dict, modes: dict, improvements: dict, sources, budget
     lines.append("Of the four changes, the one that buys the most is: "
                  + "; ".join(f"{m}: **{best[m]}**" for m in az) + ".")
     return "\n".join(lines)
-
-
-# -- the results file ------------------------------------------------------------------------
-
-
-def budget_records(budget: dict, sources) -> list[dict]:
-    """The error budget as the results file's list of ``{"source", "mode", "rms_arcsec", ...}``."""
-    out = []
-    for loop, b in budget.items():
-        for s in sources:
-            a, w = b["alone"][s], b["without"][s]
-            out.append({"source": s, "mode": loop,
-                        "rms_arcsec": None if a is None else a["rms_error_arcsec"],
-                        "peak_arcsec": None if a is None else a["peak_error_arcsec"],
-                        "rms_all_but_arcsec": None if w is None else w["rms_error_arcsec"]})
-        out.append({"source": "all", "mode": loop, "rms_arcsec": b["all"]["rms_error_arcsec"],
-                    "peak_arcsec": b["all"]["peak_error_arcsec"], "rms_all_but_arcsec": None})
-        out.append({"source": "rss", "mode": loop, "rms_arcsec": pt.rss_alone(b), "peak_arcsec": None,
-                    "rms_all_but_arcsec": None})
-    return out
-
-
-def statistical_spec(yield_atol: float = 0.0) -> dict:
-    """The results file's ``statistical`` record: which keys are chaotic statistics, and their tolerance.
-
-    Every error, voltage and time statistic of a run (the round-off-sized
-    ones are stored as bounds, see :func:`record`).  The tolerance is set
-    from the measured sensitivity: a relative change of 1e-12 of the plant
-    moves an hour's stick-slip statistics by 1e-9 to 2e-2 (the decoupler
-    loop, whose light body rattles against its bearing, the most).
-    """
-    stat = r"(rms|peak|p95)_error_arcsec|max_abs_voltage|saturated_fraction|flywheel_rpm_(min|max)"
-    return {
-        "rtol": pt.STATISTICAL_RTOL,
-        "keys": [
-            rf"modes\.\w+\.({stat})",
-            r"error_budget\[\d+\]\.(rms_arcsec|peak_arcsec|rms_all_but_arcsec)",
-            rf"slew\.\w+\.(overshoot_deg|time_to_0p1_deg_s|rms_error_after_arcsec|{stat})",
-            rf"improvements\.[^.]+\.\w+\.({stat})",
-            r"verdict\.\w+\.peak_over_requirement",
-            r"seed_spread\.\w+\.(min|max|mean)",
-            r"stiction_check\.reference\[\d+\]\.(max_difference_arcsec|max_error_arcsec|"
-            r"max_difference_relative)",
-        ],
-        "why": "stick-slip statistics depend on round-off in their last digits: a 1e-12 change of the plant "
-               "moves them by up to 2 % (see the pointing chapter)",
-        "absolute": {"atol": yield_atol, "keys": [r"(coulomb_)?envelope\.\w+_yield\[\d+\]\[\d+\]"],
-                     "why": "a cell's yield moves by one seed for every seed whose peak lies within the statistical "
-                            "tolerance of 0.1°; atol is the largest fraction of a cell's seeds that do "
-                            "(pointing_envelope.yield_tolerance)"},
-    }
-
-
-def record(value):
-    """A statistic for the results file: ``{"below": 0.001}`` if round-off-sized, else the number."""
-    if value is None or isinstance(value, bool):
-        return value
-    return results.below(value, pt.ROUND_OFF_ARCSEC)
-
-
-_ARCSEC_KEYS = ("rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "rms_arcsec", "peak_arcsec",
-                "rms_all_but_arcsec", "rms_error_after_arcsec", "min", "max", "mean")
-
-
-def bounded(obj):
-    """``obj`` with every arcsec statistic (:data:`_ARCSEC_KEYS`) passed through :func:`record`."""
-    if isinstance(obj, dict):
-        return {k: (record(v) if k in _ARCSEC_KEYS and not isinstance(v, (dict, list)) else bounded(v))
-                for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [bounded(v) for v in obj]
-    return obj
-
-
-def chapter_results(*, modes, budget, sources, slew, windup, noise_levels, improvements, check, spread, torsion,
-                    envelope, yield_atol, parameters) -> dict:
-    """The pointing chapter's results file: the keys the chapter documents, round-off-sized values as bounds."""
-    out = {
-        "modes": {loop: {k: v for k, v in m.items() if k != "stick_events"}
-                  | {"stick_slip": {b: bool(k) for b, k in m["stick_events"].items()}} for loop, m in modes.items()},
-        "error_budget": budget_records(budget, sources),
-        "slew": slew,
-        "windup": windup,
-        "noise_levels": noise_levels,
-        "improvements": {name: {m: {k: v[m][k] for k in ("rms_error_arcsec", "peak_error_arcsec", "meets_0p1_deg")}
-                                for m in pt.LOOPS} for name, v in improvements.items()},
-        "verdict": pt.verdict(modes),
-        "stiction_check": {**check, "holding_drift_rad": {k: results.below(v, DRIFT_BOUND_RAD)
-                                                          for k, v in check["holding_drift_rad"].items()}},
-        "torsion": torsion,
-        "seed_spread": spread,
-        **envelope,
-        "statistical": statistical_spec(yield_atol),
-        "parameters": parameters,
-    }
-    return bounded(out)

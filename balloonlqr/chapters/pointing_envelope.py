@@ -36,7 +36,7 @@ def run_settings(ch) -> dict:
 
 def compute(ch) -> dict:
     """Both maps for both azimuth loops, with the chapter's settings (``ch``: the chapter's study)."""
-    P, cfg = ch.P, ch.P.config
+    P, cfg = ch.P, ch.P.config.replace(torsion_model="prescribed")     # the maps sweep the prescribed twist
     seeds = pt.spawned_seeds(P.seed, P.envelope_seeds)
     kw = dict(seeds=seeds, **run_settings(ch))
     rate_map = {loop: pe.envelope(loop, ch.params, ch.gains[loop], cfg, amplitudes_deg=P.envelope_amplitudes_deg,

@@ -79,7 +79,9 @@ class Reproducing:
 
     def record(self) -> dict:
         """The results record of ``09_reproducing.json``."""
-        return {"environment": self.environment, "example": self.rows,
+        keys = ("R", "overshoot_deg", "settling_time_s", "max_abs_u_D_V", "max_wheel_rpm")
+        return {"environment": self.environment,
+                "example": [results.shown(dict(zip(keys, r)), keys[1:]) for r in self.rows],
                 "parameters": {"notebook": self.P.record(), "plant": self.params.as_dict()}}
 
     def save(self, directory=".") -> None:

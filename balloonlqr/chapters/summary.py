@@ -84,12 +84,23 @@ class Summary:
 
     def record(self) -> dict:
         """The results record of ``00_summary.json``."""
-        return {"claims": self.rows, "counts": self.counts,
+        claims = [_claim_record(r) for r in self.rows]
+        return {"claims": claims, "counts": self.counts,
                 "parameters": {"notebook": self.P.record(), "plant": plant_params(self.P).as_dict()}}
 
     def save(self, directory=".") -> None:
         path = results.save(self.P.stem, self.record(), directory)
         print(f"wrote {path.name}")
+
+
+def _claim_record(row: dict) -> dict:
+    """A claim for the results file: a value that shows numbers holds them (:func:`balloonlqr.book.results.shown`);
+    a list of them keeps its text as printed beside it (``paper_text``, ``ours_text``: the digits shown)."""
+    out = results.shown(row, ("paper", "ours"))
+    for k in ("paper", "ours"):
+        if isinstance(out[k], list):
+            out[f"{k}_text"] = row[k]
+    return out
 
 
 def compute(P: Params) -> Summary:

@@ -21,7 +21,7 @@ import numpy as np
 
 from balloonlqr.model.params import BalloonParams
 
-__all__ = ["locked_period", "torsion_period_locked", "k_BD_for_period"]
+__all__ = ["locked_period", "torsion_period_locked", "isolated_period", "k_BD_for_period"]
 
 
 def locked_period(I_D, I_G, k_BD, g):
@@ -69,6 +69,27 @@ def torsion_period_locked(p: BalloonParams) -> float:
     14.13
     """
     return locked_period(p.I_D, p.I_G, p.k_BD, p.g)
+
+
+def isolated_period(p: BalloonParams) -> float:
+    """Period of the flight train's own torsion mode with the gondola isolated, s.
+
+    With the decoupler bearing free, the suspension's twist ``q_D - q_B``
+    swings the decoupler body against the balloon on ``k_BD`` (Eq. (1),
+    linearised): a two-inertia oscillator of reduced inertia
+    ``I_B I_D / (I_B + I_D)``, period ``2π √(I_B I_D / ((I_B + I_D) g k_BD))``.
+    This is the mode that a twist released above an isolated gondola excites
+    (the pointing chapter's ``torsion_model: mode``).
+
+    Examples
+    --------
+    Table 1's light decoupler body swings fast:
+
+    >>> round(isolated_period(BalloonParams()), 3)
+    0.697
+    """
+    I_red = p.I_B * p.I_D / (p.I_B + p.I_D)
+    return 2 * math.pi * math.sqrt(I_red / (p.g * p.k_BD))
 
 
 def k_BD_for_period(p: BalloonParams, period_s: float) -> float:

@@ -89,8 +89,9 @@ def _signals(ct, y, e, p):
 
 
 @njit(cache=True)
-def _law(ct, x, xi, p, uc):
-    """The unlimited outputs ``u0 - K_i ξ - K_p p``, with the friction feed-forward by the bearing rate's sign."""
+def _law(ct, x, xi, p, uc, ff_prev):
+    """The unlimited outputs ``u0 - K_i ξ - K_p p``, with the friction feed-forward by the sign of the bearing's
+    rate as its encoder measures it: two quantised readings of the bearing's angle differenced over ``dt``."""
     ctrl, u0, Ki, Kp, ff_row, ff_volts, band = ct.ctrl, ct.u0, ct.Ki, ct.Kp, ct.ff_row, ct.ff_volts, ct.ff_band
     for a in range(uc.shape[0]):
         i_in = ctrl[a]
@@ -100,9 +101,13 @@ def _law(ct, x, xi, p, uc):
         for b in range(p.shape[0]):
             v -= Kp[a, b] * p[b]
         if ff_volts[i_in] != 0.0:
-            rate = 0.0
+            angle = 0.0
             for i in range(x.shape[0]):
-                rate += ff_row[i_in, i] * x[i]
+                angle += ff_row[i_in, i] * x[i]
+            if ct.ff_lsb > 0.0:
+                angle = ct.ff_lsb * np.round(angle / ct.ff_lsb)
+            rate = (angle - ff_prev[i_in]) / ct.dt
+            ff_prev[i_in] = angle
             if rate > band:
                 v += ff_volts[i_in]
             elif rate < -band:
@@ -191,6 +196,7 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
     of the run time, measured).
     """
     Phi, Gam, Pimp, Sv, Tc, Ts, vs, Lx, Lw = pl.Phi, pl.Gam, fr.Pimp, fr.Sv, fr.Tc, fr.Ts, fr.vs, fr.Lx, fr.Lw
+    bias, tau_bias, Pbias = fr.bias, fr.tau_bias, fr.Pbias
     kk, twist, offset = sp.k, sp.twist, sp.offset
     m, nb, n, nw = u.shape[0], stuck.shape[0], x.shape[0], w.shape[0]
     nr, nd = kk.shape[0], d.shape[1]
@@ -230,7 +236,7 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
                     c = _combo(stuck)
             for b in range(nb):
                 if not stuck[b]:
-                    v = 0.0
+                    v = bias[b]
                     for i in range(n):
                         v += Sv[b, i] * x[i]
                     if fresh[b]:                  # just broken away: its rate is 0 (to round-off),
@@ -240,7 +246,7 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
                     elif v < 0.0:
                         dirn[b] = -1.0
                     z = v / vs[b]
-                    w[o_tau + b] = dirn[b] * (Tc[b] + (Ts[b] - Tc[b]) * np.exp(-z * z))
+                    w[o_tau + b] = dirn[b] * (Tc[b] + (Ts[b] - Tc[b]) * np.exp(-z * z)) + tau_bias[b]
         for i in range(n):                        # the exact step of the stuck set c: each row's sum in
             xn[i] = 0.0                           # the order j = 0, 1, ..., the rows side by side (no
         for j in range(n):                        # chain of dependent additions: 2-3 times faster than
@@ -255,7 +261,7 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
             for b in range(nb):
                 if stuck[b]:
                     continue
-                v = 0.0
+                v = bias[b]
                 for i in range(n):
                     v += Sv[b, i] * xn[i]
                 if v * dirn[b] > 0.0:
@@ -276,8 +282,8 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
                     w[o_tau + b] = wb
                     dirn[b] = 1.0 if v > 0.0 else -1.0
         if c != 0:                                # the impulse that holds the stuck rates at 0 (rows
-            for i in range(n):                    # side by side, as the step)
-                x[i] = 0.0
+            for i in range(n):                    # side by side, as the step; a driven race's constant part)
+                x[i] = Pbias[c, i]
             for j in range(n):
                 xj = xn[j]
                 for i in range(n):
@@ -312,6 +318,7 @@ def run_kernel(pl, fr, sp, ct, am, se, di, out):
     e, p = np.empty(ct.Ce.shape[0]), np.empty(ct.Cp.shape[0])
     uc, us = np.empty(ct.ctrl.shape[0]), np.empty(ct.ctrl.shape[0])
     u_apply, u_prev, u_now = ct.u0.copy(), ct.u0.copy(), ct.u0.copy()
+    ff_prev = ct.ff_prev0.copy()
     stuck = fr.stuck0.copy()
     dirn = np.zeros(stuck.shape[0])
     fresh = np.zeros(stuck.shape[0], dtype=np.bool_)
@@ -323,7 +330,7 @@ def run_kernel(pl, fr, sp, ct, am, se, di, out):
             break
         _measure(se, k, x, y)
         _signals(ct, y, e, p)
-        _law(ct, x, xi, p, uc)
+        _law(ct, x, xi, p, uc, ff_prev)
         out.saturated[k] = _limit(am, ct.ctrl, x, uc, us)
         _integrate(ct, e, uc, us, xi)
         _apply(ct, us, u_now, u_prev, u_apply)
@@ -364,7 +371,8 @@ def simulate(model: Model) -> tuple[Outputs, int]:
 
 
 @njit(cache=True, parallel=True)
-def batch_kernel(pl, fr, sp, ct, am, se, di, x0, stuck0, u0, Tc, Ts, seed_of, noise, d, amp, unit_twist, error):
+def batch_kernel(pl, fr, sp, ct, am, se, di, x0, stuck0, u0, ff_prev0, Tc, Ts, seed_of, noise, d, amp, unit_twist,
+                 d_bias, error):
     """Step the runs of a :class:`Batch` on one model: run r is :func:`run_kernel` on its own inputs.
 
     Fills ``error[r]`` (the pointing error at the samples, rad) and returns each run's code; the runs are
@@ -377,14 +385,19 @@ def batch_kernel(pl, fr, sp, ct, am, se, di, x0, stuck0, u0, Tc, Ts, seed_of, no
         if dr.shape[1] > 0:
             for s in range(dr.shape[0]):
                 dr[s, 0] = amp[r] * unit_twist[s]
+            for j in range(1, dr.shape[1]):
+                if d_bias[r, j] != 0.0:
+                    for s in range(dr.shape[0]):
+                        dr[s, j] += d_bias[r, j]
         out = Outputs(error[r], np.empty((nt, n)), np.empty((nt - 1, u0.shape[1])),
                       np.empty((nt - 1, ct.ctrl.shape[0])), np.zeros(nt - 1, dtype=np.bool_),
                       np.zeros(stuck0.shape[1], dtype=np.int64))
         code[r] = run_kernel(
             Plant(pl.Phi, pl.Gam, x0[r], pl.angle, pl.command, pl.nsamples, pl.n_sub),
-            Friction(fr.on, fr.Sv, Tc[r], Ts[r], fr.vs, stuck0[r], fr.Lx, fr.Lw, fr.Pimp), sp,
+            Friction(fr.on, fr.Sv, Tc[r], Ts[r], fr.vs, stuck0[r], fr.Lx, fr.Lw, fr.Pimp, fr.bias, fr.tau_bias,
+                     fr.Pbias), sp,
             Controller(ct.dt, ct.ctrl, u0[r], ct.Ki, ct.Kp, ct.Ce, ct.ce, ct.Cp, ct.cp, ct.p0, ct.antiwindup, ct.Kaw,
-                       ct.delay, ct.ff_row, ct.ff_volts, ct.ff_band),
+                       ct.delay, ct.ff_row, ct.ff_volts, ct.ff_band, ct.ff_lsb, ff_prev0[r]),
             am, Sensors(se.C, noise[seed_of[r]], se.lsb), Disturbances(dr), out)
     return code
 
@@ -417,7 +430,8 @@ def simulate_batch(model: Model, batch: Batch) -> tuple[np.ndarray, np.ndarray]:
     f = np.ascontiguousarray
     error = np.empty((batch.x0.shape[0], md.plant.nsamples + 1))
     code = batch_kernel(*md, f(batch.x0, dtype=float), f(batch.stuck0, dtype=np.bool_), f(batch.u0, dtype=float),
+                        f(batch.ff_prev0, dtype=float),
                         f(batch.Tc, dtype=float), f(batch.Ts, dtype=float), f(batch.seed_of, dtype=np.int64),
                         f(batch.noise, dtype=float), f(batch.d, dtype=float), f(batch.amp, dtype=float),
-                        f(batch.unit_twist, dtype=float), error)
+                        f(batch.unit_twist, dtype=float), f(batch.d_bias, dtype=float), error)
     return error, code

@@ -63,7 +63,14 @@ class Friction(NamedTuple):
     Lx, Lw : ndarray (nc, nb, n), (nc, nb, nw)
         The constraint torques ``λ = Lx_c x + Lw_c w`` of the stuck bearings.
     Pimp : ndarray (nc, n, n)
-        The impulse ``Π_c`` that sets the stuck bearings' rates to 0.
+        The impulse ``Π_c`` that sets the stuck bearings' rates to 0 ...
+    bias : ndarray (nb,)
+        A bearing's rate is ``v_b = S_b x + bias_b``: a race between its two sides driven at a
+        constant rate (0: an ordinary bearing) ...
+    tau_bias : ndarray (nb,)
+        ... which adds the constant viscous torque ``μ_b bias_b`` while it slips ...
+    Pbias : ndarray (nc, n)
+        ... and the impulse's constant part: ``x ← Π_c x + Pbias_c`` sets ``v_b = 0`` for the stuck b.
     """
 
     on: bool
@@ -75,6 +82,9 @@ class Friction(NamedTuple):
     Lx: np.ndarray
     Lw: np.ndarray
     Pimp: np.ndarray
+    bias: np.ndarray
+    tau_bias: np.ndarray
+    Pbias: np.ndarray
 
 
 class Springs(NamedTuple):
@@ -118,9 +128,15 @@ class Controller(NamedTuple):
     delay : bool
         Apply the output one sample late.
     ff_row, ff_volts : ndarray (m, n), (m,)
-        Friction feed-forward: ``u += ff_volts sgn(ff_row x)`` ...
+        Friction feed-forward on a measured bearing angle: the encoder reads ``q(ff_row x)``
+        (quantised to ``ff_lsb``), its rate is the difference of two readings over ``dt``, and
+        ``u += ff_volts sgn(rate)`` ...
     ff_band : float
-        ... outside the dead band ``|ff_row x| ≤ ff_band``.
+        ... outside the dead band ``|rate| ≤ ff_band`` (rad/s).
+    ff_lsb : float
+        The encoder's step, rad (0: not quantised).
+    ff_prev0 : ndarray (m,)
+        Its reading one sample before the start.
     """
 
     dt: float
@@ -139,6 +155,8 @@ class Controller(NamedTuple):
     ff_row: np.ndarray
     ff_volts: np.ndarray
     ff_band: float
+    ff_lsb: float
+    ff_prev0: np.ndarray
 
 
 class Amplifiers(NamedTuple):
@@ -231,8 +249,8 @@ class Batch(NamedTuple):
 
     Attributes
     ----------
-    x0, stuck0, u0 : ndarray (R, n), (R, nb), (R, m)
-        Each run's start: state, stuck bearings, amplifier outputs.
+    x0, stuck0, u0, ff_prev0 : ndarray (R, n), (R, nb), (R, m), (R, m)
+        Each run's start: state, stuck bearings, amplifier outputs, the feed-forward encoder's last reading.
     Tc, Ts : ndarray (R, nb)
         Each run's kinetic and breakaway torques.
     seed_of : ndarray (R,) of int64
@@ -240,12 +258,16 @@ class Batch(NamedTuple):
     noise, d : ndarray (S, nsamples, ny), (S, nsamples · n_sub, nd)
         Each seed's sensor noise and disturbance inputs ...
     amp, unit_twist : ndarray (R,), (nsamples · n_sub,)
-        ... whose first input is replaced by ``amp[r] · unit_twist`` (the flight train's imposed twist).
+        ... whose first input is replaced by ``amp[r] · unit_twist`` (the flight train's imposed twist) ...
+    d_bias : ndarray (R, nd)
+        ... and whose other inputs are offset by run r's constant ``d_bias[r]`` (where it is not 0; the
+        steady wind torque of a damped balloon, which depends on the run's balloon rate).
     """
 
     x0: np.ndarray
     stuck0: np.ndarray
     u0: np.ndarray
+    ff_prev0: np.ndarray
     Tc: np.ndarray
     Ts: np.ndarray
     seed_of: np.ndarray
@@ -253,6 +275,7 @@ class Batch(NamedTuple):
     d: np.ndarray
     amp: np.ndarray
     unit_twist: np.ndarray
+    d_bias: np.ndarray
 
     @classmethod
     def of(cls, model: Model, **changes) -> "Batch":
@@ -260,7 +283,7 @@ class Batch(NamedTuple):
         R = len(next(iter(changes.values()))) if changes else 1
         nsub = model.disturbances.d.shape[0]
         rows = {"x0": model.plant.x0, "stuck0": model.friction.stuck0, "u0": model.controller.u0,
-                "Tc": model.friction.Tc, "Ts": model.friction.Ts}
+                "ff_prev0": model.controller.ff_prev0, "Tc": model.friction.Tc, "Ts": model.friction.Ts}
         fields = {k: np.repeat(np.asarray(v)[None], R, axis=0) for k, v in rows.items()}
         d = np.array(model.disturbances.d, dtype=float)
         amp = np.zeros(R)
@@ -270,7 +293,7 @@ class Batch(NamedTuple):
         else:
             unit = np.zeros(nsub)
         fields.update(seed_of=np.zeros(R, dtype=np.int64), noise=np.asarray(model.sensors.noise)[None], d=d[None],
-                      amp=amp, unit_twist=unit)
+                      amp=amp, unit_twist=unit, d_bias=np.zeros((R, d.shape[1])))
         fields.update({k: np.asarray(v) for k, v in changes.items()})
         return cls(**fields)
 
@@ -336,9 +359,9 @@ def open_loop(Phi, Gam, x0, *, u=None, nsamples: int, n_sub: int = 1, dt: float 
     z = np.zeros
     plant = Plant(Phi, Gam, np.asarray(x0, dtype=float), 0, 0.0, int(nsamples), int(n_sub))
     friction = Friction(False, z((0, n)), z(0), z(0), z(0), z(0, dtype=np.bool_), z((1, 0, n)), z((1, 0, m)),
-                        np.eye(n)[None])
+                        np.eye(n)[None], z(0), z(0), z((1, n)))
     controller = Controller(float(dt), z(0, dtype=np.int64), u0, z((0, 0)), z((0, 0)), z((0, 0)), z(0), z((0, 0)),
-                            z(0), z(0), False, z((0, 0)), False, z((m, n)), z(m), 0.0)
+                            z(0), z(0), False, z((0, 0)), False, z((m, n)), z(m), 0.0, 0.0, z(m))
     amplifiers = Amplifiers(False, z(m), z(m), z(m), z((m, n)))
     return Model(plant, friction, Springs(z(0), z((0, n)), z((0, 0))), controller, amplifiers,
                  Sensors(z((0, n)), z((nsamples, 0)), z(0)), Disturbances(z((nsamples * n_sub, 0))))

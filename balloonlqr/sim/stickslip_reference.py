@@ -68,6 +68,7 @@ class _EventRun:
         self.stuck = list(self.fr.stuck0)
         self.dirn = [float(np.sign(self.fr.Sv[b] @ self.x)) for b in range(self.nb)]
         self.u_prev = self.ct.u0.copy()
+        self.ff_prev = np.array(self.ct.ff_prev0, dtype=float)
 
     def projector(self, stuck):
         """``(P_c, Lx_c, Lw_c, indices)`` of a stuck set, cached."""
@@ -115,7 +116,11 @@ class _EventRun:
         e = ct.Ce @ y + ct.ce
         pp = ct.Cp @ y + ct.cp - ct.p0
         uc = ct.u0[ctrl] - ct.Ki @ self.xi - ct.Kp @ pp
-        rate = ct.ff_row[ctrl] @ x
+        angle = ct.ff_row[ctrl] @ x                   # the bearing's encoder, differenced over dt
+        if ct.ff_lsb > 0:
+            angle = ct.ff_lsb * np.round(angle / ct.ff_lsb)
+        rate = (angle - self.ff_prev[ctrl]) / ct.dt
+        self.ff_prev[ctrl] = angle
         uc = uc + ct.ff_volts[ctrl] * np.where(np.abs(rate) > ct.ff_band, np.sign(rate), 0.0)
         us = uc.copy()
         sat = False
@@ -230,6 +235,8 @@ def simulate_events(model: Model, plant: ContinuousPlant, *, rtol: float = 1e-9,
     ------
     balloonlqr.sim.engine.SimulationError
         If ``solve_ivp`` fails.
+    ValueError
+        For a bearing with a driven race (``Friction.bias``), which the reference does not model.
 
     Examples
     --------
@@ -243,5 +250,7 @@ def simulate_events(model: Model, plant: ContinuousPlant, *, rtol: float = 1e-9,
     >>> out.x[:, 0].round(8).tolist()
     [1.0, 0.5, 0.25]
     """
+    if np.any(model.friction.bias):
+        raise ValueError("simulate_events: a bearing with a driven race (friction.bias) is not in the reference")
     solver = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step}
     return _EventRun(model, plant, solver).run()

@@ -47,14 +47,16 @@ checks), :mod:`.setup` (a run assembled by small builders for the compiled
 engine of :mod:`balloonlqr.sim.stickslip`), :mod:`.runs` (running it, the
 hold and slew figures), :mod:`.budget` (the error budget and the verdict),
 :mod:`.checks` (the friction model's checks, the seed spread) and
-:mod:`.improvements` (what would buy accuracy) and :mod:`.envelope` (the verdict as maps over the
-twist amplitude, the balloon's rate and the Coulomb torques, batched through the compiled engine).
+:mod:`.improvements` (what would buy accuracy), :mod:`.envelope` (the verdict as maps over the
+twist amplitude, the balloon's rate and the Coulomb torques, batched through the compiled engine) and
+:mod:`.disturbances` (the torsion released as a mode, the balloon's bounded rate, the feed-forward on its
+encoder with its estimate off).
 """
 
-from .budget import ANCHORS, ROUND_OFF_ARCSEC, STATISTICAL_RTOL, chaotic, error_budget, rss_alone, verdict
-from .checks import (REFERENCE_CASES, REFERENCE_SOLVER, REFERENCE_TOLERANCE, held_open, holding_drift, seed_spread,
-                     spawned_seeds, stiction_checks)
-from .config import (ARCSEC, AZIMUTH_SOURCES, CONFIG_NOTES, DESIGN_LOOP, HOLD_WINDOW_S, LOOPS, REQUIREMENT_ARCSEC,
+from .budget import ANCHORS, ROUND_OFF_ARCSEC, ROUNDOFF_DELTA, ROUNDOFF_MARGIN, STATISTICAL_RTOL, chaotic, error_budget, rss_alone, verdict
+from .checks import (REFERENCE_CASES, REFERENCE_SOLVER, REFERENCE_TOLERANCE, held_open, holding_drift,
+                     perturbed_plant, seed_spread, spawned_seeds, stiction_checks)
+from .config import (ARCSEC, AZIMUTH_SOURCES, CHOICES, CONFIG_NOTES, DESIGN_LOOP, HOLD_WINDOW_S, LOOPS, REQUIREMENT_ARCSEC,
                      RPM, SCENARIOS, SENSOR_FIELDS, SOURCES, PointingConfig, check_config_field, check_hold_length,
                      check_loop, check_positive, check_scenario, check_seed, check_sources, check_substeps,
                      loop_sources, noise_density)
@@ -65,10 +67,10 @@ from ...model.torsion import k_BD_for_period, torsion_period_locked
 
 __all__ = [
     "SOURCES", "AZIMUTH_SOURCES", "LOOPS", "DESIGN_LOOP", "SCENARIOS", "HOLD_WINDOW_S", "REQUIREMENT_ARCSEC",
-    "ARCSEC", "RPM", "SENSOR_FIELDS", "CONFIG_NOTES", "PointingConfig", "loop_sources", "noise_density",
+    "ARCSEC", "RPM", "SENSOR_FIELDS", "CONFIG_NOTES", "CHOICES", "PointingConfig", "loop_sources", "noise_density",
     "check_sources", "check_loop", "check_scenario", "check_config_field", "check_positive", "check_hold_length",
     "check_seed", "check_substeps", "Setup", "setup", "Run", "run", "run_many", "reference_run", "hold_metrics",
-    "slew_metrics", "ANCHORS", "ROUND_OFF_ARCSEC", "STATISTICAL_RTOL", "error_budget", "rss_alone", "verdict",
+    "slew_metrics", "ANCHORS", "ROUND_OFF_ARCSEC", "STATISTICAL_RTOL", "ROUNDOFF_MARGIN", "ROUNDOFF_DELTA", "error_budget", "rss_alone", "verdict",
     "chaotic", "REFERENCE_TOLERANCE", "REFERENCE_SOLVER", "REFERENCE_CASES", "stiction_checks", "holding_drift", "held_open",
-    "seed_spread", "spawned_seeds", "loop_gains", "improvements", "rank_improvements", "torsion_period_locked", "k_BD_for_period",
+    "seed_spread", "spawned_seeds", "perturbed_plant", "loop_gains", "improvements", "rank_improvements", "torsion_period_locked", "k_BD_for_period",
 ]

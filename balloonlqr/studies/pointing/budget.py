@@ -17,7 +17,7 @@ from .config import REQUIREMENT_ARCSEC, SOURCES, check_sources, loop_sources
 from .runs import hold_metrics, run_many
 from .setup import setup
 
-__all__ = ["ANCHORS", "ROUND_OFF_ARCSEC", "STATISTICAL_RTOL", "error_budget", "rss_alone", "verdict", "chaotic"]
+__all__ = ["ANCHORS", "ROUND_OFF_ARCSEC", "STATISTICAL_RTOL", "ROUNDOFF_MARGIN", "ROUNDOFF_DELTA", "error_budget", "rss_alone", "verdict", "chaotic"]
 
 #: What modern balloon pointing systems of the same pivot-plus-reaction-wheel kind achieve.
 ANCHORS = (
@@ -33,6 +33,11 @@ ROUND_OFF_ARCSEC = 1e-3
 #: Relative tolerance with which verify compares the chaotic statistics: five times the largest change
 #: the round-off check measured (2 %, the decoupler-only rms with the friction feed-forward).
 STATISTICAL_RTOL = 0.1
+#: A tolerance derived from a measured round-off spread is this many times the spread.
+ROUNDOFF_MARGIN = 2.0
+#: The relative change of every plant value with which the chapters measure a round-off spread (as the CLI's
+#: ``--perturb 1e-12``).
+ROUNDOFF_DELTA = 1e-12
 
 
 def error_budget(loop, params, gain, *, sources=SOURCES, **kw) -> dict:

@@ -14,7 +14,7 @@ from .runs import hold_metrics, reference_run, run, run_many
 from .setup import Setup, setup
 
 __all__ = ["REFERENCE_TOLERANCE", "REFERENCE_SOLVER", "REFERENCE_CASES", "stiction_checks", "holding_drift",
-           "held_open", "seed_spread"]
+           "held_open", "seed_spread", "perturbed_plant", "spawned_seeds"]
 
 #: Criterion of the check against the event-based reference, fixed before it was run: the largest
 #: angle difference below this fraction of the largest |error|.
@@ -89,6 +89,24 @@ def holding_drift(params, gains, *, config=None, dt=0.1, substeps=40, fraction=0
         q = x[:, PHI] if loop == "elevation" else x[:, QG] - x[:, QD]
         out[name] = float(np.abs(q - q[0]).max())
     return out
+
+
+def perturbed_plant(params, delta: float):
+    """``params`` with every field changed by the relative ``±delta``, the signs alternating from + in field
+    order: the perturbation of ``balloonlqr run --perturb`` (:data:`balloonlqr.model.params.PERTURB_ENV`),
+    applied to one plant.
+
+    Examples
+    --------
+    >>> from balloonlqr.model.params import BalloonParams
+    >>> p, q = BalloonParams(), perturbed_plant(BalloonParams(), 1e-12)
+    >>> first, second = BalloonParams.field_names()[:2]
+    >>> getattr(q, first) / getattr(p, first) - 1 > 0 > getattr(q, second) / getattr(p, second) - 1
+    True
+    """
+    names = type(params).field_names()
+    return params.replace(**{n: getattr(params, n) * (1.0 + (delta if i % 2 == 0 else -delta))
+                             for i, n in enumerate(names)})
 
 
 def spawned_seeds(seed: int, n: int) -> list[int]:

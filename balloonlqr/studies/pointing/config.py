@@ -18,7 +18,7 @@ from ...model.friction import Bearing
 
 __all__ = [
     "SOURCES", "AZIMUTH_SOURCES", "LOOPS", "DESIGN_LOOP", "SCENARIOS", "HOLD_WINDOW_S", "REQUIREMENT_ARCSEC",
-    "ARCSEC", "RPM", "PointingConfig", "CONFIG_NOTES", "SENSOR_FIELDS", "loop_sources", "noise_density",
+    "ARCSEC", "RPM", "PointingConfig", "CONFIG_NOTES", "CHOICES", "SENSOR_FIELDS", "loop_sources", "noise_density",
     "check_sources", "check_loop", "check_scenario", "check_config_field", "check_hold_length",
     "check_positive", "check_seed", "check_substeps",
 ]
@@ -83,12 +83,30 @@ class PointingConfig:
         Rms of the wind torque on the balloon, lbf·ft.
     wind_correlation_s : float
         Its correlation time τ_w: one-sided spectrum ``4 σ² τ_w / (1 + (2π f τ_w)²)``.
+    balloon_rate_model : {"gauss_markov", "random_walk"}
+        How the wind moves the balloon's rate.  ``"gauss_markov"``: the
+        balloon's aerodynamic damping (time constant
+        ``balloon_rate_correlation_s``) bounds it, so that it wanders about its
+        turn rate with standard deviation ``balloon_rate_sigma_deg_s`` (the
+        wind torque's rms follows from these); ``"random_walk"``: no damping,
+        the wind torque of rms ``wind_torque_rms`` integrated without bound.
+    balloon_rate_sigma_deg_s, balloon_rate_correlation_s : float
+        The Gauss-Markov rate's standard deviation (deg/s) and correlation time (s).
     torsion_amplitude_deg, torsion_period_s : float
         Amplitude and period of the flight train's torsional oscillation.
+    torsion_model : {"prescribed", "mode"}
+        ``"prescribed"``: the twist ``a sin(2π t / P)`` imposed on the
+        suspension above the decoupler (a motion, not a mode of the plant);
+        ``"mode"``: the suspension released from a twist of ``a`` at t = 0,
+        to swing as the plant's own dynamics make it (period from k_BD and the
+        inertias, :func:`balloonlqr.model.torsion.isolated_period`).
     feedforward_deadband_deg_s : float
         Rate below which the friction feed-forward (an option of the setup,
-        not a source) treats the bearing as stuck: the resolution of the rate
-        read from the bearing's shaft encoder.
+        not a source) treats the bearing as stuck.
+    encoder_bits : int
+        The bearing shaft encoder the feed-forward reads (bits over a turn;
+        0: an ideal, unquantised reading); its rate is the difference of two
+        readings over the sample interval.
     """
 
     coulomb_D: float = 0.5
@@ -113,9 +131,14 @@ class PointingConfig:
     balloon_rate_deg_s: float = 0.4
     wind_torque_rms: float = 20.0
     wind_correlation_s: float = 60.0
+    balloon_rate_model: str = "gauss_markov"
+    balloon_rate_sigma_deg_s: float = 0.1
+    balloon_rate_correlation_s: float = 300.0
     torsion_amplitude_deg: float = 20.0
     torsion_period_s: float = 68.0
+    torsion_model: str = "prescribed"
     feedforward_deadband_deg_s: float = 0.001
+    encoder_bits: int = 16
 
     def replace(self, **changes) -> "PointingConfig":
         """A copy with some fields changed."""
@@ -167,21 +190,33 @@ CONFIG_NOTES = {
     "gyro_lsb_deg_s": ("quantization", "deg/s", "a 12-bit converter over ±5 °/s"),
     "tach_lsb_rpm": ("quantization", "rpm", "a 0.01 rpm count"),
     "balloon_rate_deg_s": ("balloon_rotation", "deg/s", "EBEX 2013: 0.2-0.6 °/s; the middle value"),
-    "wind_torque_rms": ("wind", "lbf·ft", "makes the balloon's rate wander by ≈ 0.06 °/s rms, a fraction "
-                        "of its turn rate"),
+    "wind_torque_rms": ("wind", "lbf·ft", "the random walk only (balloon_rate_model: random_walk): the balloon's "
+                        "rate changes by ≈ 0.06 °/s over a minute, and without bound over the run"),
     "wind_correlation_s": ("wind", "s", "gusts and shear changing over a minute"),
+    "balloon_rate_model": ("wind", "", "gauss_markov: the balloon's aerodynamic damping bounds its rate (the "
+                           "alternative, random_walk, has none and is shown beside it)"),
+    "balloon_rate_sigma_deg_s": ("wind", "deg/s", "a guess: EBEX 2013's 0.2-0.6 °/s read as the turn rate ± 2σ"),
+    "balloon_rate_correlation_s": ("wind", "s", "a guess: the rate changes over minutes"),
     "torsion_amplitude_deg": ("flight_train_torsion", "deg", "a guess, swept by the envelope maps: EBEX 2013 "
                               "saw tens of degrees, but on a payload free to rotate in azimuth; no source "
                               "gives the twist above an isolated gondola"),
     "torsion_period_s": ("flight_train_torsion", "s", "EBEX 2013: 79 ± 12 s observed, 58 s from its bifilar "
-                         "model; a value between"),
-    "feedforward_deadband_deg_s": ("(feed-forward)", "deg/s", "the rate resolution of a shaft encoder read "
-                                   "at 10 Hz; below it the bearing counts as stuck and nothing is fed forward"),
+                         "model; a value between (the prescribed twist only)"),
+    "torsion_model": ("flight_train_torsion", "", "prescribed: a motion imposed above the decoupler, its amplitude "
+                      "swept by the envelope maps (the alternative, mode, releases the plant's own torsion and is "
+                      "shown beside it)"),
+    "feedforward_deadband_deg_s": ("(feed-forward)", "deg/s", "below it the bearing counts as stuck and nothing is "
+                                   "fed forward (any count of the encoder exceeds it)"),
+    "encoder_bits": ("(feed-forward)", "bits", "a 16-bit shaft encoder, like the angle sensors: 19.8″ a count, "
+                     "0.055 °/s a count per 0.1 s sample"),
 }
+
+#: The fields that name a modelling choice, and their choices (the first is the default).
+CHOICES = {"balloon_rate_model": ("gauss_markov", "random_walk"), "torsion_model": ("prescribed", "mode")}
 
 #: The fields that must be > 0 (a rate, a limit, a time); the other magnitudes must be >= 0.
 _POSITIVE = ("stribeck_deg_s", "voltage_limit_V", "current_limit_D_A", "current_limit_W_A", "current_limit_E_A",
-             "antiwindup_tracking_s", "wind_correlation_s", "torsion_period_s")
+             "antiwindup_tracking_s", "wind_correlation_s", "torsion_period_s", "balloon_rate_correlation_s")
 
 
 def loop_sources(loop: str, sources) -> list[str]:
@@ -249,9 +284,18 @@ def check_scenario(name: str, scenario) -> str:
 
 
 def check_config_field(name: str, value):
-    """A :class:`PointingConfig` magnitude: a bool for ``antiwindup``; > 0 for the rates, limits and times
+    """A :class:`PointingConfig` field: one of :data:`CHOICES` for a modelling choice, an integer 0-32 for
+    ``encoder_bits``, a bool for ``antiwindup``; > 0 for the rates, limits and times
     (:data:`_POSITIVE`); ``static_ratio`` >= 1; every other magnitude >= 0."""
     unit = CONFIG_NOTES[name][1]
+    if name in CHOICES:
+        if value not in CHOICES[name]:
+            _fail(name, value, f"must be one of {', '.join(CHOICES[name])}")
+        return value
+    if name == "encoder_bits":
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 0 <= value <= 32:
+            _fail(name, value, "must be an integer from 0 to 32 (bits over a turn; 0: an ideal reading)")
+        return int(value)
     if name == "antiwindup":
         if not isinstance(value, bool):
             _fail(name, value, "must be true or false")

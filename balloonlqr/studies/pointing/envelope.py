@@ -27,7 +27,7 @@ from ...sim import metrics
 from ...sim import stickslip as ss
 from ...sim.engine import SimulationError
 from .config import ARCSEC, HOLD_WINDOW_S, REQUIREMENT_ARCSEC, PointingConfig
-from .setup import Setup, setup, twist_wave
+from .setup import Setup, setup, twist_wave, wind_mean_torque
 
 __all__ = ["boundary_amplitude_deg", "breakaway_limit_factor", "hold_cells", "envelope", "coulomb_envelope",
            "check_axis", "check_envelope_seeds", "MAX_AXIS_POINTS"]
@@ -95,7 +95,7 @@ def breakaway_limit_factor(params: BalloonParams, cfg: PointingConfig) -> float:
 
 #: The inputs in which the runs of one batch may differ (part, field of the engine's :class:`~balloonlqr.sim.stickslip.Model`).
 _VARYING = {("plant", "x0"), ("plant", "nsamples"), ("friction", "Tc"), ("friction", "Ts"), ("friction", "stuck0"),
-            ("controller", "u0"), ("sensors", "noise"), ("disturbances", "d")}
+            ("controller", "u0"), ("controller", "ff_prev0"), ("sensors", "noise"), ("disturbances", "d")}
 
 
 def _check_shared(base: Setup, cell: Setup, what: str) -> None:
@@ -124,7 +124,9 @@ def hold_cells(loop: str, params: BalloonParams, gain, configs: Sequence[Pointin
         ``rms_error_arcsec`` and ``peak_error_arcsec``, arrays (n_configs, n_seeds) over the hold window
         after :data:`HOLD_WINDOW_S`, and ``meets`` (peak ≤ 0.1°).
     """
-    full = [setup(loop, params, gain, sources=sources, config=configs[0], duration_s=duration_s, seed=s, dt=dt,
+    # each seed's noise and wind, the wind without the steady torque of a damped balloon (each run's, below)
+    calm = configs[0].replace(balloon_rate_deg_s=0.0)
+    full = [setup(loop, params, gain, sources=sources, config=calm, duration_s=duration_s, seed=s, dt=dt,
                   substeps=substeps, **kw) for s in seeds]
     base = full[0]
     cells = [setup(loop, params, gain, sources=sources, config=c, duration_s=dt, seed=seeds[0], dt=dt,
@@ -136,13 +138,15 @@ def hold_cells(loop: str, params: BalloonParams, gain, configs: Sequence[Pointin
     batch = ss.Batch(x0=rep([c.model.plant.x0 for c in cells], S, axis=0),
                      stuck0=rep([c.model.friction.stuck0 for c in cells], S, axis=0),
                      u0=rep([c.model.controller.u0 for c in cells], S, axis=0),
+                     ff_prev0=rep([c.model.controller.ff_prev0 for c in cells], S, axis=0),
                      Tc=rep([c.model.friction.Tc for c in cells], S, axis=0),
                      Ts=rep([c.model.friction.Ts for c in cells], S, axis=0),
                      seed_of=np.tile(np.arange(S), C),
                      noise=np.array([f.model.sensors.noise for f in full]),
                      d=np.array([f.model.disturbances.d for f in full]),
                      amp=rep([c.continuous.torsion_amplitude for c in cells], S),
-                     unit_twist=twist_wave(base.continuous.torsion_rate, base.nsamples * substeps, dt / substeps))
+                     unit_twist=twist_wave(base.continuous.torsion_rate, base.nsamples * substeps, dt / substeps),
+                     d_bias=rep([[0.0, wind_mean_torque(c, set(sources), params)] for c in configs], S, axis=0))
     error, code = ss.simulate_batch(base.model, batch)
     if np.any(code):
         r = int(np.flatnonzero(code)[0])

@@ -39,7 +39,7 @@ from .config import (ARCSEC, DESIGN_LOOP, LOOPS, RPM, SOURCES, PointingConfig, c
                      check_sources)
 
 __all__ = ["Setup", "setup", "closed_loop", "sensors", "friction_columns", "stuck_set_matrices",
-           "disturbances", "twist_wave", "steady_state", "controller", "amplifiers", "noise_streams"]
+           "disturbances", "wind_mean_torque", "wind_torque_rms", "twist_wave", "bearing_angle", "steady_state", "controller", "amplifiers", "noise_streams"]
 
 
 @dataclass(frozen=True)
@@ -189,30 +189,79 @@ def stuck_set_matrices(A, Bin, E, Sv, h: float):
     return Phi, Gam, Lx, Lw, Pimp
 
 
-def disturbances(cfg: PointingConfig, on: set, rng_wind, *, nsamples: int, substeps: int, dt: float):
+def race_impulse(E, Sv, bias) -> np.ndarray:
+    """``Pbias_c`` (nc × n): the constant part of the impulse that sets each stuck bearing's rate
+    ``v_b = S_b x + bias_b`` to 0, ``-E_c (S_c E_c)⁻¹ bias_c`` (zeros for ordinary bearings)."""
+    nb, n = Sv.shape[0], E.shape[0]
+    out = np.zeros((1 << nb, n))
+    for c in range(1, 1 << nb):
+        idx = [b for b in range(nb) if c >> b & 1]
+        if np.any(np.asarray(bias)[idx]):
+            out[c] = -E[:, idx] @ np.linalg.solve(Sv[idx] @ E[:, idx], np.asarray(bias, dtype=float)[idx])
+    return out
+
+
+def disturbances(cfg: PointingConfig, on: set, rng_wind, *, nsamples: int, substeps: int, dt: float,
+                 p: BalloonParams | None = None):
     """The azimuth disturbances per substep, ``d = [torsion twist τ_T (rad), wind torque (lbf·ft)]``.
 
-    The twist ``a sin(2π t / P)`` at each substep's middle; the wind an exact
-    AR(1) of the first-order Gauss-Markov torque per sample, held.  Returns
+    The prescribed twist ``a sin(2π t / P)`` at each substep's middle (none with ``torsion_model: mode``,
+    whose twist is the initial state's); the wind an exact AR(1) of the first-order Gauss-Markov torque
+    per sample, held, of rms :func:`wind_torque_rms` (with ``balloon_rate_model: gauss_markov`` it also
+    carries the steady torque ``(I_B / g) Ω_B / τ_B`` that turns the damped balloon at its rate).  Returns
     ``(d, wind per sample, (a, 2π/P))``.
     """
     h = dt / substeps
     nsub = nsamples * substeps
     d = np.zeros((nsub, 2))
-    a_T = math.radians(cfg.torsion_amplitude_deg) if "flight_train_torsion" in on else 0.0
+    prescribed = "flight_train_torsion" in on and cfg.torsion_model == "prescribed"
+    a_T = math.radians(cfg.torsion_amplitude_deg) if prescribed else 0.0
     w_T = 2 * math.pi / cfg.torsion_period_s
     wind = np.zeros(nsamples)
     if a_T:
         d[:, 0] = a_T * twist_wave(w_T, nsub, h)
     if "wind" in on:
+        rms = wind_torque_rms(cfg, p)
         phi = math.exp(-dt / cfg.wind_correlation_s)
         white = rng_wind.standard_normal(nsamples)
-        wind[0] = cfg.wind_torque_rms * white[0]
-        scale = cfg.wind_torque_rms * math.sqrt(1 - phi * phi)
+        wind[0] = rms * white[0]
+        scale = rms * math.sqrt(1 - phi * phi)
         for k in range(1, nsamples):
             wind[k] = phi * wind[k - 1] + scale * white[k]
+        mean = wind_mean_torque(cfg, on, p)
+        if mean:
+            wind += mean
         d[:, 1] = np.repeat(wind, substeps)
     return d, wind, (a_T, w_T)
+
+
+def wind_mean_torque(cfg: PointingConfig, on: set, p: BalloonParams | None) -> float:
+    """The steady torque that turns the damped (Gauss-Markov) balloon at its rate, ``(I_B / g) Ω_B / τ_B``,
+    lbf·ft; 0 without the wind, the balloon's rotation or the damping."""
+    if "wind" not in on or "balloon_rotation" not in on or cfg.balloon_rate_model != "gauss_markov":
+        return 0.0
+    return (p.I_B / p.g) * math.radians(cfg.balloon_rate_deg_s) / cfg.balloon_rate_correlation_s
+
+
+def wind_torque_rms(cfg: PointingConfig, p: BalloonParams | None) -> float:
+    """The wind torque's rms, lbf·ft: ``wind_torque_rms`` (random walk), or the one that gives the damped
+    balloon's rate the standard deviation ``σ_Ω = balloon_rate_sigma_deg_s`` (Gauss-Markov).
+
+    A first-order lag of time constant τ_B driven by a Gauss-Markov torque of correlation time τ_w has
+    variance ``(σ_T g / I_B)² τ_B² τ_w / (τ_B + τ_w)``; solved for σ_T.
+
+    Examples
+    --------
+    >>> from balloonlqr.model.params import BalloonParams
+    >>> round(wind_torque_rms(PointingConfig(), BalloonParams()), 2)
+    17.36
+    >>> wind_torque_rms(PointingConfig(balloon_rate_model="random_walk"), None)
+    20.0
+    """
+    if cfg.balloon_rate_model == "random_walk":
+        return cfg.wind_torque_rms
+    tb, tw = cfg.balloon_rate_correlation_s, cfg.wind_correlation_s
+    return math.radians(cfg.balloon_rate_sigma_deg_s) * (p.I_B / p.g) / math.sqrt(tb * tb * tw / (tb + tw))
 
 
 def twist_wave(w_T: float, nsub: int, h: float) -> np.ndarray:
@@ -221,13 +270,15 @@ def twist_wave(w_T: float, nsub: int, h: float) -> np.ndarray:
 
 
 def steady_state(loop: str, p: BalloonParams, lp, cfg: PointingConfig, on: set, Sv, bearings, *,
-                 twist_rate: float, flywheel_rpm: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 twist_rate: float, flywheel_rpm: float, twist0: float = 0.0,
+                 bias=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(x0, stuck0, u0)``: the steady state the run starts from, and the amplifier outputs that hold it.
 
     The balloon turns at its rate, the decoupler body follows the twist, the
     MIMO wheel spins at ``flywheel_rpm``; a bearing with zero relative rate
     starts stuck, the others slip on their Stribeck curve, and the motors
-    supply the friction so that every acceleration is zero.
+    supply the friction so that every acceleration is zero (but for the
+    suspension's torque of an initial twist ``twist0``, rad: the released mode).
     """
     A, B = lp.A[0], lp.B[0]
     x0 = np.zeros(A.shape[0])
@@ -235,10 +286,11 @@ def steady_state(loop: str, p: BalloonParams, lp, cfg: PointingConfig, on: set, 
         Om_B = math.radians(cfg.balloon_rate_deg_s) if "balloon_rotation" in on else 0.0
         x0[VB] = Om_B
         x0[VD] = Om_B + twist_rate                            # the decoupler body follows the twist
+        x0[QD] = twist0                                       # the suspension released from a twist
         if loop == "mimo":
             x0[VW] = flywheel_rpm * RPM
     stiction = "stiction" in on
-    v_rel = Sv @ x0
+    v_rel = Sv @ x0 + (0.0 if bias is None else np.asarray(bias))       # a driven race's rate added
     stuck0 = np.array([stiction and v == 0.0 for v in v_rel])
     tau0 = np.array([0.0 if (not stiction or s) else float(stribeck(v, b.coulomb, b.breakaway, b.stribeck_velocity))
                      for v, s, b in zip(v_rel, stuck0, bearings)])
@@ -271,34 +323,55 @@ def amplifiers(loop: str, p: BalloonParams, lp, cfg: PointingConfig, on: set) ->
                          np.array([lim[1] for lim in limits], dtype=float), emf)
 
 
+def bearing_angle(loop: str) -> np.ndarray:
+    """The row of the state that the decoupler (elevation) bearing's shaft encoder reads: ``q_G - q_D`` (φ).
+
+    Its rate is the bearing's relative rate of :func:`friction_columns` (``Sv[0]``).
+    """
+    if loop == "elevation":
+        row = np.zeros(3)
+        row[PHI] = 1.0
+        return row
+    row = np.zeros(12)
+    row[QG], row[QD] = 1.0, -1.0
+    return row
+
+
 def controller(loop: str, p: BalloonParams, lp, C, u0, cfg: PointingConfig, on: set, Sv, *, dt: float,
-               friction_feedforward: float) -> ss.Controller:
+               friction_feedforward: float, x0=None) -> ss.Controller:
     """The law ``u = u0 - K_i ξ - K_p p`` in the measurements, anti-windup, delay and friction feed-forward.
 
     The integrated and proportional signals are read from the sensors:
     ``Ce x = (Ce C⁺) (C x)``.  The feed-forward (BLAST's pivot law, in its
     simplest form) adds to the decoupler (elevation) amplifier the voltage
     whose current cancels the fraction ``friction_feedforward`` of the
-    bearing's kinetic friction, by the sign of the bearing's rate.
+    bearing's kinetic friction (1: the estimate is right; 0.5: it is half
+    the true torque), by the sign of the bearing's rate as measured: the
+    bearing's shaft encoder (``encoder_bits`` over a turn) differenced over
+    ``dt``.  Its reading a sample before the start is that of the steady state.
     """
     C_pinv = np.linalg.pinv(C)
     Ce_y, Cp_y = lp.Ce @ C_pinv, lp.Cp @ C_pinv
     assert np.allclose(Ce_y @ C, lp.Ce, atol=1e-14) and np.allclose(Cp_y @ C, lp.Cp, atol=1e-14)
     Ki, Kp = lp.Ki[0], lp.Kp[0]
     m, n = lp.B.shape[2], lp.A.shape[1]
-    ff_row, ff_volts = np.zeros((m, n)), np.zeros(m)
-    if friction_feedforward and loop != "elevation":
-        ff_row[UD] = Sv[0]
-        ff_volts[UD] = -p.R_D * friction_feedforward * cfg.coulomb_D / p.K_D
-    elif friction_feedforward:
-        ff_row[0] = Sv[0]
-        ff_volts[0] = p.R_E * friction_feedforward * cfg.coulomb_E / p.K_E
+    ff_row, ff_volts, ff_prev0 = np.zeros((m, n)), np.zeros(m), np.zeros(m)
+    x0 = np.zeros(n) if x0 is None else x0
+    lsb = 2 * math.pi / 2**cfg.encoder_bits if cfg.encoder_bits else 0.0
+    if friction_feedforward:
+        j = UD if loop != "elevation" else 0
+        angle = bearing_angle(loop)
+        ff_row[j] = angle
+        ff_volts[j] = (-p.R_D * cfg.coulomb_D / p.K_D if loop != "elevation" else p.R_E * cfg.coulomb_E / p.K_E) \
+            * friction_feedforward
+        before = angle @ x0 - dt * (Sv[0] @ x0)
+        ff_prev0[j] = lsb * round(before / lsb) if lsb else before
     f = np.ascontiguousarray
     return ss.Controller(float(dt), np.array(lp.controlled, dtype=np.int64), f(u0, dtype=float), f(Ki), f(Kp),
                          f(Ce_y), f(lp.ce, dtype=float), f(Cp_y), f(lp.cp, dtype=float), f(lp.p0, dtype=float),
                          "saturation" in on and cfg.antiwindup,
                          f((dt / cfg.antiwindup_tracking_s) * np.linalg.pinv(Ki)), "delay" in on, ff_row, ff_volts,
-                         math.radians(cfg.feedforward_deadband_deg_s))
+                         math.radians(cfg.feedforward_deadband_deg_s), lsb, ff_prev0)
 
 
 def _springs(loop: str, p: BalloonParams, A):
@@ -318,7 +391,7 @@ def setup(loop: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
           config: PointingConfig | None = None, scenario: str = "hold", duration_s: float = 3600.0,
           seed: int = 0, dt: float = 0.1, substeps: int = 40, command_deg: float = 10.0,
           flywheel_rpm: float = 60.0, command_entry: str = "error", noise_scale: float = 1.0,
-          friction_feedforward: float = 0.0) -> Setup:
+          friction_feedforward: float = 0.0, race_rate_deg_s: float = 0.0) -> Setup:
     """Build one run: plant, controller, sensors and disturbances.
 
     Parameters
@@ -353,6 +426,13 @@ def setup(loop: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
         0 (off), or the fraction of the kinetic friction T_C of the decoupler
         (elevation) bearing that the amplifier feeds forward by the sign of the
         bearing's measured rate (a shaft encoder).
+    race_rate_deg_s : float
+        0 (an ordinary decoupler bearing), or the rate at which a race between
+        the decoupler body and the gondola is driven relative to the body, deg/s
+        (azimuth loops): the gondola's bearing then turns at its relative rate
+        plus this, and does not reverse while the rate exceeds the twist's
+        swing (``balloonlqr.studies.pointing_design``).  Not with the feed-forward,
+        whose encoder reads the body, not the race.
     """
     check_loop("loop", loop)
     check_scenario("scenario", scenario)
@@ -360,15 +440,18 @@ def setup(loop: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
     if not duration_s > 0:
         raise ValueError(f"duration_s = {duration_s!r}: must be > 0, a whole number of sample intervals")
     nsamples = check_multiple("duration_s", duration_s, dt)
+    if race_rate_deg_s and (loop == "elevation" or friction_feedforward):
+        raise ValueError(f"race_rate_deg_s = {race_rate_deg_s!r}: a driven race is an azimuth decoupler's, "
+                         "and not with the friction feed-forward (its encoder reads the body, not the race)")
     lp = closed_loop(loop, params, gain, command_deg=command_deg if scenario == "slew" else 0.0,
                      flywheel_rpm=flywheel_rpm, command_entry=command_entry)
     return _assemble(loop, scenario, src, params, lp, config or PointingConfig(), seed=seed, dt=dt,
                      nsamples=nsamples, substeps=substeps, flywheel_rpm=flywheel_rpm, noise_scale=noise_scale,
-                     friction_feedforward=friction_feedforward)
+                     friction_feedforward=friction_feedforward, race_rate_deg_s=race_rate_deg_s)
 
 
 def _assemble(loop, scenario, src, p, lp, cfg, *, seed, dt, nsamples, substeps, flywheel_rpm, noise_scale,
-              friction_feedforward) -> Setup:
+              friction_feedforward, race_rate_deg_s=0.0) -> Setup:
     """The :class:`Setup` of a checked run, from the builders."""
     on = set(src)
     rng_sensor, rng_wind = noise_streams(seed, loop)
@@ -380,21 +463,31 @@ def _assemble(loop, scenario, src, p, lp, cfg, *, seed, dt, nsamples, substeps, 
         d, wind = np.zeros((nsamples * substeps, 0)), np.zeros(nsamples)
         a_T, w_T = 0.0, 2 * math.pi / cfg.torsion_period_s
     else:
-        d, wind, (a_T, w_T) = disturbances(cfg, on, rng_wind, nsamples=nsamples, substeps=substeps, dt=dt)
+        d, wind, (a_T, w_T) = disturbances(cfg, on, rng_wind, nsamples=nsamples, substeps=substeps, dt=dt, p=p)
+        if "wind" in on and cfg.balloon_rate_model == "gauss_markov":
+            A = A.copy()
+            A[VB, VB] -= 1.0 / cfg.balloon_rate_correlation_s      # the balloon's aerodynamic damping
+    twist0 = (math.radians(cfg.torsion_amplitude_deg) if loop != "elevation" and "flight_train_torsion" in on
+              and cfg.torsion_model == "mode" else 0.0)
     Bin = np.concatenate([B, E, F, Bd], axis=1)             # w = [u, τ, r, d]
     Phi, Gam, Lx, Lw, Pimp = stuck_set_matrices(A, Bin, E, Sv, dt / substeps)
     bearings = cfg.bearings(loop)
+    bias = np.zeros(Sv.shape[0])
+    bias[0] = -math.radians(race_rate_deg_s)          # v = q̇_G - (q̇_D + race rate)
     x0, stuck0, u0 = steady_state(loop, p, lp, cfg, on, Sv, bearings, twist_rate=a_T * w_T,
-                                  flywheel_rpm=flywheel_rpm)
+                                  flywheel_rpm=flywheel_rpm, twist0=twist0, bias=bias)
     white = rng_sensor.standard_normal((nsamples, C.shape[0]))
     noise = white * (sigma * noise_scale) if "sensor_noise" in on else np.zeros((nsamples, C.shape[0]))
     friction = ss.Friction("stiction" in on, Sv, np.array([b.coulomb for b in bearings], dtype=float),
                            np.array([b.breakaway for b in bearings], dtype=float),
-                           np.array([b.stribeck_velocity for b in bearings], dtype=float), stuck0, Lx, Lw, Pimp)
+                           np.array([b.stribeck_velocity for b in bearings], dtype=float), stuck0, Lx, Lw, Pimp,
+                           bias, bias * np.array([p.mu_D, p.mu_W] if loop != "elevation" else [p.mu_E]),
+                           race_impulse(E, Sv, bias))
     plant = ss.Plant(Phi, Gam, x0, int(PHI if loop == "elevation" else QG), float(lp.command), nsamples,
                      int(substeps))
     model = ss.Model(plant, friction, springs,
-                     controller(loop, p, lp, C, u0, cfg, on, Sv, dt=dt, friction_feedforward=friction_feedforward),
+                     controller(loop, p, lp, C, u0, cfg, on, Sv, dt=dt, friction_feedforward=friction_feedforward,
+                                x0=x0),
                      amplifiers(loop, p, lp, cfg, on),
                      ss.Sensors(C, noise, lsb if "quantization" in on else np.zeros_like(lsb)), ss.Disturbances(d))
     return Setup(loop, scenario, src, ss.contiguous(model), ContinuousPlant(A, Bin, E, a_T, w_T, wind), bearings,
