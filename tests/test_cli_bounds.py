@@ -97,8 +97,8 @@ def line_of(text: str, chapter: str, name: str) -> str:
 @pytest.mark.parametrize("chapter, name, value, message", [
     ("singular_values", "n_omega", "1000000000", "n_omega = 1000000000: above the bound 800000 (this run would need "
                                                  "about 600 h of one core and 3.5 TiB"),
-    ("monte_carlo", "n_samples", "1000000000", "n_samples = 1000000000: above the bound 500000 (this run would need "
-                                               "about 960 h of one core and 1.4 TiB"),
+    ("monte_carlo", "n_samples", "1000000000", "n_samples = 1000000000: above the bound 400000 (this run would need "
+                                               "about 1000 h of one core and 1.4 TiB"),
     ("time_responses", "mimo_duration_s", "4.0e+5", "mimo_duration_s = 400000.0: above the bound 300000 s (this run would need "
                                             "about 38 min of one core and 8.1 GiB"),
     ("dynamics", "conservation_duration_s", "1.0e+7", "conservation_duration_s = 10000000.0: above the bound 190000 s"),
@@ -118,7 +118,7 @@ def test_a_size_above_its_bound_is_refused_with_the_estimate(capsys, stub, tmp_p
 def test_sizes_within_their_bounds_but_too_large_together_are_refused(capsys, stub, tmp_path):
     err = refused(capsys, stub, tmp_path, "monte_carlo", ("n_samples", "400000"), ("step_duration_s", "3000"))
     assert "n_samples = 400000, step_duration_s = 3000: together they would need about 2.4 h of one core" in err
-    assert "n_samples <= 500000" in err and "step_duration_s <= 18000 s" in err
+    assert "n_samples <= 400000" in err and "step_duration_s <= 18000 s" in err
 
 
 def test_a_monte_carlo_run_on_a_cluster_keeps_a_high_bound(capsys, stub, tmp_path):
@@ -129,7 +129,7 @@ def test_a_monte_carlo_run_on_a_cluster_keeps_a_high_bound(capsys, stub, tmp_pat
                       ("hold_samples", "2000"))                                 # the README's example
     assert values["n_samples"] == 10**6
     P = params_class("07_monte_carlo")
-    with pytest.raises(ValueError, match="n_samples = 1000000: above the bound 500000 "):
+    with pytest.raises(ValueError, match="n_samples = 1000000: above the bound 400000 "):
         P.from_values({"n_samples": 10**6})                                  # in-process: too long
 
 
@@ -137,7 +137,7 @@ def test_the_listing_states_each_bound():
     text = listing()
     assert "at most 800000 (a run within 1 h and 8 GiB on 2 cores, 24 GiB" in line_of(text, "singular_values",
                                                                                        "n_omega")
-    assert ("at most 500000 in-process or on a LocalCluster, 5000000 on a tcp:// or tls:// cluster"
+    assert ("at most 400000 in-process or on a LocalCluster, 5000000 on a tcp:// or tls:// cluster"
             in line_of(text, "monte_carlo", "n_samples"))
     assert "at most 300000 s" in line_of(text, "time_responses", "mimo_duration_s")
     for chapter, name in [("dynamics", "friction_duration_s"), ("pointing_accuracy", "reference_duration_s"),

@@ -422,3 +422,32 @@ def test_a_spec_file_is_read(tmp_path):
     assert r.returncode == 2 and "distributions.I_G" in r.stderr and "high must exceed low" in r.stderr
     assert not out.exists()
 
+
+
+def test_no_sentence_or_key_calls_a_sample_inside_the_mu_box_certified():
+    """Issue 21: the μ box certifies only the family that varies the frictions and motor constants; a sample
+    varies more, so no results key and no sentence of the executed chapter counts samples inside it as
+    certified."""
+    import json
+    import re
+    from pathlib import Path
+    book = Path(__file__).resolve().parents[1] / "book"
+    res = json.loads((book / "07_monte_carlo.json").read_text(encoding="utf-8"))
+
+    def keys(x, path=""):
+        if isinstance(x, dict):
+            for k, v in x.items():
+                yield f"{path}.{k}"
+                yield from keys(v, f"{path}.{k}")
+    bad = [k for k in keys(res) if "certif" in k and ("mu_box" in k or "exact_box" in k)]
+    assert bad == [], bad
+    for part in (res, res["stress"]):
+        assert set(part["certified_but_unstable"]) == {"eq46", "eq46_sampled"}
+        assert set(part["inside_mu_box_but_unstable"]) == {"continuous", "sampled"}
+    nb = json.loads((book / "07_monte_carlo.ipynb").read_text(encoding="utf-8"))
+    text = " ".join("".join(c["source"]) if c["cell_type"] == "markdown" else
+                    " ".join("".join(o.get("data", {}).get("text/markdown", "")) + "".join(o.get("text", ""))
+                             for o in c.get("outputs", [])) for c in nb["cells"])
+    sentences = [s for s in re.split(r"(?<=\.)\s+|\n", text) if re.search(r"μ box|mu box", s) and
+                 re.search(r"\bcertified\b", s)]                   # sentences and table rows
+    assert sentences and all(re.search(r"\bnot\b|only", s) for s in sentences), sentences

@@ -295,3 +295,64 @@ def test_the_refined_mu_peak_is_not_beaten_by_a_ten_times_finer_grid(loop):
     fine = st.mu_upper_bound(pl, st.per_decade_grid(sv.omega_min, sv.omega_max, 10 * sv.mu_points_per_decade))
     assert peak >= fine.max() - 1e-9
     assert st.k_mu(peak) == st.k_mu(max(peak, float(fine.max())))
+
+
+def _stress_plants(n: int):
+    """The first ``n`` plants of the Monte Carlo chapter's stress test, drawn as its chunks draw them."""
+    from balloonlqr.studies import uncertainty as uq
+    P, study_, mc = _monte_carlo_design()
+    spec = P.stress_spec(study_.params)
+    seeds = mc.chunk_seeds(P.seed, -(-P.stress_samples // P.chunk_size))
+    u = np.vstack([np.random.default_rng(s).random((P.chunk_size, len(spec.names))) for s in seeds])[:n]
+    return P, study_, mc, uq.params_from_factors(spec, uq.factors(spec, u), study_.params)
+
+
+def _lu_margin(lt, plant, w):
+    """The Eq. (46) margin at ``w`` by dense LU on the plant (no Hessenberg form): the reference at low ω."""
+    from balloonlqr.model import design_models as models
+    A, B = models.design_matrices(lt.loop, plant, motor=lt.loop_model != "design")
+    out = []
+    for x in w:
+        G = lt.K @ np.linalg.solve(1j * x * np.eye(lt.A.shape[0]) - lt.A, lt.B)
+        Gs = lt.K @ np.linalg.solve(1j * x * np.eye(A.shape[0]) - A, B)
+        Lp = np.linalg.solve(G, Gs) - np.eye(G.shape[0])
+        T = np.eye(G.shape[0]) + np.linalg.inv(G)
+        out.append(20 * np.log10(np.linalg.svd(T, compute_uv=False).min() / np.linalg.svd(Lp, compute_uv=False).max()))
+    return np.array(out)
+
+
+def test_stress_samples_that_fail_only_as_omega_goes_to_0_are_not_certified():
+    """Issue 21: the former grid (1e-4 to 1e3 rad/s) certified stress samples whose margin is below 0 only under
+    1e-4 rad/s (dense LU on the plant shows it, flat from 1e-7 to 1e-12); the grid to 1e-8 with the limit
+    certifies none of them, and agrees with a grid ten times finer over the same span."""
+    P, study_, mc, plants = _stress_plants(2000)
+    lt = study_.design.loop_transfer
+    old = st.eq46_plant_gaps(lt, plants, st.per_decade_grid(1e-4, 1e3, P.eq46_points_per_decade))
+    new = st.eq46_plant_gaps(lt, plants, np.asarray(mc.eq46_omega(P.eq46_points_per_decade)))
+    lost = np.flatnonzero((old > 0) & (new <= 0))
+    assert len(lost) >= 20 and not np.any((old <= 0) & (new > 0))
+    low, mid = 10.0 ** np.arange(-12.0, -4.0), st.per_decade_grid(1e-4, 1e3, 10)
+    for i in lost[:20]:
+        m_low, m_mid = _lu_margin(lt, plants[i], low), _lu_margin(lt, plants[i], mid)
+        assert m_low.min() < 0 < m_mid.min()                  # fails only as ω -> 0 ...
+        assert np.ptp(m_low[:5]) < 1e-3                        # ... where the margin has reached its limit
+    fine = st.eq46_plant_gaps(lt, plants[:500], np.asarray(mc.eq46_omega(10 * P.eq46_points_per_decade)),
+                              refine_below_db=-np.inf)
+    np.testing.assert_array_equal(new[:500] > 0, fine > 0)
+
+
+def test_low_frequencies_are_solved_on_the_plant():
+    """Below LOW_OMEGA the loop responses come from LU on the plant, and agree with it; above, the Hessenberg
+    solve is kept to the last bit."""
+    from balloonlqr.design import frequency_response as fr
+    P, study_, mc, plants = _stress_plants(3)
+    from balloonlqr.model import design_models as models
+    A, B = map(np.array, zip(*(models.design_matrices("mimo", p, motor=True) for p in plants)))
+    K = study_.design.loop_transfer.K
+    w = np.array([1e-10, 1e-7, 1e-4, 1.0])
+    L = fr.loop_responses(A, B, K, w)
+    for p in range(3):
+        for j, x in enumerate(w[:2]):
+            ref = K @ np.linalg.solve(1j * x * np.eye(A.shape[1]) - A[p], B[p])
+            np.testing.assert_allclose(L[p, j], ref, rtol=1e-12)
+        np.testing.assert_array_equal(L[p, 2:], fr.loop_responses(A[p:p + 1], B[p:p + 1], K, w[2:])[0])

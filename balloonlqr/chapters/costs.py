@@ -132,7 +132,7 @@ MONTE_CARLO = {"fixed_s": 5.0, "fixed_bytes": 350 * _MiB, "sample_s": 1.3e-3, "s
                "client_interval_s": 4 * 6.6e-7, "client_interval_bytes": 1.2e3}
 
 #: The decades of the Monte Carlo Eq. (46) grid (:data:`balloonlqr.studies.montecarlo.scenario.OMEGA_RANGE`).
-_MC_DECADES = 7
+_MC_DECADES = 13
 
 
 def _varied(P) -> int:

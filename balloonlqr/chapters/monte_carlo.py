@@ -85,8 +85,8 @@ class Params(WeightParams):
                            limit=SIZES.note("n_samples"))
     seed: int = param(2026, "seed of the samples (numpy SeedSequence, one child per chunk)", check=pointing.check_seed,
                       limit=SEED_NOTE)
-    chunk_size: int = param(500, "samples per chunk, the unit of work of a Dask task; results do not depend on "
-                            "the scheduler", check=_count(1, 10**6, "samples per chunk, the unit of work of a "
+    chunk_size: int = param(500, "samples per chunk, the unit of work of a Dask task, and part of the seed (each "
+                            "chunk draws from its own stream): results depend on it, not on the scheduler", check=_count(1, 10**6, "samples per chunk, the unit of work of a "
                                                                    "Dask task"), limit=SIZES.note("chunk_size"))
     scheduler: str = param("none", '"none" (in-process), "local" (a LocalCluster) or a Dask scheduler\'s '
                            'address, "tcp://host:8786"', check=mc.check_scheduler)
@@ -221,14 +221,16 @@ def certification_table(summary: dict, boxes: dict) -> tuple[list, list]:
         ["stable: the sampled loop on the full nonlinear plant, linearised", pct("stable_fraction")],
         ["stable: the robustness chapter's continuous loop, A* − B*K", pct("design_stable_fraction")],
         ["certified by the Eq. (46) test (on that continuous loop)", pct("eq46_certified_fraction")],
-        [f"inside the μ-certified box, every friction and motor constant within ±{boxes['k_mu']:.4f}",
+        [f"inside the μ box, every friction and motor constant within ±{boxes['k_mu']:.4f} (μ certifies that "
+         "family with everything else nominal; the samples vary more, so inside is not certified)",
          pct("mu_box_fraction")],
         [f"inside the box of the same shape that the eigenvalues show stable (on a grid), "
          f"±{boxes['k_exact_independent']:.4f}", pct("exact_box_fraction")],
         ["certified by Eq. (46), yet unstable: continuous loop; sampled loop",
          f"{cu['eq46']}; {cu['eq46_sampled']} samples"],
         ["inside the μ box, yet unstable: continuous loop; sampled loop",
-         f"{cu['mu_box']}; {cu['mu_box_sampled']} samples"],
+         f"{summary['inside_mu_box_but_unstable']['continuous']}; {summary['inside_mu_box_but_unstable']['sampled']} "
+         "samples"],
     ]
     return ["", "fraction of the samples"], rows
 
@@ -330,21 +332,24 @@ def _certified_verdict(summary: dict, boxes: dict) -> str:
     text = (f"- **Stable against certified.** {pct('stable_fraction')} of the samples are stable (sampled loop) "
             f"and {pct('design_stable_fraction')} (continuous loop). Eq. (46) certifies "
             f"{pct('eq46_certified_fraction')}. The μ box (±{boxes['k_mu']:.4f}) contains {pct('mu_box_fraction')}, "
-            f"and the box the eigenvalues show stable {pct('exact_box_fraction')}.")
+            f"and the box the eigenvalues show stable {pct('exact_box_fraction')}; both boxes vary only the frictions "
+            "and motor constants, everything else nominal, so a sample inside them is not certified by them.")
     if summary["stable_fraction"] == 1 and summary["design_stable_fraction"] == 1:
         return text + (" No sample is unstable, so this spread cannot test whether the certificates are sound; "
                        "what they miss is the stable region outside them.")
-    return text + f" Certified yet unstable: {summary['certified_but_unstable']}."
+    return text + (f" Certified by Eq. (46) yet unstable: {summary['certified_but_unstable']}; inside the μ box yet "
+                   f"unstable: {summary['inside_mu_box_but_unstable']}.")
 
 
 def _stress_verdict(stress: dict) -> str:
     pct = lambda key: report.pct(stress[key], 2)                                      # noqa: E731
-    cu = stress["certified_but_unstable"]
+    cu, mu = stress["certified_but_unstable"], stress["inside_mu_box_but_unstable"]
     return (f"- **The stress test.** {pct('stable_fraction')} of its {stress['n_samples']} samples are stable "
             f"(sampled loop), {pct('design_stable_fraction')} (continuous loop); Eq. (46) certifies "
-            f"{pct('eq46_certified_fraction')} and the μ box contains {pct('mu_box_fraction')}. Certified, yet "
-            f"unstable in the continuous loop: {cu['eq46']} (Eq. (46)) and {cu['mu_box']} (μ box); in the sampled "
-            f"loop: {cu['eq46_sampled']} and {cu['mu_box_sampled']}. Unstable in the sampled loop but stable in the "
+            f"{pct('eq46_certified_fraction')} and the μ box contains {pct('mu_box_fraction')}. Certified by Eq. (46), "
+            f"yet unstable: {cu['eq46']} in the continuous loop, {cu['eq46_sampled']} in the sampled loop. Inside the "
+            f"μ box (not a certificate for these samples), yet unstable: {mu['continuous']} and {mu['sampled']}. "
+            "Unstable in the sampled loop but stable in the "
             f"continuous loop: {stress['unstable_only_sampled']}. The certificates speak of the continuous loop (its "
             "continuous gain, no sampling, no suspension), so they cannot see these.")
 
@@ -392,7 +397,7 @@ def _worst_records(worst: list, tol: float) -> list:
 #: The parts of a summary that the results file keeps, for the samples and for the stress test.
 _SUMMARY_KEYS = ("yield", "yield_ci", "yield_n", "stable_fraction", "design_stable_fraction",
                  "eq46_certified_fraction", "mu_box_fraction", "exact_box_fraction", "certified_but_unstable",
-                 "unstable_only_sampled", "n_diverged")
+                 "inside_mu_box_but_unstable", "unstable_only_sampled", "n_diverged")
 
 
 def stress_record(summary: dict, worst: list, tol: float) -> dict:
@@ -557,6 +562,7 @@ class MonteCarlo:
         return {
             "n_samples": P.n_samples, "seed": P.seed, "chunk_size": P.chunk_size,
             **{k: s.summary[k] for k in _SUMMARY_KEYS},
+            "certificate_grid": mc.certificate_grid(self.scenario.omega),
             "boxes": {k: v for k, v in boxes.items() if k != "blocks"} | {"blocks": boxes["blocks"]},
             "limits": {"overshoot_deg": self.scenario.overshoot_limit_deg, "voltage_V": self.scenario.voltage_limit_V,
                        "growth_tolerance_per_s": tol},

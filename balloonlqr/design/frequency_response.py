@@ -197,6 +197,14 @@ def loop_response(A, B, K, omega) -> np.ndarray:
     return loop_responses(A[None], B[None], K, w[None])[0]
 
 
+#: Below this frequency (rad/s) the loop responses are solved on the plant itself, not on its Hessenberg form.
+#: The orthogonal reduction's backward error is about ε‖A‖ ≈ 1e-8 for these time scales, which moves the
+#: integrators' zero eigenvalues by as much: at ω = 1e-7 rad/s the Eq. (46) margin of a Monte Carlo stress
+#: sample was 0.05 dB off, and from 1e-8 on it was meaningless (-4.7 dB against the converged +8.49 dB that
+#: LU on the plant gives; at 1e-6 they agree to 6e-4 dB, at 1e-5 to round-off).
+LOW_OMEGA = 1e-5
+
+
 def loop_responses(A, B, K, omega) -> np.ndarray:
     """:func:`loop_response` of a batch of plants with one gain, in one vectorised solve.
 
@@ -234,5 +242,23 @@ def loop_responses(A, B, K, omega) -> np.ndarray:
     w = check_omega(w)[None].repeat(A.shape[0], 0) if w.ndim == 1 else check_omega(w.ravel()).reshape(w.shape)
     if w.shape[0] != A.shape[0]:
         raise ValueError(f"omega must have one row per plant ({A.shape[0]}), got shape {w.shape}")
-    H, Bh, Kh = _hessenberg_forms(A, B, K)
-    return Kh[:, None] @ _hessenberg_solve(H, Bh, w)
+    low = w < LOW_OMEGA
+    if not low.any():
+        H, Bh, Kh = _hessenberg_forms(A, B, K)
+        return Kh[:, None] @ _hessenberg_solve(H, Bh, w)
+    out = np.empty((*w.shape, K.shape[0], B.shape[2]), dtype=complex)
+    high = ~low.any(axis=0)                             # the frequencies above the threshold for every plant
+    if high.any():
+        H, Bh, Kh = _hessenberg_forms(A, B, K)
+        out[:, high] = Kh[:, None] @ _hessenberg_solve(H, Bh, np.ascontiguousarray(w[:, high]))
+    wl = w[:, ~high]                                    # the low ones by LU on the plants (LOW_OMEGA), batched
+    n = A.shape[1]
+    M = np.broadcast_to(-A[:, None].astype(complex), (A.shape[0], wl.shape[1], n, n)).copy()
+    M[..., np.arange(n), np.arange(n)] += 1j * wl[..., None]
+    try:
+        X = np.linalg.solve(M, np.broadcast_to(B[:, None].astype(complex), (*M.shape[:2], *B.shape[1:])))
+    except np.linalg.LinAlgError:
+        raise ValueError("(jωI - A) is singular at a frequency of the grid: "
+                         "A has an eigenvalue on the imaginary axis there") from None
+    out[:, ~high] = K @ X
+    return out

@@ -85,7 +85,7 @@ def summarise(table: pd.DataFrame, scenario: Scenario, *, k_mu: float, k_exact: 
         ``design_stable_fraction``, ``eq46_certified_fraction``,
         ``mu_box_fraction`` (samples whose friction and motor-constant changes
         lie in the μ-certified box), ``exact_box_fraction`` (in the largest box
-        the eigenvalues show stable), ``certified_but_unstable`` (counts of
+        the eigenvalues show stable), ``certified_but_unstable`` (Eq. (46)'s counts of
         samples certified by Eq. (46) or inside the μ box, yet unstable in the
         design model, or with ``_sampled``, in the sampled loop),
         ``unstable_only_sampled`` (unstable sampled loop, stable design model)
@@ -100,11 +100,15 @@ def summarise(table: pd.DataFrame, scenario: Scenario, *, k_mu: float, k_exact: 
         eq46_certified_fraction=float(table["eq46_certified"].mean()),
         mu_box_fraction=float(in_mu.mean()),
         exact_box_fraction=float(in_exact.mean()),
-        certified_but_unstable={
+        certified_but_unstable={                     # Eq. (46) certifies a sample with all its parameters
             "eq46": int((table["eq46_certified"] & ~table["design_stable"]).sum()),
-            "mu_box": int((in_mu & ~table["design_stable"]).sum()),
             "eq46_sampled": int((table["eq46_certified"] & ~table["stable"]).sum()),
-            "mu_box_sampled": int((in_mu & ~table["stable"]).sum()),
+        },
+        # the μ box certifies only the family that varies the frictions and motor constants (everything else
+        # nominal); a sample varies more, so being inside the box certifies nothing (issue 21)
+        inside_mu_box_but_unstable={
+            "continuous": int((in_mu & ~table["design_stable"]).sum()),
+            "sampled": int((in_mu & ~table["stable"]).sum()),
         },
         unstable_only_sampled=int((~table["stable"] & table["design_stable"]).sum()),
         n_diverged=int(table["diverged_at_s"].notna().sum()),

@@ -18,7 +18,8 @@ from ...design.loops import LoopTransfer
 from ...model.params import BalloonParams
 from ...sim import closed_loop as cl, discretize, engine, mcengine
 
-__all__ = ["GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "Scenario", "Design", "eq46_omega",
+__all__ = ["GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "OMEGA_LIMIT", "MU_OMEGA_RANGE", "Scenario",
+           "Design", "eq46_omega", "certificate_grid",
            "azimuth_loop", "nominal_design", "nominal_step", "mu_boxes", "neutral_modes", "rerun"]
 
 #: Growth rate (1/s) below which a mode of the sampled loop counts as not growing.  The loop has
@@ -26,14 +27,23 @@ __all__ = ["GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "Scena
 #: nothing depends, and the balloon turning together with the decoupler body.  No external torque
 #: acts, so the total angular momentum is conserved and that rotation is a double eigenvalue at 1
 #: (a Jordan block), which floating point splits into 1 ± O(√ε): rates of order 1e-7/s either
-#: side of 0.  An instability the controller causes grows at 1e-3/s or faster.
+#: side of 0.  An instability the controller causes grows far faster: the slowest of the stress test's
+#: unstable samples grows at 3.6e-4/s (three of them below 1e-3/s), 36 times the tolerance.
 GROWTH_TOLERANCE_PER_S = 1e-5
 
 #: Growth rates below this (1/s) in magnitude are counted as neutral by :func:`neutral_modes`.
 NEUTRAL_RATE_PER_S = 1e-6
 
-#: Frequency range of the Eq. (46) test and of the μ bound, rad/s (the robustness chapter's).
-OMEGA_RANGE = (1e-4, 1e3)
+#: Frequency range of the Eq. (46) test, rad/s.  It must hold at every frequency: from 1e-8 rad/s, where every
+#: margin has reached its limit (in the stress test the margins are flat from 1e-7 rad/s down to 1e-12 to 4
+#: digits, by LU on the plant), to 1e5 rad/s, three decades past the fastest mode.  The old range, 1e-4 to
+#: 1e3, certified 36 stress samples whose margin falls below 0 only under 1e-4 rad/s.
+OMEGA_RANGE = (1e-8, 1e5)
+#: The frequency that stands for ω → 0 in the Eq. (46) grid, rad/s: the limit, evaluated (the loops have
+#: integrators, so ω = 0 itself is singular).
+OMEGA_LIMIT = 1e-12
+#: Frequency range of the μ bound, rad/s (the robustness chapter's; not yet widened as the Eq. (46) test's).
+MU_OMEGA_RANGE = (1e-4, 1e3)
 
 
 @dataclass(frozen=True)
@@ -101,8 +111,20 @@ class Design:
 
 
 def eq46_omega(points_per_decade: int) -> tuple:
-    """The Eq. (46) grid: ``points_per_decade`` log-spaced frequencies per decade over :data:`OMEGA_RANGE`."""
-    return tuple(stability.per_decade_grid(*OMEGA_RANGE, int(points_per_decade)))
+    """The Eq. (46) grid: the limit :data:`OMEGA_LIMIT`, then ``points_per_decade`` log-spaced frequencies per
+    decade over :data:`OMEGA_RANGE` (every local minimum is refined between its neighbours,
+    :func:`balloonlqr.design.eq46.eq46_plant_gaps`)."""
+    return (OMEGA_LIMIT,) + tuple(stability.per_decade_grid(*OMEGA_RANGE, int(points_per_decade)))
+
+
+def certificate_grid(omega) -> dict:
+    """The results file's record of the Eq. (46) grid: its ends, its points, the limit and the refinement."""
+    from ...design import eq46
+    w = np.asarray(omega, dtype=float)
+    return {"omega_min": float(w[1]), "omega_max": float(w[-1]), "points": int(w.size),
+            "omega_limit": float(w[0]),
+            "refined_minima": {"below_db": eq46.EQ46_REFINE_BELOW_DB, "points_per_pass": eq46._ZOOM_POINTS,
+                               "passes": eq46._ZOOM_PASSES}}
 
 
 def azimuth_loop(scenario: Scenario, plants, K) -> cl.ClosedLoop:
@@ -133,7 +155,7 @@ def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10
     friction and motor constant varies on its own within ``±k``.
     """
     pl = stability.parametric_loop(design.loop_transfer, nominal)
-    peak, w_peak, _, _ = stability.mu_peak(pl, stability.per_decade_grid(*OMEGA_RANGE, points_per_decade))
+    peak, w_peak, _, _ = stability.mu_peak(pl, stability.per_decade_grid(*MU_OMEGA_RANGE, points_per_decade))
     return {"mu_peak": float(peak), "omega_at_peak": float(w_peak), "k_mu": stability.k_mu(peak),
             "k_exact_independent": stability.k_exact_independent(pl),
             "blocks": [f"{p} {m}" for p, m in pl.blocks]}
