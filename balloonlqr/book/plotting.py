@@ -328,7 +328,11 @@ def envelope_figure(panels: list, *, x, y, xlabel: str, ylabel: str, lines: dict
     lines : dict
         ``{label: (xs, ys)}`` drawn on every panel in the axes' value coordinates.
     """
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.0), sharey=True, squeeze=False)
+    n = len(panels)
+    fig = plt.figure(figsize=(5.2 * n + 0.6, 4.0))
+    grid = fig.add_gridspec(1, n + 1, width_ratios=[1.0] * n + [0.05])   # the colour bar in a column of its own,
+    first = fig.add_subplot(grid[0, 0])                                   # so that a later subplots_adjust keeps it
+    axes = [[first] + [fig.add_subplot(grid[0, i], sharey=first) for i in range(1, n)]]
     xi, yi = np.arange(len(x)), np.arange(len(y))
     for ax, (title, yld) in zip(axes[0], panels):
         im = ax.pcolormesh(xi, yi, np.asarray(yld, dtype=float), vmin=0.0, vmax=1.0, cmap="RdYlGn", shading="nearest")
@@ -343,7 +347,9 @@ def envelope_figure(panels: list, *, x, y, xlabel: str, ylabel: str, lines: dict
         ax.set_ylim(-0.5, len(y) - 0.5)
     axes[0][0].set_ylabel(ylabel)
     axes[0][-1].legend(loc="upper right", fontsize=8)
-    fig.colorbar(im, ax=axes[0].tolist(), label="yield of 0.1° over the seeds")
+    for ax in axes[0][1:]:
+        ax.tick_params(labelleft=False)
+    fig.colorbar(im, cax=fig.add_subplot(grid[0, n]), label="yield of 0.1° over the seeds")
     return fig
 
 

@@ -11,7 +11,7 @@ what is here is how the chapter shows it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import ClassVar
@@ -25,6 +25,8 @@ from ..model.params import BalloonParams
 from ..sim import closed_loop as cl, discretize, metrics
 from ..studies import montecarlo as mc, pointing, uncertainty as uq
 from . import costs
+from .monte_carlo_records import (_SUMMARY_KEYS, HOLD_STATISTICS, SAMPLES_SUFFIX, _worst_records, growth_record,
+                                  statistical_spec, stress_record, write_samples)
 from .base import ParameterError, WeightParams, check_plant, param, plant_params
 from .bounds import (COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_design_models,
                      check_sample_rule)
@@ -37,8 +39,6 @@ __all__ = ["Params", "Samples", "MonteCarlo", "setup", "SAMPLES_SUFFIX", "write_
            "back_emf_text", "yield_table", "certification_table", "worst_table", "sensitivity_table", "ecdf_panels",
            "settling_text", "verdict_text", "growth_record", "HOLD_STATISTICS", "statistical_spec", "stress_record"]
 
-#: Suffix of the per-sample table written beside the results JSON.
-SAMPLES_SUFFIX = "_samples.parquet"
 
 #: N·m per lbf·ft: the motor constants in SI units, where torque and back-emf constants are one.
 _NM_PER_LBF_FT = 1.3558179483314
@@ -110,8 +110,8 @@ class Params(WeightParams):
                                '(I-PD)', check=cl.check_command_entry)
     drive: str = param(_RUN["drive"], '"voltage" (Table 2\'s gains as voltage rates) or "current" (ideal '
                        'current amplifiers)', check=cl.check_drive)
-    overshoot_limit_ratio: float = param(2.0, "overshoot specification: at most this times the nominal plant's "
-                                         "overshoot", check=_check_overshoot_ratio)
+    overshoot_limit_ratio: float = param(2.0, "overshoot specification: at most this times the overshoot "
+                                         "of the population's median plant", check=_check_overshoot_ratio)
     voltage_limit_V: float = param(pointing.PointingConfig().voltage_limit_V, "amplifier limit, +-V (pointing "
                                    "chapter)", check=pointing.check_positive("the amplifier limit, V"))
     hold_samples: int = param(200, "samples that also run the pointing hold, evenly spread (0: none)",
@@ -365,53 +365,6 @@ def verdict_text(summary: dict, hold: dict | None, boxes: dict, stress: dict | N
     return "\n".join(lines)
 
 
-# -- the results file ------------------------------------------------------------------------
-
-
-#: Keys of the results file that are chaotic statistics of the stick-slip hold (see the pointing chapter).
-HOLD_STATISTICS = r"hold\.(rms_arcsec|peak_arcsec)\.(min|median|max)"
-
-
-def statistical_spec() -> dict:
-    """The results file's ``statistical`` record for the hold statistics (as the pointing chapter's)."""
-    return {"rtol": pointing.STATISTICAL_RTOL, "keys": [HOLD_STATISTICS],
-            "why": "stick-slip statistics depend on round-off in their last digits (see the pointing chapter)"}
-
-
-def growth_record(g: float, tolerance: float):
-    """A growth rate for the results file: ``{"below": tol}`` when it is round-off, else the number."""
-    if g is None or not np.isfinite(g):
-        return None
-    return {"below": float(tolerance)} if g < tolerance else float(g)
-
-
-def _worst_records(worst: list, tol: float) -> list:
-    out = []
-    for w in worst:
-        m = dict(w["metrics"])
-        m["growth_rate_per_s"] = growth_record(m["growth_rate_per_s"], tol)
-        out.append({"sample": w["sample"], "parameters": w["parameters"], "metrics": m})
-    return out
-
-
-#: The parts of a summary that the results file keeps, for the samples and for the stress test.
-_SUMMARY_KEYS = ("yield", "yield_ci", "yield_n", "stable_fraction", "design_stable_fraction",
-                 "eq46_certified_fraction", "mu_box_fraction", "exact_box_fraction", "certified_but_unstable",
-                 "inside_mu_box_but_unstable", "unstable_only_sampled", "n_diverged")
-
-
-def stress_record(summary: dict, worst: list, tol: float) -> dict:
-    """The stress test's part of the results file."""
-    return {**{k: summary[k] for k in (*_SUMMARY_KEYS, "n_samples")}, "worst": _worst_records(worst, tol)}
-
-
-def write_samples(table: pd.DataFrame, stem: str, directory=".") -> str:
-    """Write the per-sample table as ``<stem>_samples.parquet`` (atomically); return its file name."""
-    name = f"{stem}{SAMPLES_SUFFIX}"
-    results.atomic_write(Path(directory) / name, lambda tmp: table.to_parquet(tmp, index=False, engine="pyarrow"))
-    return name
-
-
 # -- the chapter -----------------------------------------------------------------------------
 
 
@@ -436,6 +389,7 @@ class MonteCarlo:
     design: mc.Design
     scenario: mc.Scenario
     nominal: dict
+    population: dict = field(default_factory=dict)
 
     @property
     def source(self) -> str:
@@ -499,8 +453,11 @@ class MonteCarlo:
         return (f"{P.n_samples} samples in {-(-P.n_samples // P.chunk_size)} chunks of up to {P.chunk_size}, "
                 f"scheduler {P.scheduler!r}; {self.samples.summary['n_diverged']} runs diverged. The nominal plant "
                 f"overshoots {self.nominal['overshoot_deg']:.4f}° and settles (2 %) at "
-                f"{report.settling(self.nominal['settling_time_s'])} s, so the overshoot specification is "
-                f"{self.scenario.overshoot_limit_deg:.4g}°.\n"
+                f"{report.settling(self.nominal['settling_time_s'])} s. Its k_BD lies outside the sampled range; "
+                f"the population's median plant (every factor at its median, k_BD "
+                f"{self.population['k_BD']:.4g} lbf·ft/rad) overshoots {self.population['overshoot_deg']:.4f}° and "
+                f"settles at {report.settling(self.population['settling_time_s'])} s, so the overshoot "
+                f"specification is {self.scenario.overshoot_limit_deg:.4g}°.\n"
                 f"locked-decoupler torsion periods of the samples: {periods.min():.1f}–{periods.max():.1f} s "
                 f"({100 * np.mean((periods < lo) | (periods > hi)):.1f} % outside EBEX 2013's {lo:g}–{hi:g} s)")
 
@@ -568,6 +525,8 @@ class MonteCarlo:
                        "growth_tolerance_per_s": tol},
             "nominal": {k: (growth_record(v, tol) if k == "growth_rate_per_s" else v)
                         for k, v in self.nominal.items() if not (isinstance(v, float) and math.isnan(v))},
+            "population_median": {k: (growth_record(v, tol) if k == "growth_rate_per_s" else v)
+                                  for k, v in self.population.items() if not (isinstance(v, float) and math.isnan(v))},
             "worst": _worst_records(s.worst, tol),
             "sensitivity": self.sensitivity,
             "hold": mc.hold_summary(s.table),
@@ -596,5 +555,10 @@ def setup(P: Params) -> MonteCarlo:
                            n_samples=P.n_samples, hold_duration_s=P.sample_hold_duration_s, hold_seed=P.hold_seed,
                            omega=mc.eq46_omega(P.eq46_points_per_decade))
     nominal = mc.nominal_step(scenario, params, design)
-    scenario = replace(scenario, overshoot_limit_deg=P.overshoot_limit_ratio * nominal["overshoot_deg"])
-    return MonteCarlo(P, params, P.spec(params), design, scenario, nominal)
+    spec = P.spec(params)
+    median = mc.population_median(spec, params)
+    population = {"k_BD": median.k_BD, **mc.nominal_step(scenario, median, design)}
+    # the specification is judged against the population's own median plant (issue 21): the project's nominal
+    # lies outside the sampled k_BD range
+    scenario = replace(scenario, overshoot_limit_deg=P.overshoot_limit_ratio * population["overshoot_deg"])
+    return MonteCarlo(P, params, spec, design, scenario, nominal, population)

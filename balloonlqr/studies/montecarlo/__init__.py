@@ -23,13 +23,13 @@ from .analysis import (CONFIDENCE, SPECIFICATIONS, WORST_COLUMNS, binomial_ci, h
                        peak_drive, settling_split, summarise, torsion_periods, with_factors, worst_samples)
 from .chunk import ChunkTask, holds, mu_variation, run_chunk
 from .scenario import (GROWTH_TOLERANCE_PER_S, NEUTRAL_RATE_PER_S, OMEGA_RANGE, OMEGA_LIMIT, Design, Scenario, azimuth_loop,
-                       certificate_grid,
+                       certificate_grid, population_median,
                        eq46_omega, mu_boxes, neutral_modes, nominal_design, nominal_step, rerun)
 from .scheduling import SCHEDULERS, check_scheduler, chunk_seeds, chunk_tasks, map_chunks, run_study, run_tasks
 from .sensitivity import SENSITIVITY_METRICS, check_base_samples, metric_values, sensitivity
 
 __all__ = [
-    "GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "OMEGA_LIMIT", "certificate_grid", "Scenario", "Design", "eq46_omega",
+    "GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "OMEGA_LIMIT", "certificate_grid", "population_median", "Scenario", "Design", "eq46_omega",
     "azimuth_loop", "nominal_design", "nominal_step", "mu_boxes", "neutral_modes", "rerun",
     "ChunkTask", "holds", "mu_variation", "run_chunk",
     "SCHEDULERS", "check_scheduler", "chunk_seeds", "chunk_tasks", "map_chunks", "run_tasks", "run_study",

@@ -19,7 +19,7 @@ from ...model.params import BalloonParams
 from ...sim import closed_loop as cl, discretize, engine, mcengine
 
 __all__ = ["GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "OMEGA_LIMIT", "MU_OMEGA_RANGE", "Scenario",
-           "Design", "eq46_omega", "certificate_grid",
+           "Design", "eq46_omega", "certificate_grid", "population_median",
            "azimuth_loop", "nominal_design", "nominal_step", "mu_boxes", "neutral_modes", "rerun"]
 
 #: Growth rate (1/s) below which a mode of the sampled loop counts as not growing.  The loop has
@@ -145,6 +145,17 @@ def nominal_step(scenario: Scenario, nominal: BalloonParams, design: Design) -> 
     r = mcengine.step_batch(azimuth_loop(scenario, [nominal], design.K_discrete), scenario.t_final, scenario.dt,
                             substeps=scenario.substeps)
     return {k: float(v[0]) for k, v in r.items()}
+
+
+def population_median(spec, nominal: BalloonParams) -> BalloonParams:
+    """The sampled population's median plant: every varied parameter at the median of its factor's distribution
+    (back-emf constants following their motor constants as the samples' do).
+
+    The project's nominal lies outside the sampled population where a distribution excludes factor 1 (k_BD's
+    58-79 s torsion periods: factors 0.032-0.059), so the plant that a yield is judged against is this one.
+    """
+    from .. import uncertainty as uq
+    return uq.params_from_factors(spec, np.array([[d.ppf(0.5) for d in spec.distributions.values()]]), nominal)[0]
 
 
 def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10) -> dict:
