@@ -170,16 +170,29 @@ class Params(WeightParams):
 # -- tables and texts ----------------------------------------------------------------------
 
 
-def spec_table(spec: uq.Spec, nominal: BalloonParams) -> tuple[list, list]:
-    """Rows (parameter, nominal, distribution, range, reason) of the spec."""
+def _corner(factor: float, lo: float, hi: float) -> str:
+    if factor == 1.0:
+        return "—"
+    return f"×{report.sig(factor, 3)} ({'inside' if lo <= factor <= hi else 'outside'})"
+
+
+def spec_table(spec: uq.Spec, nominal: BalloonParams, loop: str = "mimo") -> tuple[list, list]:
+    """Rows (parameter, nominal, distribution, range, Sec. V's corners, reason) of the spec.
+
+    The corners are the P and M cases of Sec. V for ``loop`` (:data:`balloonlqr.design.study.CASES`) as factors
+    of each parameter, marked inside or outside the distribution's support (issue 21: only the stress test's
+    wider spec reaches them).
+    """
+    corners = {k: v.apply(nominal) for k, v in study.CASES[loop].items()}
     rows = []
     for name, d in spec.distributions.items():
         lo, hi = d.support
         v = getattr(nominal, name)
         unit = BalloonParams.__dataclass_fields__[name].metadata["unit"]
+        marks = "; ".join(f"{k} {_corner(getattr(c, name) / v, lo, hi)}" for k, c in corners.items())
         rows.append([name, f"{report.sig(v)} {unit}", d.describe(), f"{report.sig(lo * v)} … {report.sig(hi * v)}",
-                     uq.REASONS.get(name, "given by the user")])
-    return ["parameter", "nominal", "distribution of the factor", "range", "why"], rows
+                     marks, uq.REASONS.get(name, "given by the user")])
+    return ["parameter", "nominal", "distribution of the factor", "range", "Sec. V's corners", "why"], rows
 
 
 def back_emf_text(params: BalloonParams, back_emf_tied: bool) -> str:
