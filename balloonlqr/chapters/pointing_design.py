@@ -10,7 +10,6 @@ record (``10_pointing_design.json``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import partial
 from typing import ClassVar
@@ -28,7 +27,7 @@ from . import costs
 from .base import WeightParams, check_plant, param, plant_params
 from .bounds import DT_NOTE, SEED_NOTE, Size, Sizes, check_sample_rule
 
-__all__ = ["Params", "DesignStudy", "start", "check_range", "share", "yield_tolerance", "designs_table",
+__all__ = ["Params", "DesignStudy", "start", "share", "yield_tolerance", "designs_table",
            "verdict_text", "record"]
 
 _CFG = pt.PointingConfig()
@@ -36,23 +35,6 @@ _CFG = pt.PointingConfig()
 SIZES = Sizes(costs.pointing_design, (Size("design_hold_duration_s", "s"), Size("mc_samples"), Size("envelope_seeds"),
                                       Size("substeps")),
               costs=("dt", "envelope_amplitudes_deg", "envelope_rates_deg_s"))
-
-
-def check_range(name: str, value) -> list[float]:
-    """A distribution's ``[low, high]``: two finite numbers >= 0, low < high."""
-    if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value)
-            or not 0 <= value[0] < value[1]):
-        raise ValueError(f"{name} = {value!r}: must be [low, high], two finite numbers with 0 <= low < high")
-    return [float(v) for v in value]
-
-
-def _positive(what: str):
-    def check(name, value):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            raise ValueError(f"{name} = {value!r}: must be a finite number > 0 ({what})")
-        return float(value)
-    return check
 
 
 def _count(name, value):
@@ -67,24 +49,24 @@ class Params(WeightParams):
 
     stem: ClassVar[str] = "10_pointing_design"
     race_rate_deg_s: float = param(4.0, "the race design: rate of the decoupler bearing's driven race", unit="deg/s",
-                                   check=_positive("the race's rate, deg/s"))
+                                   check=pt.check_positive("the race's rate, deg/s"))
     feedforward_estimate: float = param(1.0, "the feed-forward design: its estimate of T_C over the true one",
-                                        check=_positive("a ratio"))
+                                        check=pt.check_positive("a ratio"))
     weights_factor: float = param(100.0, "the re-weighted design: factor on every LQR state weight",
-                                  check=_positive("a factor"))
+                                  check=pt.check_positive("a factor"))
     sources: list[str] = param(list(pt.SOURCES), "error sources switched on in every run", check=pt.check_sources)
     design_hold_duration_s: float = param(300.0, "length of every hold (envelope cells and Monte Carlo samples)",
                                    unit="s", check=pt.check_hold_length, limit=SIZES.note("design_hold_duration_s"))
     mc_samples: int = param(100, "Monte Carlo samples per design (the same samples for every design)",
                             check=_count, limit=SIZES.note("mc_samples"))
     mc_amplitude_deg: list[float] = param([0.0, 30.0], "Monte Carlo: the twist's amplitude, uniform on [low, high] "
-                                          "(a guess)", unit="deg", check=check_range)
+                                          "(a guess)", unit="deg", check=partial(pd_.check_range, closed=True))
     mc_balloon_rate_deg_s: list[float] = param([0.2, 0.6], "Monte Carlo: the balloon's turn rate, uniform (EBEX 2013)",
-                                               unit="deg/s", check=check_range)
+                                               unit="deg/s", check=pd_.check_range)
     mc_coulomb_factor: list[float] = param([0.5, 2.0], "Monte Carlo: one factor on every Coulomb torque, "
-                                           "log-uniform (a ratio)", check=check_range)
+                                           "log-uniform (a ratio)", check=pd_.check_range)
     mc_torsion_period_s: list[float] = param([58.0, 79.0], "Monte Carlo: the twist's period, uniform (EBEX 2013: "
-                                             "58 s modelled, 79 s observed)", unit="s", check=check_range)
+                                             "58 s modelled, 79 s observed)", unit="s", check=pd_.check_range)
     envelope_amplitudes_deg: list[float] = param([0.0, 2.0, 4.0, 5.0, 8.0, 15.0, 30.0],
                                                  "twist amplitudes of the envelope map", unit="deg",
                                                  check=partial(pe.check_axis, closed=True))

@@ -48,13 +48,14 @@ def check_omega(omega) -> np.ndarray:
 
 
 def _pencil(A, w):
-    """The stack ``jωI - A`` over the grid, shape (nω, n, n)."""
+    """The stack ``jωI - A`` over the grid: A (n, n) and w (N,) give (N, n, n); a stack A (P, n, n) with
+    w (P, N), each plant's own frequencies, gives (P, N, n, n)."""
     A = np.asarray(A, dtype=float)
-    n = A.shape[0]
-    M = np.empty((w.size, n, n), dtype=complex)
-    M[:] = -A
+    n = A.shape[-1]
+    M = np.empty((*np.shape(w), n, n), dtype=complex)
+    M[:] = -A[..., None, :, :]
     idx = np.arange(n)
-    M[:, idx, idx] += 1j * w[:, None]
+    M[..., idx, idx] += 1j * np.asarray(w)[..., None]
     return M
 
 
@@ -251,14 +252,6 @@ def loop_responses(A, B, K, omega) -> np.ndarray:
     if high.any():
         H, Bh, Kh = _hessenberg_forms(A, B, K)
         out[:, high] = Kh[:, None] @ _hessenberg_solve(H, Bh, np.ascontiguousarray(w[:, high]))
-    wl = w[:, ~high]                                    # the low ones by LU on the plants (LOW_OMEGA), batched
-    n = A.shape[1]
-    M = np.broadcast_to(-A[:, None].astype(complex), (A.shape[0], wl.shape[1], n, n)).copy()
-    M[..., np.arange(n), np.arange(n)] += 1j * wl[..., None]
-    try:
-        X = np.linalg.solve(M, np.broadcast_to(B[:, None].astype(complex), (*M.shape[:2], *B.shape[1:])))
-    except np.linalg.LinAlgError:
-        raise ValueError("(jωI - A) is singular at a frequency of the grid: "
-                         "A has an eigenvalue on the imaginary axis there") from None
-    out[:, ~high] = K @ X
+    M = _pencil(A, w[:, ~high])                         # the low ones by LU on the plants (LOW_OMEGA), batched
+    out[:, ~high] = K @ _solve(M, np.broadcast_to(B[:, None].astype(complex), (*M.shape[:2], *B.shape[1:])))
     return out

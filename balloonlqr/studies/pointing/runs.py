@@ -24,7 +24,7 @@ from ..progress import bar
 from .config import ARCSEC, HOLD_WINDOW_S, REQUIREMENT_ARCSEC, RPM
 from .setup import Setup
 
-__all__ = ["Run", "run", "run_many", "reference_run", "hold_metrics", "slew_metrics"]
+__all__ = ["Run", "run", "run_many", "threaded", "reference_run", "hold_metrics", "slew_metrics"]
 
 
 @dataclass
@@ -93,6 +93,13 @@ def reference_run(s: Setup, **solver) -> Run:
     return Run.of(s, simulate_events(s.model, s.continuous, **solver))
 
 
+def threaded(jobs: Sequence[Callable], *, desc: str) -> list:
+    """Call each job on as many threads as numba's (the engine releases the GIL); the results in their order,
+    with a progress bar when the command shows one (:mod:`~balloonlqr.studies.progress`)."""
+    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
+        return list(bar(pool.map(lambda job: job(), jobs), desc, total=len(jobs)))
+
+
 def run_many(jobs: Sequence[Callable[[], Setup]], *, desc: str = "pointing runs") -> list[Run]:
     """Build and run each job's :class:`Setup`, on as many threads as numba's (the engine releases the GIL).
 
@@ -100,8 +107,7 @@ def run_many(jobs: Sequence[Callable[[], Setup]], *, desc: str = "pointing runs"
     after the other would give (each is the compiled engine on its own inputs), with a progress bar when
     the command shows one (:mod:`~balloonlqr.studies.progress`).
     """
-    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
-        return list(bar(pool.map(lambda job: run(job()), jobs), desc, total=len(jobs)))
+    return threaded([lambda job=job: run(job()) for job in jobs], desc=desc)
 
 
 def hold_metrics(r: Run) -> dict:

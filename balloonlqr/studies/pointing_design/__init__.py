@@ -16,9 +16,9 @@ stick/slip transient that the gondola feels.  Each remedy here is a named, param
 """
 
 from .designs import DESIGN_NAMES, Design, designs
-from .draws import DisturbanceSpec, Sample, draw_samples
+from .draws import DisturbanceSpec, Sample, check_range, draw_samples
 from .evaluate import (CRITERION_YIELD, budgets, compare, design_margins, envelope_yield, monte_carlo_yield,
                        recommend)
 
-__all__ = ["DESIGN_NAMES", "Design", "designs", "DisturbanceSpec", "Sample", "draw_samples", "CRITERION_YIELD",
+__all__ = ["DESIGN_NAMES", "Design", "designs", "DisturbanceSpec", "Sample", "check_range", "draw_samples", "CRITERION_YIELD",
            "budgets", "compare", "design_margins", "envelope_yield", "monte_carlo_yield", "recommend"]

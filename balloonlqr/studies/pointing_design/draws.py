@@ -19,7 +19,27 @@ from .. import uncertainty as un
 from ..pointing.checks import spawned_seeds
 from ..pointing.config import PointingConfig
 
-__all__ = ["DisturbanceSpec", "Sample", "draw_samples"]
+__all__ = ["DisturbanceSpec", "Sample", "draw_samples", "check_range"]
+
+
+def check_range(name: str, value, *, closed: bool = False) -> tuple:
+    """A distribution's ``(low, high)``: two finite numbers with 0 < low < high (0 <= low when ``closed``).
+
+    Examples
+    --------
+    >>> check_range("mc_coulomb_factor", [0.5, 2.0])
+    (0.5, 2.0)
+    >>> check_range("mc_coulomb_factor", [0.0, 2.0])
+    Traceback (most recent call last):
+    ...
+    ValueError: mc_coulomb_factor = [0.0, 2.0]: must be [low, high], two finite numbers with 0 < low < high
+    """
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in value)
+            or not value[0] < value[1] or value[0] < 0 or (value[0] == 0 and not closed)):
+        raise ValueError(f"{name} = {value!r}: must be [low, high], two finite numbers with "
+                         f"0 {'<=' if closed else '<'} low < high")
+    return (float(value[0]), float(value[1]))
 
 
 @dataclass(frozen=True)
@@ -47,12 +67,7 @@ class DisturbanceSpec:
 
     def __post_init__(self):
         for name in ("amplitude_deg", "balloon_rate_deg_s", "coulomb_factor", "torsion_period_s"):
-            v = getattr(self, name)
-            if (not isinstance(v, (list, tuple)) or len(v) != 2
-                    or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in v)
-                    or not v[0] < v[1] or v[0] < 0 or (v[0] == 0 and name != "amplitude_deg")):
-                raise ValueError(f"{name} = {v!r}: must be [low, high] with 0 {'<=' if name == 'amplitude_deg' else '<'} "
-                                 "low < high")
+            check_range(name, getattr(self, name), closed=name == "amplitude_deg")
 
     def values(self, u: np.ndarray) -> dict:
         """The magnitudes at the points ``u`` (n, 4) of the unit cube, by inverse CDF."""

@@ -9,10 +9,8 @@ Monte Carlo sample's controller does not know its plant.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 
-import numba
 import numpy as np
 
 from ...design import loops
@@ -21,9 +19,8 @@ from ...sim.engine import SimulationError
 from ..montecarlo.analysis import binomial_ci
 from ..pointing import envelope as pe
 from ..pointing.config import REQUIREMENT_ARCSEC
-from ..pointing.runs import hold_metrics, run
+from ..pointing.runs import hold_metrics, run, threaded
 from ..pointing.setup import setup
-from ..progress import bar
 from .designs import Design
 
 __all__ = ["CRITERION_YIELD", "LOOP", "MARGIN_OMEGA", "monte_carlo_yield", "envelope_yield", "design_margins",
@@ -56,9 +53,8 @@ def monte_carlo_yield(design: Design, samples, gain, *, sources, duration_s: flo
         ``n``, ``meets``, ``yield``, ``interval`` ([low, high]), ``diverged``, the hold metrics of every
         sample (``holds``: None where the run diverged) and the budgets over them (:func:`budgets`).
     """
-    jobs = [partial(_hold, design, s, gain, sources=sources, duration_s=duration_s, **kw) for s in samples]
-    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
-        holds = list(bar(pool.map(lambda job: job(), jobs), f"Monte Carlo, {design.title}", total=len(jobs)))
+    holds = threaded([partial(_hold, design, s, gain, sources=sources, duration_s=duration_s, **kw) for s in samples],
+                     desc=f"Monte Carlo, {design.title}")
     meets = sum(bool(h and h["meets_0p1_deg"]) for h in holds)
     lo, hi = binomial_ci(meets, len(holds))
     return {"n": len(holds), "meets": meets, "yield": meets / len(holds), "interval": [lo, hi],
