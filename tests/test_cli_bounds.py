@@ -117,8 +117,8 @@ def test_a_size_above_its_bound_is_refused_with_the_estimate(capsys, stub, tmp_p
 
 def test_sizes_within_their_bounds_but_too_large_together_are_refused(capsys, stub, tmp_path):
     err = refused(capsys, stub, tmp_path, "monte_carlo", ("n_samples", "400000"), ("step_duration_s", "3000"))
-    assert "n_samples = 400000, step_duration_s = 3000: together they would need about 2.4 h of one core" in err
-    assert "n_samples <= 400000" in err and "step_duration_s <= 18000 s" in err
+    assert "n_samples = 400000, step_duration_s = 3000: together they would need about 2.6 h of one core" in err
+    assert "n_samples <= 400000" in err and "step_duration_s <= 5000 s" in err
 
 
 def test_a_monte_carlo_run_on_a_cluster_keeps_a_high_bound(capsys, stub, tmp_path):

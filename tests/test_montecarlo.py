@@ -243,10 +243,46 @@ def test_summary_counts_the_table(design):
 def test_sobol_ranks_the_parameter_that_matters(design):
     spec = uq.parse_spec({n: None for n in uq.DEFAULT_SPEC if n not in ("I_G", "L_D")})
     s = mc.sensitivity(spec, _scenario(), P, design, base_samples=16, seed=1)
-    assert s["n_runs"] == 16 * 4
+    assert s["n_runs"] == 16 * 4 and s["history"] == [] and not s["converged"]
     r = s["metrics"]["flywheel_range_rpm"]
     assert r["ranking"][0] == "I_G" and r["indices"]["I_G"]["ST"] > 10 * abs(r["indices"]["L_D"]["ST"])
+    assert set(s["metrics"]) == set(mc.SENSITIVITY_METRICS) and s["metrics"]["settling_time_s"]["jumps"]
     assert s == mc.sensitivity(spec, _scenario(), P, design, base_samples=16, seed=1)
+
+
+def test_the_sobol_base_doubles_until_the_ranking_has_converged(design):
+    """Issue 21: the doubling runs only the new rows of each larger design (SALib's design at 2N begins with
+    the design at N), so its indices at the base it reaches are those of one run at that base; each doubling
+    is judged by convergence_check, and the search stops at the first that passes or at the largest base."""
+    spec = uq.parse_spec({n: None for n in uq.DEFAULT_SPEC if n not in ("I_G", "L_D", "I_W")})
+    s = mc.sensitivity(spec, _scenario(), P, design, base_samples=8, max_base_samples=64, seed=1)
+    once = mc.sensitivity(spec, _scenario(), P, design, base_samples=s["base_samples"], seed=1)
+    assert s["metrics"] == once["metrics"] and s["n_runs"] == once["n_runs"] == s["base_samples"] * 5
+    assert [h["base_samples"] for h in s["history"]] == [8 * 2 ** k for k in range(1, len(s["history"]) + 1)]
+    assert s["converged"] == s["history"][-1]["passed"]
+    assert all(not h["passed"] for h in s["history"][:-1])
+    assert s["converged"] or s["base_samples"] == 64
+    assert "settling_time_s" not in s["history"][-1]["metrics"]         # a jump metric takes no part
+    with pytest.raises(ValueError, match="max_base_samples = 8: below base_samples = 16"):
+        mc.sensitivity(spec, _scenario(), P, design, base_samples=16, max_base_samples=8, seed=1)
+
+
+def test_the_convergence_check_asks_for_the_same_top_three_and_every_index_inside_its_interval():
+    ix = lambda st, conf=0.1: {"S1": st, "S1_conf": conf, "ST": st, "ST_conf": conf}       # noqa: E731
+    prev = {"m": {"ranking": ["a", "b", "c", "d"], "indices": {"a": ix(.5), "b": ix(.3), "c": ix(.2), "d": ix(.0)}},
+            "settling_time_s": {"ranking": ["a"], "indices": {"a": ix(.9)}}}
+    same = {"m": {"ranking": ["a", "b", "c", "d"], "indices": {"a": ix(.55), "b": ix(.25), "c": ix(.15),
+                                                               "d": ix(.05)}},
+            "settling_time_s": {"ranking": ["a"], "indices": {"a": ix(.1)}}}        # jumps: not checked
+    assert mc.convergence_check(prev, same) == {"passed": True, "metrics": {"m": {"top_stable": True,
+                                                                                  "outside": []}}}
+    swapped = {"m": {"ranking": ["a", "c", "b", "d"], "indices": {"a": ix(.5), "b": ix(.2), "c": ix(.21),
+                                                                  "d": ix(.0)}}}
+    assert mc.convergence_check(prev, swapped)["metrics"]["m"] == {"top_stable": False, "outside": []}
+    moved = {"m": {"ranking": ["a", "b", "c", "d"], "indices": {"a": ix(.5), "b": ix(.3), "c": ix(.2),
+                                                                "d": ix(.11)}}}
+    assert mc.convergence_check(prev, moved)["metrics"]["m"]["outside"] == ["d S1", "d ST"]
+    assert not mc.convergence_check(prev, {"m": None})["passed"]
 
 
 # ----------------------------------------------------------------------------
@@ -266,7 +302,8 @@ def runs(tmp_path_factory):
     """
     out = {}
     base = tmp_path_factory.mktemp("mc")
-    small = {"n_samples": 400, "seed": 3, "sobol_base_samples": 16, "stress_samples": 100, "hold_samples": 8,
+    small = {"n_samples": 400, "seed": 3, "sobol_base_samples": 16, "sobol_max_base_samples": 32,
+             "stress_samples": 100, "hold_samples": 8,
              "sample_hold_duration_s": 120.0, "chunk_size": 100}
     out["local_tmp"] = base / "local_tmp"
     out["local_tmp"].mkdir()
@@ -299,8 +336,11 @@ def test_the_chunk_loops_draw_their_bars_for_the_command_and_change_nothing(runs
     bytes as those of run "b", which drew none (the identical-files test), so a bar changes nothing."""
     text = runs["bars"].read_text()
     res = json.loads((runs["a"] / "07_monte_carlo.json").read_text())
-    sobol_chunks = math.ceil(res["sensitivity"]["n_runs"] / 100)
-    for desc, chunks in (("Monte Carlo chunks", 4), ("stress-test chunks", 1), ("Sobol chunks", sobol_chunks)):
+    sens = res["sensitivity"]
+    per_base = sens["n_runs"] // sens["base_samples"]                   # d + 2 runs per base sample
+    bases = [16, *(h["base_samples"] for h in sens["history"])]
+    sobol = [(f"Sobol chunks (base {b})", math.ceil((b if b == 16 else b // 2) * per_base / 100)) for b in bases]
+    for desc, chunks in (("Monte Carlo chunks", 4), ("stress-test chunks", 1), *sobol):
         assert f"{desc}:   0%|" in text and f"| 0/{chunks} [" in text, (desc, text)
 
 
@@ -372,6 +412,10 @@ def test_the_samples_table_agrees_with_the_summary(runs):
     ({"n_samples": 0}, "n_samples = 0: must be an integer from 2 to 1000000000"),
     ({"n_samples": 1e4}, None),
     ({"sobol_base_samples": 100}, "sobol_base_samples = 100: must be 0 (no sensitivity analysis) or a power of 2"),
+    ({"sobol_max_base_samples": 96}, "sobol_max_base_samples = 96: must be 0 (no sensitivity analysis) or a power"),
+    ({"sobol_base_samples": 256, "sobol_max_base_samples": 128},
+     "sobol_max_base_samples = 128: must be at least sobol_base_samples = 256"),
+    ({"sobol_base_samples": 0, "sobol_max_base_samples": 8}, None),
     ({"hold_samples": 2 * D.n_samples}, f"hold_samples = {2 * D.n_samples}: must be an integer from 0 to "
                                         f"{D.n_samples}"),
     ({"n_samples": D.hold_samples // 2}, None),                   # the coupled default follows n_samples

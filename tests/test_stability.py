@@ -297,12 +297,34 @@ def test_the_refined_mu_peak_is_not_beaten_by_a_ten_times_finer_grid(loop):
     assert st.k_mu(peak) == st.k_mu(max(peak, float(fine.max())))
 
 
-def _stress_plants(n: int):
-    """The first ``n`` plants of the Monte Carlo chapter's stress test, drawn as its chunks draw them."""
+def test_the_monte_carlo_mu_peak_over_the_whole_axis_is_that_of_a_ten_times_finer_grid():
+    """Issue 21: the Monte Carlo chapter's μ peak, over ω = 0 and 1e-8 to 1e5 rad/s refined around its maxima,
+    is not beaten by a grid ten times finer over the same span, so its box k_mu is the same; and it is the
+    peak of the former range, 1e-4 to 1e3 rad/s (the bound is below 1e-7 at 1e5 rad/s)."""
+    P, study_, mc = _monte_carlo_design()
+    boxes = mc.mu_boxes(study_.design, study_.params)
+    pl = st.parametric_loop(study_.design.loop_transfer, study_.params)
+    fine = st.mu_upper_bound(pl, st.per_decade_grid(*mc.scenario.MU_OMEGA_RANGE, 100))
+    assert boxes["mu_grid"] == {"omega_min": 1e-8, "omega_max": 1e5, "with_zero": True, "points": 216,
+                                "points_per_decade": 10}
+    assert boxes["mu_peak"] >= fine.max() - 1e-9 and fine[-1] < 1e-7
+    assert boxes["k_mu"] == st.k_mu(max(boxes["mu_peak"], float(fine.max()))) == 0.8116
+    assert boxes["mu_peak"] == pytest.approx(st.mu_peak(pl, st.per_decade_grid(1e-4, 1e3, 10))[0], abs=1e-12)
+
+
+def _streams():
+    from balloonlqr.studies.montecarlo import scheduling
+    return scheduling
+
+
+def _stress_plants(n: int, stream: int):
+    """The first ``n`` plants of the Monte Carlo chapter's stress test, drawn as its chunks draw them from
+    ``stream``: the chapter's own (``mc.STRESS_STREAM``), or the main stream, which the chapter used before
+    issue 21 and on which the audit found the samples that fail only as ω → 0."""
     from balloonlqr.studies import uncertainty as uq
     P, study_, mc = _monte_carlo_design()
     spec = P.stress_spec(study_.params)
-    seeds = mc.chunk_seeds(P.seed, -(-P.stress_samples // P.chunk_size))
+    seeds = mc.chunk_seeds(P.seed, -(-P.stress_samples // P.chunk_size), stream)
     u = np.vstack([np.random.default_rng(s).random((P.chunk_size, len(spec.names))) for s in seeds])[:n]
     return P, study_, mc, uq.params_from_factors(spec, uq.factors(spec, u), study_.params)
 
@@ -324,28 +346,32 @@ def _lu_margin(lt, plant, w):
 def test_stress_samples_that_fail_only_as_omega_goes_to_0_are_not_certified():
     """Issue 21: the former grid (1e-4 to 1e3 rad/s) certified stress samples whose margin is below 0 only under
     1e-4 rad/s (dense LU on the plant shows it, flat from 1e-7 to 1e-12); the grid to 1e-8 with the limit
-    certifies none of them, and agrees with a grid ten times finer over the same span."""
-    P, study_, mc, plants = _stress_plants(2000)
+    certifies none of them (on the audit's samples, the main stream's: its certified fraction is at most the
+    audit's 55.95 %), and on the chapter's own stress stream it agrees with a grid ten times finer."""
+    P, study_, mc, plants = _stress_plants(2000, _streams().MAIN_STREAM)
     lt = study_.design.loop_transfer
     old = st.eq46_plant_gaps(lt, plants, st.per_decade_grid(1e-4, 1e3, P.eq46_points_per_decade))
     new = st.eq46_plant_gaps(lt, plants, np.asarray(mc.eq46_omega(P.eq46_points_per_decade)))
     lost = np.flatnonzero((old > 0) & (new <= 0))
     assert len(lost) >= 20 and not np.any((old <= 0) & (new > 0))
+    assert np.mean(new > 0) <= 0.5595
     low, mid = 10.0 ** np.arange(-12.0, -4.0), st.per_decade_grid(1e-4, 1e3, 10)
     for i in lost[:20]:
         m_low, m_mid = _lu_margin(lt, plants[i], low), _lu_margin(lt, plants[i], mid)
         assert m_low.min() < 0 < m_mid.min()                  # fails only as ω -> 0 ...
         assert np.ptp(m_low[:5]) < 1e-3                        # ... where the margin has reached its limit
-    fine = st.eq46_plant_gaps(lt, plants[:500], np.asarray(mc.eq46_omega(10 * P.eq46_points_per_decade)),
+    own = _stress_plants(500, mc.STRESS_STREAM)[3]
+    fine = st.eq46_plant_gaps(lt, own, np.asarray(mc.eq46_omega(10 * P.eq46_points_per_decade)),
                               refine_below_db=-np.inf)
-    np.testing.assert_array_equal(new[:500] > 0, fine > 0)
+    np.testing.assert_array_equal(st.eq46_plant_gaps(lt, own, np.asarray(mc.eq46_omega(P.eq46_points_per_decade)))
+                                  > 0, fine > 0)
 
 
 def test_low_frequencies_are_solved_on_the_plant():
     """Below LOW_OMEGA the loop responses come from LU on the plant, and agree with it; above, the Hessenberg
     solve is kept to the last bit."""
     from balloonlqr.design import frequency_response as fr
-    P, study_, mc, plants = _stress_plants(3)
+    P, study_, mc, plants = _stress_plants(3, _streams().STRESS_STREAM)
     from balloonlqr.model import design_models as models
     A, B = map(np.array, zip(*(models.design_matrices("mimo", p, motor=True) for p in plants)))
     K = study_.design.loop_transfer.K

@@ -295,9 +295,11 @@ def rerun_figure(t, curves: dict, rpm: dict, *, command_deg: float):
 
 
 def sobol_figure(sens: dict):
-    """Total Sobol indices per parameter, one panel per metric (``sens``: from montecarlo.sensitivity)."""
+    """Total Sobol indices per parameter, one panel per metric (``sens``: from montecarlo.sensitivity), at the
+    base the doubling reached; a metric that jumps is marked as not ranked."""
     metrics = [(m, r) for m, r in sens["metrics"].items() if r is not None]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(10, 3.8), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(2.3 * max(len(metrics), 1) + 1.2, 3.8), sharey=True,
+                             squeeze=False)
     names = list(metrics[0][1]["indices"]) if metrics else []
     y = np.arange(len(names))
     for ax, (metric, res) in zip(axes[0], metrics):
@@ -306,7 +308,7 @@ def sobol_figure(sens: dict):
         s1 = [res["indices"][n]["S1"] for n in names]
         ax.barh(y, st, xerr=ci, color="C0", alpha=0.7, label="S_T")
         ax.plot(s1, y, "k|", ms=8, label="S_1")
-        ax.set_title(metric, fontsize=8)
+        ax.set_title(f"{metric}\n(jumps: not additive)" if res.get("jumps") else metric, fontsize=8)
         ax.set_xlim(0, 1)
         ax.grid(alpha=0.3, axis="x")
     axes[0][0].set_yticks(y, names, fontsize=7)

@@ -151,7 +151,8 @@ def monte_carlo(P) -> Estimate:
     """
     c = MONTE_CARLO
     intervals = P.step_duration_s / P.dt
-    steps = P.n_samples + P.stress_samples + P.sobol_base_samples * (_varied(P) + 2)
+    sobol_base = max(P.sobol_base_samples, P.sobol_max_base_samples) if P.sobol_base_samples else 0
+    steps = P.n_samples + P.stress_samples + sobol_base * (_varied(P) + 2)     # the doubling's worst case
     per_sample = c["sample_s"] + c["sample_interval_s"] * intervals + c["sample_omega_s"] * (
         _MC_DECADES * P.eq46_points_per_decade + 1)
     hold_intervals = P.sample_hold_duration_s / P.dt if P.hold_samples else 0.0

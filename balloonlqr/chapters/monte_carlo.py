@@ -25,6 +25,7 @@ from ..model.params import BalloonParams
 from ..sim import closed_loop as cl, discretize, metrics
 from ..studies import montecarlo as mc, pointing, uncertainty as uq
 from . import costs
+from .monte_carlo_sensitivity import sensitivity_table, sensitivity_text
 from .monte_carlo_records import (_SUMMARY_KEYS, HOLD_STATISTICS, SAMPLES_SUFFIX, _worst_records, growth_record,
                                   statistical_spec, stress_record, write_samples)
 from .base import ParameterError, WeightParams, check_plant, param, plant_params
@@ -37,7 +38,7 @@ pd = lazy.module("pandas")  # executed at first use (balloonlqr.lazy)
 
 __all__ = ["Params", "Samples", "MonteCarlo", "setup", "SAMPLES_SUFFIX", "write_samples", "spec_table",
            "back_emf_text", "yield_table", "certification_table", "worst_table", "sensitivity_table", "ecdf_panels",
-           "settling_text", "verdict_text", "growth_record", "HOLD_STATISTICS", "statistical_spec", "stress_record"]
+           "settling_text", "sensitivity_text", "verdict_text", "growth_record", "HOLD_STATISTICS", "statistical_spec", "stress_record"]
 
 
 #: N·m per lbf·ft: the motor constants in SI units, where torque and back-emf constants are one.
@@ -66,7 +67,8 @@ _RUN = study.RUN
 #: The sample counts, run lengths and workers, and their bounds (:func:`balloonlqr.chapters.costs.monte_carlo`),
 #: higher on a cluster, where only this machine's memory counts.
 SIZES = Sizes(costs.monte_carlo, tuple(Size(n) for n in ("n_samples", "hold_samples", "stress_samples"))
-              + (Size("sobol_base_samples", powers_of_two=True), Size("step_duration_s", "s"), Size("sample_hold_duration_s", "s"),
+              + (Size("sobol_base_samples", powers_of_two=True), Size("sobol_max_base_samples", powers_of_two=True),
+                 Size("step_duration_s", "s"), Size("sample_hold_duration_s", "s"),
                  Size("chunk_size"), Size("n_workers")),
               costs=("dt", "eq46_points_per_decade", "distributions", "scheduler"), keep=("scheduler",),
               contexts=(("in-process", {}), ("on a LocalCluster", {"scheduler": "local"}),
@@ -83,7 +85,8 @@ class Params(WeightParams):
     coupled: ClassVar[dict] = {"hold_samples": lambda v: min(200, v["n_samples"])}
     n_samples: int = param(10000, "number of sampled plants", check=_count(2, 10**9, "the number of sampled plants"),
                            limit=SIZES.note("n_samples"))
-    seed: int = param(2026, "seed of the samples (numpy SeedSequence, one child per chunk)", check=pointing.check_seed,
+    seed: int = param(2026, "seed of the samples (numpy SeedSequence, one child per chunk; the stress test's "
+                      "stream is SeedSequence([seed, 1]))", check=pointing.check_seed,
                       limit=SEED_NOTE)
     chunk_size: int = param(500, "samples per chunk, the unit of work of a Dask task, and part of the seed (each "
                             "chunk draws from its own stream): results depend on it, not on the scheduler", check=_count(1, 10**6, "samples per chunk, the unit of work of a "
@@ -128,9 +131,11 @@ class Params(WeightParams):
                                 check=_count(0, 10**9, "samples of the stress test; 0: none"),
                                 limit=SIZES.note("stress_samples"))
     stress_distributions: dict = param(dict(uq.STRESS_DISTRIBUTIONS), "the stress test's changes to the spec")
-    sobol_base_samples: int = param(128, "Sobol design of SALib: base_samples * (d + 2) step runs; 0 skips the "
-                                    "sensitivity", check=mc.check_base_samples,
-                                    limit=SIZES.note("sobol_base_samples"))
+    sobol_base_samples: int = param(128, "first base of SALib's Sobol design (base * (d + 2) step runs), doubled "
+                                    "until the ranking has converged; 0 skips the sensitivity",
+                                    check=mc.check_base_samples, limit=SIZES.note("sobol_base_samples"))
+    sobol_max_base_samples: int = param(2048, "largest base the doubling may reach (not converged there: said so)",
+                                        check=mc.check_base_samples, limit=SIZES.note("sobol_max_base_samples"))
     eq46_points_per_decade: int = param(20, "frequencies per decade of the Eq. (46) test",
                                         check=_count(5, 1000, "frequencies per decade of the Eq. (46) test"))
     loop_model: str = param("motor", 'design model of the Eq. (46) test and μ: "design", "motor" or '
@@ -144,6 +149,9 @@ class Params(WeightParams):
         if self.hold_samples > self.n_samples:
             _count(0, self.n_samples, "samples that also run the pointing hold; at most n_samples")(
                 "hold_samples", self.hold_samples)
+        if self.sobol_base_samples and self.sobol_max_base_samples < self.sobol_base_samples:
+            raise ValueError(f"sobol_max_base_samples = {self.sobol_max_base_samples}: must be at least "
+                             f"sobol_base_samples = {self.sobol_base_samples}")
         discretize.check_multiple("step_duration_s", self.step_duration_s, self.dt)
         if self.hold_samples:
             pointing.check_hold_length("sample_hold_duration_s", self.sample_hold_duration_s)
@@ -244,6 +252,8 @@ def certification_table(summary: dict, boxes: dict) -> tuple[list, list]:
         ["inside the μ box, yet unstable: continuous loop; sampled loop",
          f"{summary['inside_mu_box_but_unstable']['continuous']}; {summary['inside_mu_box_but_unstable']['sampled']} "
          "samples"],
+        ["the slowest decay of a stable sample's sampled loop (its neutral modes aside)",
+         _decay(summary.get("slowest_decay_per_s"))],
     ]
     return ["", "fraction of the samples"], rows
 
@@ -253,7 +263,20 @@ def _num(x, d):
 
 
 def _growth(m):
-    return "stable" if m["stable"] else f"grows at {m['growth_rate_per_s']:.2e} /s"
+    if not m["stable"]:
+        return f"grows at {m['growth_rate_per_s']:.2e} /s"
+    d = m.get("decay_rate_per_s")
+    return "stable" if d is None else f"stable, slowest decay {d:.2g} /s"
+
+
+def _decay(rate) -> str:
+    """A stable loop's slowest decay rate and its time constant."""
+    if rate is None:
+        return "no stable sample"
+    tau = -1.0 / rate
+    value, unit = next((tau / u, name) for u, name, at in ((3600.0, "h", 3600.0), (60.0, "min", 120.0),
+                                                            (1.0, "s", 0.0)) if tau >= at)
+    return f"{rate:.2g} /s (time constant {value:.2g} {unit})"
 
 
 def worst_table(worst: list, varied) -> tuple[list, list]:
@@ -270,20 +293,6 @@ def worst_table(worst: list, varied) -> tuple[list, list]:
         *[[f"{v} / nominal", *[_num(w["factors"][v], 3) for w in worst]] for v in varied],
     ]
     return head, rows
-
-
-def sensitivity_table(sens: dict, top: int = 5) -> tuple[list, list]:
-    """Rows (metric, the ``top`` parameters by total Sobol index, with ST ± its 95 % half-width)."""
-    rows = []
-    for metric, res in sens["metrics"].items():
-        if res is None:
-            rows.append([metric, "undefined: some runs diverged"])
-            continue
-        ix = res["indices"]
-        parts = [f"{n} {report.num(ix[n]['ST'], 2)} ± {report.num(ix[n]['ST_conf'], 2)} "
-                 f"(S_1 {report.num(ix[n]['S1'], 2)})" for n in res["ranking"][:top]]
-        rows.append([metric, "; ".join(parts)])
-    return ["metric", f"largest total Sobol indices S_T ± 95 % half-width, with S_1 (top {top})"], rows
 
 
 def ecdf_panels(table: pd.DataFrame, scenario: mc.Scenario) -> list:
@@ -422,11 +431,13 @@ class MonteCarlo:
         with plotting.style():
             plotting.show(make(*args, **kw), self.source)
 
-    def run(self, n: int, spec: uq.Spec, scenario: mc.Scenario, desc: str = "Monte Carlo chunks") -> Samples:
-        """``n`` samples of ``spec`` flown in ``scenario`` (:func:`balloonlqr.studies.montecarlo.run_study`)."""
+    def run(self, n: int, spec: uq.Spec, scenario: mc.Scenario, desc: str = "Monte Carlo chunks",
+            stream: int = mc.MAIN_STREAM) -> Samples:
+        """``n`` samples of ``spec`` flown in ``scenario`` (:func:`balloonlqr.studies.montecarlo.run_study`),
+        drawn from ``seed``'s ``stream``."""
         P = self.P
         table = mc.run_study(n, P.seed, spec, scenario, self.params, self.design, chunk_size=P.chunk_size,
-                             scheduler=P.scheduler, n_workers=P.n_workers, desc=desc)
+                             scheduler=P.scheduler, n_workers=P.n_workers, desc=desc, stream=stream)
         summary = mc.summarise(table, scenario, k_mu=self.boxes["k_mu"], k_exact=self.boxes["k_exact_independent"])
         return Samples(spec, table, summary, mc.with_factors(mc.worst_samples(table, spec.names), self.params))
 
@@ -441,7 +452,7 @@ class MonteCarlo:
         if not P.stress_samples:
             return None
         return self.run(P.stress_samples, P.stress_spec(self.params), replace(self.scenario, hold_samples=0),
-                        desc="stress-test chunks")
+                        desc="stress-test chunks", stream=mc.STRESS_STREAM)
 
     @cached_property
     def boxes(self) -> dict:
@@ -455,7 +466,8 @@ class MonteCarlo:
         if not P.sobol_base_samples:
             return None
         return mc.sensitivity(self.spec, self.scenario, self.params, self.design, base_samples=P.sobol_base_samples,
-                              seed=P.seed, chunk_size=P.chunk_size, scheduler=P.scheduler, n_workers=P.n_workers)
+                              max_base_samples=P.sobol_max_base_samples, seed=P.seed, chunk_size=P.chunk_size,
+                              scheduler=P.scheduler, n_workers=P.n_workers)
 
     # -- what the notebook shows
 
@@ -479,7 +491,9 @@ class MonteCarlo:
         b = self.boxes
         return (f"neutral modes of the nominal sampled loop (|growth rate| < {mc.NEUTRAL_RATE_PER_S:g} /s), by the "
                 f"states of their eigenvectors: {'; '.join(', '.join(m) for m in modes)}\n"
-                f"μ peak {b['mu_peak']:.4f} at {b['omega_at_peak']:.4g} rad/s over the blocks "
+                f"μ peak {b['mu_peak']:.4f} at {b['omega_at_peak']:.4g} rad/s (over ω = 0 and "
+                f"{b['mu_grid']['omega_min']:g} to {b['mu_grid']['omega_max']:g} rad/s, {b['mu_grid']['points']} "
+                "frequencies with the refinement) over the blocks "
                 f"{', '.join(b['blocks'])}.")
 
     def certification_figure(self, table: pd.DataFrame) -> None:
@@ -515,8 +529,8 @@ class MonteCarlo:
         if sens is None:
             print("sobol_base_samples = 0: no sensitivity analysis")
             return
+        self.show_text(sensitivity_text(sens))
         self.show_table(sensitivity_table(sens))
-        print(f"{sens['n_runs']} step runs in the Sobol design")
         self.figure(plotting.sobol_figure, sens)
 
     def verdict(self) -> str:

@@ -49,7 +49,7 @@ def _worst_records(worst: list, tol: float) -> list:
 #: The parts of a summary that the results file keeps, for the samples and for the stress test.
 _SUMMARY_KEYS = ("yield", "yield_ci", "yield_n", "stable_fraction", "design_stable_fraction",
                  "eq46_certified_fraction", "mu_box_fraction", "exact_box_fraction", "certified_but_unstable",
-                 "inside_mu_box_but_unstable", "unstable_only_sampled", "n_diverged")
+                 "inside_mu_box_but_unstable", "unstable_only_sampled", "n_diverged", "slowest_decay_per_s")
 
 
 def stress_record(summary: dict, worst: list, tol: float) -> dict:

@@ -28,14 +28,19 @@ from . import metrics
 from .closed_loop import ClosedLoop
 from .discretize import check_times, discretize
 
-__all__ = ["METRICS", "interval_map", "growth_rate", "step_batch"]
+__all__ = ["METRICS", "NEUTRAL_RATE_PER_S", "interval_map", "growth_rate", "decay_rate", "step_batch"]
 
 #: The figures of :func:`step_batch`, per plant (settling times are NaN when not settled).  The
 #: ``max_abs_voltage_*`` figures are the amplifier outputs' peaks: amperes under the current drive.
 METRICS = ("overshoot_deg", "undershoot_deg", "settling_time_s", "settling_time_5pct_s",
            "settling_time_2pct_spread_s", "iae_deg_s", "final_error_deg", "max_abs_voltage_D",
            "max_abs_voltage_W", "min_flywheel_rpm", "max_flywheel_rpm", "final_flywheel_rpm", "diverged_at_s",
-           "growth_rate_per_s")
+           "growth_rate_per_s", "decay_rate_per_s")
+
+#: Rates (1/s) of the interval map's modes below this in magnitude are neutral (no feedback reaches them:
+#: the flywheel's angle, and the balloon turning with the decoupler body, whose double eigenvalue at 1
+#: floating point splits into rates of order 1e-7/s either side of 0); :func:`decay_rate` skips them.
+NEUTRAL_RATE_PER_S = 1e-6
 
 
 class Steps(NamedTuple):
@@ -205,9 +210,35 @@ def growth_rate(steps: dict, ns: int, dt: float, substeps: int) -> np.ndarray:
     >>> bool(growth_rate(steps, aug.ns, 0.1, 1)[0] < 0)       # a stable loop decays
     True
     """
-    lam = np.abs(np.linalg.eigvals(interval_map(steps, ns, substeps))).max(axis=-1)
+    return _rates(steps, ns, dt, substeps).max(axis=-1)
+
+
+def _rates(steps: dict, ns: int, dt: float, substeps: int) -> np.ndarray:
+    """``ln|λ| / Δt`` (1/s) of every eigenvalue of :func:`interval_map`, per plant."""
+    lam = np.abs(np.linalg.eigvals(interval_map(steps, ns, substeps)))
     with np.errstate(divide="ignore"):
         return np.log(lam) / dt
+
+
+def decay_rate(rates: np.ndarray) -> np.ndarray:
+    """The slowest decay of each plant's loop: the largest of its modes' rates below −:data:`NEUTRAL_RATE_PER_S`.
+
+    A stable loop's growth rate (:func:`growth_rate`) is that of its neutral modes, round-off about 0;
+    this is the rate at which the slowest mode that feedback reaches dies away (its time constant is
+    ``-1/rate``).
+
+    Parameters
+    ----------
+    rates : ndarray, shape (n_plants, n_modes)
+        Every mode's ``ln|λ| / Δt`` (1/s).
+
+    Examples
+    --------
+    >>> decay_rate(np.array([[-1e-8, 2e-8, -0.3, -5e-4], [0.1, -2.0, -1e-7, -1e-7]])).tolist()
+    [-0.0005, -2.0]
+    """
+    r = np.where(rates < -NEUTRAL_RATE_PER_S, rates, -np.inf)
+    return r.max(axis=-1)
 
 
 def _figures(lp: ClosedLoop, out: Outputs, nsamples: int, dt: float) -> dict:
@@ -276,5 +307,7 @@ def step_batch(lp: ClosedLoop, t_final: float, dt: float, *, substeps: int = 1,
     out = Outputs(np.zeros((N, len(metrics.FIGURES) + 4)), np.zeros((N, m)), np.zeros((N, 3)), np.zeros(N))
     _kernel(st, pl, Grid(nsamples, substeps, dt, float(divergence_limit)), cmd, out)
     res = _figures(lp, out, nsamples, dt)
-    res["growth_rate_per_s"] = growth_rate(steps, aug.ns, dt, substeps)
+    rates = _rates(steps, aug.ns, dt, substeps)
+    res["growth_rate_per_s"] = rates.max(axis=-1)
+    res["decay_rate_per_s"] = decay_rate(rates)
     return res

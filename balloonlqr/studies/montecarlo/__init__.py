@@ -25,8 +25,9 @@ from .chunk import ChunkTask, holds, mu_variation, run_chunk
 from .scenario import (GROWTH_TOLERANCE_PER_S, NEUTRAL_RATE_PER_S, OMEGA_RANGE, OMEGA_LIMIT, Design, Scenario, azimuth_loop,
                        certificate_grid, population_median,
                        eq46_omega, mu_boxes, neutral_modes, nominal_design, nominal_step, rerun)
-from .scheduling import SCHEDULERS, check_scheduler, chunk_seeds, chunk_tasks, map_chunks, run_study, run_tasks
-from .sensitivity import SENSITIVITY_METRICS, check_base_samples, metric_values, sensitivity
+from .scheduling import MAIN_STREAM, SCHEDULERS, STRESS_STREAM, check_scheduler, chunk_seeds, chunk_tasks, map_chunks, run_study, run_tasks
+from .sensitivity import (JUMP_METRICS, SENSITIVITY_METRICS, check_base_samples, convergence_check, metric_values,
+                          sensitivity)
 
 __all__ = [
     "GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "OMEGA_LIMIT", "certificate_grid", "population_median", "Scenario", "Design", "eq46_omega",
@@ -35,5 +36,5 @@ __all__ = [
     "SCHEDULERS", "check_scheduler", "chunk_seeds", "chunk_tasks", "map_chunks", "run_tasks", "run_study",
     "SPECIFICATIONS", "CONFIDENCE", "WORST_COLUMNS", "peak_drive", "binomial_ci", "pass_columns", "summarise",
     "worst_samples", "with_factors", "hold_summary", "settling_split", "torsion_periods",
-    "SENSITIVITY_METRICS", "check_base_samples", "metric_values", "sensitivity",
+    "SENSITIVITY_METRICS", "JUMP_METRICS", "convergence_check", "MAIN_STREAM", "STRESS_STREAM", "check_base_samples", "metric_values", "sensitivity",
 ]

@@ -32,7 +32,7 @@ CONFIDENCE = 0.95
 
 #: The figures kept for each worst sample.
 WORST_COLUMNS = ("overshoot_deg", "settling_time_s", "max_abs_voltage_D", "max_abs_voltage_W", "growth_rate_per_s",
-                 "stable", "eq46_gap_db")
+                 "decay_rate_per_s", "stable", "eq46_gap_db")
 
 
 def peak_drive(table: pd.DataFrame) -> pd.Series:
@@ -89,7 +89,8 @@ def summarise(table: pd.DataFrame, scenario: Scenario, *, k_mu: float, k_exact: 
         samples certified by Eq. (46) or inside the μ box, yet unstable in the
         design model, or with ``_sampled``, in the sampled loop),
         ``unstable_only_sampled`` (unstable sampled loop, stable design model)
-        and ``n_diverged``.
+        ``n_diverged`` and ``slowest_decay_per_s`` (the stable samples' slowest
+        decay, :func:`balloonlqr.sim.mcengine.decay_rate`; None without one).
     """
     out = _yields(pass_columns(table, scenario))
     in_mu = table["mu_variation"] < k_mu
@@ -112,9 +113,16 @@ def summarise(table: pd.DataFrame, scenario: Scenario, *, k_mu: float, k_exact: 
         },
         unstable_only_sampled=int((~table["stable"] & table["design_stable"]).sum()),
         n_diverged=int(table["diverged_at_s"].notna().sum()),
+        slowest_decay_per_s=_slowest_decay(table),
         n_samples=len(table),
     )
     return out
+
+
+def _slowest_decay(table: pd.DataFrame) -> float | None:
+    """The largest decay rate (closest to 0, 1/s) of the stable samples' loops, or None."""
+    d = table.loc[table["stable"].astype(bool), "decay_rate_per_s"]
+    return float(d.max()) if len(d) else None
 
 
 def _value(row, column: str):

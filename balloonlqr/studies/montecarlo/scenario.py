@@ -31,8 +31,9 @@ __all__ = ["GROWTH_TOLERANCE_PER_S", "NEUTRAL_RATE_PER_S", "OMEGA_RANGE", "OMEGA
 #: unstable samples grows at 3.6e-4/s (three of them below 1e-3/s), 36 times the tolerance.
 GROWTH_TOLERANCE_PER_S = 1e-5
 
-#: Growth rates below this (1/s) in magnitude are counted as neutral by :func:`neutral_modes`.
-NEUTRAL_RATE_PER_S = 1e-6
+#: Growth rates below this (1/s) in magnitude are counted as neutral by :func:`neutral_modes` (the engine's,
+#: which the slowest decay of each sample also skips).
+NEUTRAL_RATE_PER_S = mcengine.NEUTRAL_RATE_PER_S
 
 #: Frequency range of the Eq. (46) test, rad/s.  It must hold at every frequency: from 1e-8 rad/s, where every
 #: margin has reached its limit (in the stress test the margins are flat from 1e-7 rad/s down to 1e-12 to 4
@@ -42,8 +43,11 @@ OMEGA_RANGE = (1e-8, 1e5)
 #: The frequency that stands for ω → 0 in the Eq. (46) grid, rad/s: the limit, evaluated (the loops have
 #: integrators, so ω = 0 itself is singular).
 OMEGA_LIMIT = 1e-12
-#: Frequency range of the μ bound, rad/s (the robustness chapter's; not yet widened as the Eq. (46) test's).
-MU_OMEGA_RANGE = (1e-4, 1e3)
+#: Frequency range of the μ bound, rad/s: the Eq. (46) test's, with ω = 0 itself (the closed loop's LFT is
+#: finite there) and its maxima refined (:func:`balloonlqr.design.mu.mu_peak`).  Past 1e5 rad/s the bound is
+#: below 1e-7 and falling (the LFT is strictly proper); the peak, 1.2321 at 0.141 rad/s, is the same on the
+#: old range (1e-4 to 1e3) and on a grid ten times finer (``tests/test_stability.py``).
+MU_OMEGA_RANGE = OMEGA_RANGE
 
 
 @dataclass(frozen=True)
@@ -161,14 +165,18 @@ def population_median(spec, nominal: BalloonParams) -> BalloonParams:
 def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10) -> dict:
     """The μ-certified box and the exact box, for independent friction and motor-constant changes.
 
-    ``k_mu = 1/μ_peak`` (:func:`balloonlqr.design.stability.mu_peak`, SLICOT AB13MD)
+    ``k_mu = 1/μ_peak`` (:func:`balloonlqr.design.stability.mu_peak`, SLICOT AB13MD, over ω = 0 and
+    :data:`MU_OMEGA_RANGE`, the grid recorded as ``mu_grid``)
     and ``k_exact_independent`` of the robustness chapter: every motor's
     friction and motor constant varies on its own within ``±k``.
     """
     pl = stability.parametric_loop(design.loop_transfer, nominal)
-    peak, w_peak, _, _ = stability.mu_peak(pl, stability.per_decade_grid(*MU_OMEGA_RANGE, points_per_decade))
+    grid = stability.per_decade_grid(*MU_OMEGA_RANGE, points_per_decade)
+    peak, w_peak, w, _ = stability.mu_peak(pl, grid)
     return {"mu_peak": float(peak), "omega_at_peak": float(w_peak), "k_mu": stability.k_mu(peak),
             "k_exact_independent": stability.k_exact_independent(pl),
+            "mu_grid": {"omega_min": float(grid[0]), "omega_max": float(grid[-1]), "with_zero": bool(w[0] == 0),
+                        "points": int(w.size), "points_per_decade": int(points_per_decade)},
             "blocks": [f"{p} {m}" for p, m in pl.blocks]}
 
 

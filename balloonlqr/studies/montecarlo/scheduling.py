@@ -28,7 +28,7 @@ from ... import lazy
 
 pd = lazy.module("pandas")  # executed at first use (balloonlqr.lazy)
 
-__all__ = ["SCHEDULERS", "check_scheduler", "chunk_seeds", "chunk_tasks", "map_chunks", "run_tasks", "run_study"]
+__all__ = ["SCHEDULERS", "MAIN_STREAM", "STRESS_STREAM", "check_scheduler", "chunk_seeds", "chunk_tasks", "map_chunks", "run_tasks", "run_study"]
 
 #: Accepted ``scheduler`` values besides a Dask scheduler address.
 SCHEDULERS = ("none", "local")
@@ -86,15 +86,23 @@ def _host_problem(host: str) -> str:
     return ""
 
 
-def chunk_seeds(seed: int, n_chunks: int) -> list[np.random.SeedSequence]:
-    """One independent stream per chunk: ``SeedSequence(seed).spawn(n_chunks)``."""
-    return np.random.SeedSequence(seed).spawn(n_chunks)
+#: The seed streams of a study: the main samples', and the stress test's own (issue 21: the stress test used
+#: to reuse the main stream, so that its columns the stress test does not change equalled the main rows').
+MAIN_STREAM, STRESS_STREAM = 0, 1
 
 
-def chunk_tasks(n: int, chunk_size: int, seed: int | None, *, u: np.ndarray | None = None, **common) -> list[ChunkTask]:
+def chunk_seeds(seed: int, n_chunks: int, stream: int = MAIN_STREAM) -> list[np.random.SeedSequence]:
+    """One independent stream per chunk: ``SeedSequence(seed).spawn(n_chunks)`` for the main stream, and
+    ``SeedSequence([seed, stream]).spawn(n_chunks)`` for another (a root of its own)."""
+    root = np.random.SeedSequence(seed if stream == MAIN_STREAM else [seed, stream])
+    return root.spawn(n_chunks)
+
+
+def chunk_tasks(n: int, chunk_size: int, seed: int | None, *, u: np.ndarray | None = None,
+                stream: int = MAIN_STREAM, **common) -> list[ChunkTask]:
     """The chunks of ``n`` samples: seeded by :func:`chunk_seeds`, or cut from the given points ``u`` (n, d)."""
     starts = list(range(0, n, chunk_size))
-    seeds = chunk_seeds(seed, len(starts)) if u is None else [None] * len(starts)
+    seeds = chunk_seeds(seed, len(starts), stream) if u is None else [None] * len(starts)
     return [ChunkTask(i, s, min(chunk_size, n - s), seeds[i], u=None if u is None else u[s:s + chunk_size],
                       **common) for i, s in enumerate(starts)]
 
@@ -139,7 +147,7 @@ def run_tasks(tasks: list[ChunkTask], scheduler: str = "none", *, n_workers: int
 
 def run_study(n_samples: int, seed: int, spec: Spec, scenario: Scenario, nominal: BalloonParams,
               design: Design, *, chunk_size: int = 500, scheduler: str = "none", n_workers: int = 2,
-              desc: str = "Monte Carlo chunks", full: bool = True) -> pd.DataFrame:
+              desc: str = "Monte Carlo chunks", full: bool = True, stream: int = MAIN_STREAM) -> pd.DataFrame:
     """Run every sample; one row per sample (see :func:`~balloonlqr.studies.montecarlo.chunk.run_chunk`).
 
     Parameters
@@ -164,7 +172,10 @@ def run_study(n_samples: int, seed: int, spec: Spec, scenario: Scenario, nominal
     full : bool
         False: the step run and its linearised stability only (no Eq. (46),
         μ variation or hold), as the benchmark times it.
+    stream : int
+        The seed stream (:func:`chunk_seeds`): :data:`MAIN_STREAM`, or :data:`STRESS_STREAM` for the
+        stress test.
     """
-    tasks = chunk_tasks(n_samples, chunk_size, seed, spec=spec, scenario=scenario, nominal=nominal, design=design,
+    tasks = chunk_tasks(n_samples, chunk_size, seed, stream=stream, spec=spec, scenario=scenario, nominal=nominal, design=design,
                         full=full)
     return run_tasks(tasks, scheduler, n_workers=n_workers, desc=desc)
