@@ -29,6 +29,7 @@ sphinx:
   extra_extensions:
     - sphinx-mathjax-offline
     - balloonlqr.book.sphinx_offline
+    - balloonlqr.book.sphinx_explore
   config:
     # No network at build or reading time: no intersphinx, MathJax bundled.
     intersphinx_mapping: {}

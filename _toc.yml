@@ -16,6 +16,9 @@ parts:
       - file: book/06_pointing_accuracy
       - file: book/07_monte_carlo
       - file: book/10_pointing_design
+  - caption: Explore
+    chapters:
+      - file: book/11_explore
   - caption: Reference
     chapters:
       - file: book/08_errata

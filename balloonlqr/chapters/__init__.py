@@ -26,6 +26,7 @@ MODULES = {
     "08_errata": "errata",
     "09_reproducing": "reproducing",
     "10_pointing_design": "pointing_design",
+    "11_explore": "explore",
 }
 
 

@@ -244,6 +244,19 @@ def yield_tolerance(res: dict) -> float:
     return worst
 
 
+def _cell_medians(design, env: dict) -> dict:
+    """Each envelope cell's median rms and peak error over its seeds (the Explore page shows them); null for a
+    design with the friction feed-forward, whose holds chatter: between the book's execution and its
+    ``--perturb 1e-12`` execution its cells' medians moved by up to 25 % (the other designs' by under 3e-7),
+    so no digit of them is fixed (December 2026; the pointing chapter measures the same chatter, 15 %)."""
+    out = {}
+    for stat in ("rms", "peak"):
+        m = np.median(env[f"{stat}_error_arcsec"], axis=-1)
+        out[f"envelope_{stat}_arcsec_median"] = (np.full(m.shape, None).tolist() if design.friction_feedforward
+                                                 else m)
+    return out
+
+
 def record(P, params, computed: dict) -> dict:
     """The results file: ``designs`` -> {name -> yields, interval, margins, budgets}, ``recommended``."""
     res = computed["results"]
@@ -254,13 +267,15 @@ def record(P, params, computed: dict) -> dict:
             **r["design"].record(),
             "envelope_yield": r["envelope"]["yield"],
             "envelope_cell_yield": r["envelope"]["map"]["yield"],
+            **_cell_medians(r["design"], r["envelope"]["map"]),
             "monte_carlo_yield": {"value": mc["yield"], "interval": mc["interval"], "n": mc["n"]},
             "disk_margin_db": m["disk_margin_db"], "disk_margin_deg": m["disk_margin_deg"],
             "flywheel_rpm_min": b["flywheel_rpm_min"], "flywheel_rpm_max": b["flywheel_rpm_max"],
             "max_abs_voltage": b["max_abs_voltage"],
             "monte_carlo_peak_arcsec": [h["peak_error_arcsec"] if h else None for h in mc["holds"]],
         }
-    stat = r"flywheel_rpm_(min|max)|max_abs_voltage|monte_carlo_peak_arcsec\[\d+\]"
+    stat = (r"flywheel_rpm_(min|max)|max_abs_voltage|monte_carlo_peak_arcsec\[\d+\]|"
+            r"envelope_(rms|peak)_arcsec_median\[\d+\]\[\d+\]")
     return {
         "criterion_yield": pd_.CRITERION_YIELD,
         "designs": designs,

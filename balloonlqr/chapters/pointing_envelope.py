@@ -126,13 +126,19 @@ def yield_tolerance(env: dict) -> float:
 
 
 def envelope_records(P, env: dict) -> dict:
-    """The ``envelope`` and ``coulomb_envelope`` results records (yields per cell; the analytic lines)."""
+    """The ``envelope`` and ``coulomb_envelope`` results records (yields per cell, and the first map's median rms
+    and peak error over the seeds per cell; the analytic lines)."""
     def yields(grid):
         return {f"{loop}_yield": np.asarray(grid[loop]["yield"]).tolist() for loop in ENVELOPE_LOOPS}
+
+    def medians(grid):          # each cell's median over its seeds (the Explore page shows them)
+        return {f"{loop}_{stat}_arcsec_median": np.median(grid[loop][f"{stat}_error_arcsec"], axis=-1).tolist()
+                for loop in ENVELOPE_LOOPS for stat in ("rms", "peak")}
     common = {"n_seeds": len(env["seeds"]), "duration_s": P.envelope_duration_s, "sources": sources(P)}
     return {
         "envelope": {"amplitude_deg": list(P.envelope_amplitudes_deg), "balloon_rate_deg_s": list(P.envelope_rates_deg_s),
-                     **yields(env["rate"]), "boundary_amplitude_deg": np.asarray(env["boundary_deg"]).tolist(),
+                     **yields(env["rate"]), **medians(env["rate"]),
+                     "boundary_amplitude_deg": np.asarray(env["boundary_deg"]).tolist(),
                      **common},
         "coulomb_envelope": {"coulomb_factor": list(P.envelope_coulomb_factors),
                              "amplitude_deg": list(P.envelope_amplitudes_deg), **yields(env["coulomb"]),

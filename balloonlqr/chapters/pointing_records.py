@@ -66,6 +66,7 @@ def statistical_spec(yield_atol: float = 0.0, groups=()) -> dict:
             r"stiction_check\.reference\[\d+\]\.(max_difference_arcsec|max_error_arcsec|"
             r"max_difference_relative)",
             r"torsion_mode\.\w+\.(rms_error_arcsec|peak_error_arcsec|amplitude_after_window_deg)",
+            r"envelope\.\w+_(rms|peak)_arcsec_median\[\d+\]\[\d+\]",
         ],
         "why": "stick-slip statistics depend on round-off in their last digits: a 1e-12 change of the plant "
                "moves them by up to 2 % (see the pointing chapter)",
