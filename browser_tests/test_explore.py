@@ -9,6 +9,7 @@ and after (``_build/screenshots/explore-<figure>-{before,after}.png``).
 """
 
 import json
+import re
 from urllib.parse import unquote, urlparse
 
 import numpy as np
@@ -52,7 +53,8 @@ def _fig9(value, rec, curves, pointing):
 
 
 def _map(value, rec, curves, pointing):
-    k = next(i for i, m in enumerate(rec["maps"]["loops"]) if f"{m['loop']} ({m['loop_model']})" == value)
+    titles = {"mimo": "MIMO", "siso": "decoupler-only"}
+    k = next(i for i, m in enumerate(rec["maps"]["loops"]) if f"{titles[m['loop']]} ({m['loop_model']})" == value)
     return np.asarray(curves["maps"]["max_real"][k]).ravel().tolist()
 
 
@@ -65,7 +67,7 @@ def _envelope(value, rec, curves, pointing):
 FIGURES = {
     "fig6": ("fig6-scale-first", "fig6-source", "y", "1", _fig6),
     "fig9": ("fig9-loop-model", "fig9-source", "rd", "motor", _fig9),
-    "map": ("map-loop", "map-source", "max_real", "mimo (motor)", _map),
+    "map": ("map-loop", "map-source", "max_real", "MIMO (motor)", _map),
     "envelope": ("envelope-map", "envelope-source", "yield", "mimo (pointing chapter)", _envelope),
 }
 
@@ -114,7 +116,9 @@ def test_every_figure_follows_its_control_offline(server, browser, origin):  # n
     for figure, (control, source, column, first, expected) in FIGURES.items():
         box = page.locator(f"#explore-{figure}")
         label = box.get_attribute("aria-label") or ""
-        assert len(label) > 80 and any(ch.isdigit() for ch in label), (figure, label)
+        # a caption with headline numbers (the envelope's, with each map's counts, set when the book is rendered)
+        assert len(label) > 80 and len(re.findall(r"\d+(?:\.\d+)?", label)) >= 3, (figure, label)
+        assert figure != "envelope" or label.count("cells meet 0.1°") >= 6, label
         before = page.evaluate(READ, [control, source, column])
         assert before["value"] == first, (figure, before["value"])
         box.scroll_into_view_if_needed()

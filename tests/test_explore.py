@@ -97,11 +97,30 @@ def test_a_placeholder_names_its_figure_and_labels_it():
 @pytest.mark.parametrize("name, value, message", [
     ("fig6_scales", [0.5, 2.0], "must be at least two increasing scales > 0, among them 1"),
     ("fig6_drives", ["voltage", "torque"], "must be a list of distinct values among ['voltage', 'current']"),
-    ("sv_frictions", [-1.5, 0.0], "must be 1 to 9 distinct relative changes >= -1, among them 0"),
-    ("sv_motor_constants", [-1.0, 0.0], "must be 1 to 9 distinct relative changes > -1, among them 0"),
+    ("sv_frictions", [-1.5, 0.0], "-1.5: variation friction must be >= -1, got -1.5"),
+    ("sv_frictions", [], "must be 1 to 9 distinct relative changes, among them 0 (nominal)"),
+    ("sv_motor_constants", [-1.0, 0.0], "-1.0: variation motor_constant must be > -1, got -1.0"),
+    ("sv_motor_constants", [0, 1e308], "1e+308: BalloonParams.K_E (elevation motor constant) must be finite"),
     ("sv_n_omega", 10, "must be an integer from 50 to 4000"),
+    ("fig6_scales", "14", "must be a list of numbers, got a string"),
+    ("fig6_scales", [True, 2], "must be a list of numbers"),
 ])
 def test_bad_grids_are_refused_by_name(name, value, message):
     with pytest.raises(ValueError, match=None) as e:
         explore.Params.from_values({name: value})
     assert f"{name} = {value!r}: {message}" in str(e.value)
+
+
+def test_the_rerun_commands_carry_the_weights_exactly():
+    """Every command names both MIMO weights in full (the Explore chapter's own, scaled for Fig. 6)."""
+    P = explore.Params.from_values({"mimo_R_diag": [1, 3]})
+    point = {"Q_diag": [1, 0, 50, 1000 / 3, 0], "command_entry": "integral", "drive": "current"}
+    assert explore.rerun_fig6(P, point) == (
+        "balloonlqr run time_responses -p mimo_Q_diag '[1, 0, 50, 333.3333333333333, 0]' -p mimo_R_diag '[1, 3]' "
+        "-p command_entry integral -p drive current")
+    cell = {"loop_model": "design", "friction": -1.0, "motor_constant": 0.5}
+    assert explore.rerun_sv(P, cell).startswith("balloonlqr run singular_values -p mimo_Q_diag '[1, 0, 50, 1000, 0]' "
+                                                "-p mimo_R_diag '[1, 3]' -p n_omega 400 -p loop_model design "
+                                                "-p friction_variation -1 -p motor_constant_variation 0.5")
+    assert "-p map_friction '[-1, 4, 26]' -p map_motor_constant '[-0.99, 2.01, 31]'" in explore.rerun_map(
+        P, "siso", "motor")

@@ -13,12 +13,18 @@ import numpy as np
 
 __all__ = ["fig6", "fig9", "stability_map", "envelope"]
 
+from ..studies.explore import STATE_NAMES
+from . import report
+
 _STABLE, _UNSTABLE = "#cfe3f3", "#f1c7c1"
-_STATE_NAMES = ["E_θ̇", "θ̈", "E_ψ", "Ė_ψ", "ψ̈"]
+_LOOP_TITLES = {"mimo": "MIMO", "siso": "decoupler-only"}
 
 
 def _g(x) -> str:
-    return f"{x:g}"
+    """A grid value as a control's option and in a command: the shortest text that round-trips (``repr``), so
+    that two values never share an option and the command line reads it back exactly."""
+    r = repr(float(x))
+    return r[:-2] if r.endswith(".0") else r
 
 
 def _layout(controls, plot, info):
@@ -31,8 +37,10 @@ def _select(title: str, options, value: str, name: str, width: int = 170):
     return Select(title=title, options=list(options), value=value, name=name, width=width)
 
 
-def _settle(s) -> str:
-    return "did not settle" if s is None else f"{s:.1f} s"
+def _spread(point: dict) -> str:
+    """How far the 2 % settling time moves with the band from 1.9 % to 2.1 % (ill-conditioned when it grazes)."""
+    s = point.get("settling_time_2pct_spread_s")
+    return "" if s is None or s == 0 else f" (moves {report.num(s, 1)} s with the band 1.9–2.1 %)"
 
 
 def fig6(explore: dict, curves: dict):
@@ -44,8 +52,9 @@ def fig6(explore: dict, curves: dict):
     pts = f6["points"]
     keys = ["|".join((_g(p["scale_first"]), _g(p["scale_second"]), p["command_entry"], p["drive"])) for p in pts]
     info = [f"<b>overshoot</b> {p['overshoot_deg']:.3f}° · <b>IAE</b> {p['iae_deg_s']:.2f}°·s · "
-            f"<b>2 % settling</b> {_settle(p['settling_time_s'])} · <b>5 % settling</b> "
-            f"{_settle(p['settling_time_5pct_s'])}<br><code>{c['rerun'][k]}</code>" for k, p in enumerate(pts)]
+            f"<b>2 % settling</b> {report.settling(p['settling_time_s'], unit=' s')}{_spread(p)} · <b>5 % settling"
+            f"</b> {report.settling(p['settling_time_5pct_s'], unit=' s')}<br><code>{c['rerun'][k]}</code>"
+            for k, p in enumerate(pts)]
     entries = list(dict.fromkeys(p["command_entry"] for p in pts))
     drives = list(dict.fromkeys(p["drive"] for p in pts))
     k0 = keys.index(f"1|1|{entries[0]}|{drives[0]}")
@@ -58,8 +67,8 @@ def fig6(explore: dict, curves: dict):
     p.line("t", "y", source=src, color="#1f77b4", line_width=2, legend_label="selected")
     p.legend.location = "bottom_right"
     scales = [_g(s) for s in f6["scales"]]
-    a = _select(f"weight on {_STATE_NAMES[i]} ×", scales, "1", "fig6-scale-first")
-    b = _select(f"weight on {_STATE_NAMES[j]} ×", scales, "1", "fig6-scale-second")
+    a = _select(f"weight on {STATE_NAMES[i]} ×", scales, "1", "fig6-scale-first")
+    b = _select(f"weight on {STATE_NAMES[j]} ×", scales, "1", "fig6-scale-second")
     e = _select("command entry", entries, entries[0], "fig6-command-entry")
     d = _select("drive", drives, drives[0], "fig6-drive")
     div = Div(text=info[k0], name="fig6-info", width=700)
@@ -134,7 +143,10 @@ def stability_map(explore: dict, curves: dict):
     maps, mr = explore["maps"], curves["maps"]["max_real"]
     fr, mk = np.asarray(maps["friction"]), np.asarray(maps["motor_constant"])
     F, K = (a.ravel().tolist() for a in np.meshgrid(fr, mk, indexing="ij"))
-    labels = [f"{m['loop']} ({m['loop_model']})" for m in maps["loops"]]
+    labels = [f"{_LOOP_TITLES[m['loop']]} ({m['loop_model']})" for m in maps["loops"]]
+    reruns = curves["maps"]["rerun"]
+    points = [[(f"{r} -p friction_variation {_g(f)} -p motor_constant_variation {_g(k)}"
+                if m["loop"] == "mimo" else r) for f, k in zip(F, K)] for r, m in zip(reruns, maps["loops"])]
     values = [np.asarray(v).ravel().tolist() for v in mr]
     colours = [[_STABLE if x < 0 else _UNSTABLE for x in v] for v in values]
     boxes = [{"xs": [_box(m[key])[0] for key in ("k_mu", "k_eq46", "k_exact")],
@@ -142,25 +154,30 @@ def stability_map(explore: dict, curves: dict):
               "label": [f"μ box ±{m['k_mu']:.3f}", f"Eq. (46) box ±{m['k_eq46']:.3f}",
                         f"exact box ±{m['k_exact']:.3f}"]} for m in maps["loops"]]
     info = [f"{np.mean(np.asarray(v) < 0):.0%} of the {len(v)} points stable · μ box ±{m['k_mu']:.4f} · "
-            f"Eq. (46) box ±{m['k_eq46']:.4f} · exact box ±{m['k_exact']:.4f}"
-            for v, m in zip(values, maps["loops"])]
+            f"Eq. (46) box ±{m['k_eq46']:.4f} · exact box ±{m['k_exact']:.4f}<br>the boxes"
+            + (" (and, with the point's changes, its max Re λ: hover)" if m["loop"] == "mimo" else
+               " (this loop's map is the chapter's figure; its results file keeps the MIMO loop's)")
+            + f": <code>{r}</code>" for v, m, r in zip(values, maps["loops"], reruns)]
     k0 = next((n for n, m in enumerate(maps["loops"]) if m["loop"] == "mimo" and m["loop_model"] == "motor"), 0)
-    state = {"labels": labels, "max_real": values, "colour": colours, "boxes": boxes, "info": info, "selected": k0}
+    state = {"labels": labels, "max_real": values, "colour": colours, "boxes": boxes, "info": info,
+             "rerun": points, "selected": k0}
     wx, wy = float(np.diff(fr).min()), float(np.diff(mk).min())
-    src = ColumnDataSource({"x": F, "y": K, "max_real": values[k0], "colour": colours[k0]}, name="map-source")
+    src = ColumnDataSource({"x": F, "y": K, "max_real": values[k0], "colour": colours[k0], "rerun": points[k0]},
+                           name="map-source")
     bsrc = ColumnDataSource({**boxes[k0], "colour": ["#000000", "#2a7f3f", "#555555"]}, name="map-boxes")
     p = figure(width=640, height=420, x_axis_label="friction change δ_f", y_axis_label="motor-constant change δ_k",
                title="Stable region (blue) of the perturbed loop, and the certified boxes", toolbar_location=None)
     p.rect("x", "y", wx, wy, source=src, fill_color="colour", line_color=None)
     p.multi_line("xs", "ys", source=bsrc, line_color="colour", line_width=2, legend_field="label")
-    p.add_tools(HoverTool(tooltips=[("δ_f", "@x{0.00}"), ("δ_k", "@y{0.00}"), ("max Re λ (1/s)", "@max_real")]))
+    p.add_tools(HoverTool(tooltips=[("δ_f", "@x{0.00}"), ("δ_k", "@y{0.00}"), ("max Re λ (1/s)", "@max_real"),
+                                    ("rerun", "@rerun")]))
     p.legend.location = "top_right"
     sel = _select("loop", labels, labels[k0], "map-loop", width=300)
     div = Div(text=info[k0], name="map-info", width=640)
     cb = CustomJS(args=dict(src=src, bsrc=bsrc, div=div, sel=sel), code="""
         const S = window.balloonlqrExplore.map;
         const i = S.labels.indexOf(sel.value);
-        src.data = Object.assign({}, src.data, {max_real: S.max_real[i], colour: S.colour[i]});
+        src.data = Object.assign({}, src.data, {max_real: S.max_real[i], colour: S.colour[i], rerun: S.rerun[i]});
         bsrc.data = Object.assign({}, S.boxes[i], {colour: bsrc.data.colour});
         div.text = S.info[i];
         S.selected = i;""")
@@ -221,8 +238,10 @@ def envelope(pointing: dict):
         A, R = (x.ravel() for x in np.meshgrid(np.arange(a.size), np.arange(r.size), indexing="ij"))
         cell = lambda key: (np.asarray(m[key], dtype=float).ravel().tolist()           # noqa: E731
                             if m[key] is not None else [None] * A.size)
+        text = lambda key: ["not recorded" if v is None else report.sig(v, 2) for v in cell(key)]  # noqa: E731
         cols.append({"i": A.tolist(), "j": R.tolist(), "amplitude": a[A].tolist(), "rate": r[R].tolist(),
                      "yield": cell("yield"), "peak": cell("peak"), "rms": cell("rms"),
+                     "peak_text": text("peak"), "rms_text": text("rms"),
                      "rerun": [m["rerun"].format(a=_g(a[x]), r=_g(r[y])) for x, y in zip(A, R)],
                      "note": [m.get("note", "")] * int(A.size)})
     ranges = {}
@@ -233,8 +252,12 @@ def envelope(pointing: dict):
             c[f"colour_{key}"] = _colours(c[key], *ranges[key], log)
     for c in cols:
         c["colour"] = list(c["colour_yield"])
+    if any(m["amplitude"] != maps[0]["amplitude"] or m["rate"] != maps[0]["rate"] for m in maps):
+        raise ValueError("the pointing chapters' envelope maps have different axes (envelope_amplitudes_deg, "
+                         "envelope_rates_deg_s): the envelope explorer draws them on one set of axes")
     labels = [m["label"] for m in maps]
-    legends = {key: (f"colour: {label}, from {ranges[key][0]:.3g} (purple) to {ranges[key][1]:.3g} (yellow)"
+    legends = {key: (f"colour: {label}, from {report.sig(ranges[key][0], 2)} (purple) to "
+                     f"{report.sig(ranges[key][1], 2)} (yellow)"
                      + (" arcsec, log scale; 0.1° is 360 arcsec" if log else ""))
                for label, key, log in ENVELOPE_METRICS}
     state = {"labels": labels, "cells": cols, "metrics": [label for label, _, _ in ENVELOPE_METRICS],
@@ -249,11 +272,14 @@ def envelope(pointing: dict):
     p.xaxis.major_label_overrides = {k: _g(v) for k, v in enumerate(r0)}
     p.yaxis.major_label_overrides = {k: _g(v) for k, v in enumerate(a0)}
     p.add_tools(HoverTool(tooltips=[("a (deg)", "@amplitude"), ("Ω_B (deg/s)", "@rate"), ("yield", "@yield"),
-                                    ("median peak (arcsec)", "@peak{0.0}"), ("median rms (arcsec)", "@rms{0.0}"),
+                                    ("median peak (arcsec)", "@peak_text"), ("median rms (arcsec)", "@rms_text"),
                                     ("rerun", "@rerun")]))
     sel = _select("design or loop", labels, labels[0], "envelope-map", width=300)
     metric = _select("colour by", state["metrics"], state["metrics"][0], "envelope-metric", width=200)
     state["info"] = [_envelope_info(c) for c in cols]
+    state["aria"] = ("Pointing-envelope explorer. " + " ".join(f"{m['label']}: {_envelope_info(c)}"
+                                                               for m, c in zip(maps, cols))
+                     + " Precomputed over this grid; values between grid points are not interpolated.")
     div = Div(text=f"{state['info'][0]}<br>{legends['yield']}", name="envelope-info", width=640)
     cb = CustomJS(args=dict(src=src, div=div, sel=sel, metric=metric), code="""
         const S = window.balloonlqrExplore.envelope;

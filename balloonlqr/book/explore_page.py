@@ -82,14 +82,20 @@ def read_curves(path: Path) -> dict:
 
 
 def _script(figure: str, state: dict, model) -> str:
-    """The figure's script: its precomputed values, then the embedded Bokeh document."""
+    """The figure's script: its precomputed values, then the embedded Bokeh document (and, where the state has
+    ``aria``, the container's text alternative, known only when the book is rendered)."""
     from bokeh.embed import json_item
     item = json_item(model)
     return ("(function () {\n"
             "  window.balloonlqrExplore = window.balloonlqrExplore || {};\n"
             f"  window.balloonlqrExplore[{json.dumps(figure)}] = {json.dumps(state, separators=(',', ':'))};\n"
             f"  const item = {json.dumps(item, separators=(',', ':'), default=_default)};\n"
-            f"  const draw = () => Bokeh.embed.embed_item(item, {json.dumps('explore-' + figure)});\n"
+            f"  const target = {json.dumps('explore-' + figure)};\n"
+            "  const draw = () => {\n"
+            f"    const aria = window.balloonlqrExplore[{json.dumps(figure)}].aria;\n"
+            "    if (aria) { document.getElementById(target).setAttribute('aria-label', aria); }\n"
+            "    Bokeh.embed.embed_item(item, target);\n"
+            "  };\n"
             "  // BokehJS is in the page's head, possibly deferred: draw once the document is parsed\n"
             "  if (document.readyState === 'loading') { document.addEventListener('DOMContentLoaded', draw); }\n"
             "  else { draw(); }\n"

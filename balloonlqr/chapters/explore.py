@@ -29,9 +29,10 @@ from ..design import robustness as rb, stability
 from ..sim import closed_loop
 from ..studies import explore
 from . import singular_values, time_responses
+from ..model.params import BalloonParams
 from .base import ParameterError, WeightParams, param, plant_params
 
-__all__ = ["Params", "Explore", "compute", "CURVES_SUFFIX", "FIGURES", "rerun_fig6", "rerun_sv"]
+__all__ = ["Params", "Explore", "compute", "CURVES_SUFFIX", "FIGURES", "rerun_fig6", "rerun_sv", "rerun_map"]
 
 #: Suffix of the curves file written beside the results JSON (gzipped JSON, so that ``verify``, which reads every
 #: ``*.json`` of a folder as a results file, leaves it alone; written with no time stamp, so byte for byte the same).
@@ -46,6 +47,7 @@ CURVE_DIGITS = 5
 
 
 def _subset(choices):
+    """A validator of a list of distinct values among ``choices``."""
     def check(name, value):
         v = list(value) if isinstance(value, (list, tuple)) else None
         if not v or any(x not in choices for x in v) or len(set(v)) != len(v):
@@ -54,25 +56,39 @@ def _subset(choices):
     return check
 
 
-def _variations(closed: bool):
-    """A list of 1 to 9 relative changes, among them 0, each >= -1 (``closed``: a friction may vanish) or > -1."""
+def _variations(parameter: str):
+    """A validator of 1 to 9 distinct relative changes of ``parameter`` (``"friction"`` or ``"motor_constant"``),
+    among them 0, each one that :meth:`BalloonParams.varied` accepts (the singular-value chapter's check)."""
+    one = BalloonParams()
+
     def check(name, value):
-        try:
-            v = [float(x) for x in value]
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} = {value!r}: must be a list of relative changes") from None
-        low = min(v) >= -1 if closed else min(v) > -1
-        if not v or len(v) > 9 or 0.0 not in v or not low or not all(np.isfinite(v)) or len(set(v)) != len(v):
-            raise ValueError(f"{name} = {value!r}: must be 1 to 9 distinct relative changes "
-                             f"{'>=' if closed else '>'} -1, among them 0 (nominal)")
+        v = list(value) if isinstance(value, (list, tuple)) else None
+        if not v or len(v) > 9 or 0.0 not in v or len(set(v)) != len(v):
+            raise ValueError(f"{name} = {value!r}: must be 1 to 9 distinct relative changes, among them 0 (nominal)")
+        for x in v:
+            try:
+                one.varied(**{parameter: x})
+            except ValueError as exc:
+                raise ValueError(f"{name} = {value!r}: {x!r}: {exc}") from None
         return v
     return check
 
 
-def _n_omega(name, value):
-    if isinstance(value, bool) or not isinstance(value, int) or not 50 <= value <= 4000:
-        raise ValueError(f"{name} = {value!r}: must be an integer from 50 to 4000")
-    return value
+def _count(low: int, high: int):
+    """A validator of an integer from ``low`` to ``high``."""
+    def check(name, value):
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise ValueError(f"{name} = {value!r}: must be an integer from {low} to {high}")
+        return value
+    return check
+
+
+def _scales(name, value):
+    """Two to nine scales (:func:`balloonlqr.studies.explore.check_scales`): the Fig. 6 grid is their square."""
+    v = explore.check_scales(name, value)
+    if len(v) > 9:
+        raise ValueError(f"{name} = {value!r}: at most 9 scales (the grid is their square)")
+    return v
 
 
 @dataclass(frozen=True)
@@ -80,26 +96,26 @@ class Params(WeightParams):
     """The Explore page's grids."""
 
     stem: ClassVar[str] = "11_explore"
-    fig6_scales: list = param([0.25, 0.5, 1.0, 2.0, 4.0], "factors of each of the two largest MIMO state weights "
-                              "(Fig. 6 explorer)", check=lambda n, v: _scales(n, v))
-    fig6_command_entries: list = param(list(closed_loop.COMMAND_ENTRIES), "command entries of the Fig. 6 explorer",
-                                       check=_subset(closed_loop.COMMAND_ENTRIES))
-    fig6_drives: list = param(list(closed_loop.DRIVES), "drives of the Fig. 6 explorer",
-                              check=_subset(closed_loop.DRIVES))
-    fig6_every: int = param(10, "keep every n-th sample of the Fig. 6 curves",
-                            check=lambda n, v: _count(n, v, 1, 100))
-    sv_frictions: list = param([-1.0, 0.0, 1.0], "friction changes of the Figs. 9-10 explorer (Sec. V: P +100 %, "
-                               "M -100 %)", check=_variations(True))
-    sv_motor_constants: list = param([-0.5, 0.0, 0.5], "motor-constant changes of the Figs. 9-10 explorer (P -50 %, "
-                                     "M +50 %)", check=_variations(False))
+    fig6_scales: list[float] = param([0.25, 0.5, 1.0, 2.0, 4.0], "factors of each of the two largest MIMO state "
+                                     "weights (Fig. 6 explorer)", check=_scales)
+    fig6_command_entries: list[str] = param(list(closed_loop.COMMAND_ENTRIES), "command entries of the Fig. 6 "
+                                            "explorer", check=_subset(closed_loop.COMMAND_ENTRIES))
+    fig6_drives: list[str] = param(list(closed_loop.DRIVES), "drives of the Fig. 6 explorer",
+                                   check=_subset(closed_loop.DRIVES))
+    fig6_every: int = param(10, "keep every n-th sample of the Fig. 6 curves", check=_count(1, 100))
+    sv_frictions: list[float] = param([-1.0, 0.0, 1.0], "friction changes of the Figs. 9-10 explorer (Sec. V: P "
+                                      "+100 %, M -100 %)", check=_variations("friction"))
+    sv_motor_constants: list[float] = param([-0.5, 0.0, 0.5], "motor-constant changes of the Figs. 9-10 explorer "
+                                            "(P -50 %, M +50 %)", check=_variations("motor_constant"))
     sv_n_omega: int = param(400, "frequencies of the Figs. 9-10 explorer, log-spaced over the singular-value "
-                            "chapter's range", check=_n_omega)
-    stability_map_friction: list = param([-1.0, 4.0, 26], "friction changes of the stability-map explorer: "
-                                         "[start, stop, points]")
-    stability_map_motor_constant: list = param([-0.99, 2.01, 31], "motor-constant changes of the stability-map "
-                                               "explorer: [start, stop, points]")
+                            "chapter's range", check=_count(50, 4000))
+    stability_map_friction: list[float] = param([-1.0, 4.0, 26], "friction changes of the stability-map explorer: "
+                                                "[start, stop, points]")
+    stability_map_motor_constant: list[float] = param([-0.99, 2.01, 31], "motor-constant changes of the "
+                                                      "stability-map explorer: [start, stop, points]")
 
     def validate(self) -> None:
+        """The stability-map axes are grids the singular-value chapter accepts, of 3 to 101 points each."""
         stability.variation_grid(self.stability_map_friction, self.stability_map_motor_constant)
         for name in ("stability_map_friction", "stability_map_motor_constant"):
             n = getattr(self, name)[2]
@@ -107,35 +123,44 @@ class Params(WeightParams):
                 raise ParameterError(f"{name}[2] = {n!r}: must be from 3 to 101 points")
 
 
-def _scales(name, value):
-    v = explore.check_scales(name, value)
-    if len(v) > 9:
-        raise ValueError(f"{name} = {value!r}: at most 9 scales (the grid is their square)")
-    return v
+def _exact(x) -> str:
+    """A number as the command line reads it back exactly: the shortest text that round-trips (``repr``)."""
+    r = repr(float(x))
+    return r[:-2] if r.endswith(".0") else r
 
 
-def _count(name, value, low, high):
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ValueError(f"{name} = {value!r}: must be an integer from {low} to {high}")
-    return value
+def _vector(values) -> str:
+    return "'[" + ", ".join(_exact(v) for v in values) + "]'"
 
 
-def _fmt(x) -> str:
-    return f"{x:g}"
+def _weights(P: Params, loop: str, Q=None) -> str:
+    """The ``-p <loop>_Q_diag … -p <loop>_R_diag …`` options of the weights a grid point was computed with."""
+    q, r = P.weights[loop]
+    return f"-p {loop}_Q_diag {_vector(q if Q is None else Q)} -p {loop}_R_diag {_vector(r)}"
 
 
 def rerun_fig6(P: Params, point: dict) -> str:
     """The command that reproduces one Fig. 6 grid point with the time-response chapter."""
-    q = "[" + ", ".join(_fmt(v) for v in point["Q_diag"]) + "]"
-    return (f"balloonlqr run time_responses -p mimo_Q_diag '{q}' -p command_entry {point['command_entry']} "
-            f"-p drive {point['drive']}")
+    return (f"balloonlqr run time_responses {_weights(P, 'mimo', point['Q_diag'])} "
+            f"-p command_entry {point['command_entry']} -p drive {point['drive']}")
 
 
 def rerun_sv(P: Params, cell: dict) -> str:
     """The command that reproduces one Figs. 9-10 cell with the singular-value chapter."""
-    return (f"balloonlqr run singular_values -p n_omega {P.sv_n_omega} -p loop_model {cell['loop_model']} "
-            f"-p friction_variation {_fmt(cell['friction'])} -p motor_constant_variation "
-            f"{_fmt(cell['motor_constant'])}")
+    return (f"balloonlqr run singular_values {_weights(P, 'mimo')} -p n_omega {P.sv_n_omega} "
+            f"-p loop_model {cell['loop_model']} -p friction_variation {_exact(cell['friction'])} "
+            f"-p motor_constant_variation {_exact(cell['motor_constant'])}")
+
+
+def rerun_map(P: Params, loop: str, loop_model: str) -> str:
+    """The command that gives one stability map's boxes (``mu.k_*``) and, with ``friction_variation`` and
+    ``motor_constant_variation`` added, a MIMO point's ``perturbed_max_real_eigenvalue``; the decoupler-only
+    loop's map is the chapter's figure (its results file keeps the MIMO loop's)."""
+    fr, mk = P.stability_map_friction, P.stability_map_motor_constant
+    model = f" -p loop_model {loop_model}" if loop == "mimo" else ""
+    return (f"balloonlqr run singular_values {_weights(P, 'mimo')} {_weights(P, 'siso')}{model} "
+            f"-p map_friction {_vector(fr[:2])[:-2]}, {int(fr[2])}]' "
+            f"-p map_motor_constant {_vector(mk[:2])[:-2]}, {int(mk[2])}]'")
 
 
 @dataclass
@@ -151,26 +176,36 @@ class Explore:
     tr_plant: object
     sv_plant: object
 
-    def nominal_fig6(self, entry: str, drive: str) -> dict:
+    def nominal_fig6(self) -> dict:
+        """The grid point of the paper's weights, with the time-response chapter's entry and drive if the grid
+        has them (else its first)."""
+        entries, drives = self.P.fig6_command_entries, self.P.fig6_drives
+        entry = self.tr.command_entry if self.tr.command_entry in entries else entries[0]
+        drive = self.tr.drive if self.tr.drive in drives else drives[0]
         return next(p for p in self.fig6["points"] if p["scale_first"] == 1.0 and p["scale_second"] == 1.0
                     and p["command_entry"] == entry and p["drive"] == drive)
 
     # -- the text alternatives the notebook shows
 
     def fig6_text(self) -> str:
+        """The Fig. 6 explorer's caption: its grid, the range of the overshoot, the paper's point."""
         pts, (i, j) = self.fig6["points"], self.fig6["weights"]
         ov = [p["overshoot_deg"] for p in pts]
-        nom = self.nominal_fig6(self.tr.command_entry, self.tr.drive)
+        nom = self.nominal_fig6()
         unsettled = sum(p["settling_time_s"] is None for p in pts)
+        spread = nom["settling_time_2pct_spread_s"]
+        moves = "" if spread is None else f" (it moves by {report.num(spread, 1)} s with the band from 1.9 % to 2.1 %)"
         return (f"**{FIGURES['fig6']}.** {len(pts)} runs precomputed: the weights on "
-                f"{_STATE[i]} and {_STATE[j]} each scaled by {', '.join('×' + _fmt(s) for s in self.P.fig6_scales)}, "
-                f"command entry {' | '.join(self.P.fig6_command_entries)}, drive {' | '.join(self.P.fig6_drives)}. "
-                f"Overshoot ranges from {min(ov):.2f}° to {max(ov):.2f}° over the grid; at the paper's weights "
-                f"({self.tr.command_entry} entry, {self.tr.drive} drive) it is {nom['overshoot_deg']:.2f}°, the IAE "
-                f"{nom['iae_deg_s']:.1f}°·s and the 2 % settling time {report.settling(nom['settling_time_s'])} s. "
-                f"{unsettled} of the runs do not settle within {self.tr.mimo_duration_s:g} s. " + _NOT_INTERPOLATED)
+                f"{explore.STATE_NAMES[i]} and {explore.STATE_NAMES[j]} each scaled by "
+                f"{', '.join('×' + report.sig(s) for s in self.P.fig6_scales)}, command entry "
+                f"{' | '.join(self.P.fig6_command_entries)}, drive {' | '.join(self.P.fig6_drives)}. Overshoot ranges "
+                f"from {min(ov):.2f}° to {max(ov):.2f}° over the grid; at the paper's weights ({nom['command_entry']} "
+                f"entry, {nom['drive']} drive) it is {nom['overshoot_deg']:.2f}°, the IAE {nom['iae_deg_s']:.1f}°·s "
+                f"and the 2 % settling time {report.settling(nom['settling_time_s'])} s{moves}. {unsettled} of the "
+                f"runs do not settle within {self.tr.mimo_duration_s:g} s. " + _NOT_INTERPOLATED)
 
     def sv_text(self) -> str:
+        """The Figs. 9-10 explorer's caption: its grid and how many cells pass Eq. (46)."""
         cells = self.sv["cells"]
         passed = sum(c["passed"] for c in cells)
         return (f"**{FIGURES['fig9']}.** {len(cells)} cells precomputed: loop model × friction change "
@@ -180,6 +215,7 @@ class Explore:
                 f"{passed} of the {len(cells)} cells. " + _NOT_INTERPOLATED)
 
     def map_text(self) -> str:
+        """The stability-map explorer's caption: its grid and each loop's three boxes."""
         parts = [f"{_LOOP_TITLES[m['loop']]} ({m['loop_model']}): μ box ±{m['k_mu']:.3f}, Eq. (46) box "
                  f"±{m['k_eq46']:.3f}, exact box ±{m['k_exact']:.3f}" for m in self.maps["loops"]]
         fr, mk = self.maps["friction"], self.maps["motor_constant"]
@@ -192,7 +228,7 @@ class Explore:
         """A figure's text alternative, then the place where the book draws it (:mod:`balloonlqr.book.explore_page`)."""
         text = {"fig6": self.fig6_text, "fig9": self.sv_text, "map": self.map_text, "envelope": _envelope_text}[figure]()
         report.show(text)
-        display_html(explore_page.placeholder(figure, text))
+        display_html(explore_page.placeholder(figure, text.replace("**", "")))
 
     # -- the files
 
@@ -221,7 +257,8 @@ class Explore:
                        "curves": [{k: r(c[k]) for k in ("sv_min_return_difference_db", "sv_min_T_db", "sv_max_Lp_db")}
                                   for c in self.sv["cells"]],
                        "rerun": [rerun_sv(self.P, c) for c in self.sv["cells"]]},
-                "maps": {"max_real": [[r(row) for row in np.asarray(m["max_real"])] for m in self.maps["loops"]]}}
+                "maps": {"max_real": [[r(row) for row in np.asarray(m["max_real"])] for m in self.maps["loops"]],
+                         "rerun": [rerun_map(self.P, m["loop"], m["loop_model"]) for m in self.maps["loops"]]}}
 
     def save(self, directory=".") -> None:
         """Write ``11_explore.json`` and the curves file beside it."""
@@ -241,13 +278,13 @@ def display_html(html: str) -> None:
 
 def _envelope_text() -> str:
     return (f"**{FIGURES['envelope']}.** The yield of 0.1° in each cell of the envelope maps of the two pointing "
-            "chapters, read from their results files (06_pointing_accuracy.json, 10_pointing_design.json) when "
-            "the book is rendered; the figure's caption gives each map's headline numbers. " + _NOT_INTERPOLATED)
+            "chapters, with each cell's median rms and peak error over its seeds, read from their results files "
+            "(06_pointing_accuracy.json, 10_pointing_design.json) when the book is rendered; the figure's label and "
+            "caption then give each map's headline numbers. " + _NOT_INTERPOLATED)
 
 
 _NOT_INTERPOLATED = ("Precomputed over this grid; values between grid points are not interpolated. The page "
                      "shows the command that reproduces each point.")
-_STATE = ["E_θ̇", "θ̈", "E_ψ", "Ė_ψ", "ψ̈"]
 _LOOP_TITLES = {"mimo": "MIMO", "siso": "decoupler-only"}
 
 

@@ -8,6 +8,7 @@ Every point equals what the source chapter computes with those parameters (``tes
 checks five random points against ``balloonlqr run``).
 """
 
-from .grids import (FIG6_METRICS, check_scales, fig6_grid, fig6_weights, return_difference_grid, stability_maps)
+from .grids import (FIG6_METRICS, STATE_NAMES, check_scales, fig6_grid, fig6_weights, return_difference_grid,
+                    stability_maps)
 
-__all__ = ["FIG6_METRICS", "check_scales", "fig6_grid", "fig6_weights", "return_difference_grid", "stability_maps"]
+__all__ = ["FIG6_METRICS", "STATE_NAMES", "check_scales", "fig6_grid", "fig6_weights", "return_difference_grid", "stability_maps"]

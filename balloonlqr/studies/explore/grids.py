@@ -17,14 +17,20 @@ import numpy as np
 
 from ...design import loops, robustness as rb, stability, synthesis
 from ...model.params import BalloonParams
-from ...sim import engine, metrics
+from ...sim import discretize, engine, metrics
 from ...sim.closed_loop import azimuth_loop
 
-__all__ = ["FIG6_METRICS", "check_scales", "fig6_weights", "fig6_grid", "return_difference_grid",
+__all__ = ["FIG6_METRICS", "STATE_NAMES", "check_scales", "fig6_weights", "fig6_grid", "return_difference_grid",
            "stability_maps"]
 
-#: The step figures each Fig. 6 grid point keeps (:func:`balloonlqr.sim.metrics.step_metrics`).
-FIG6_METRICS = ("overshoot_deg", "iae_deg_s", "settling_time_s", "settling_time_5pct_s")
+#: The step figures each Fig. 6 grid point keeps (:func:`balloonlqr.sim.metrics.step_metrics`), the 2 % settling
+#: time with its spread (how far it moves with the band from 1.9 % to 2.1 %: the time is ill-conditioned where an
+#: excursion grazes the band).
+FIG6_METRICS = ("overshoot_deg", "iae_deg_s", "settling_time_s", "settling_time_2pct_spread_s",
+                "settling_time_5pct_s")
+
+#: The MIMO design states, as the page names the weights on them (Eq. (40)).
+STATE_NAMES = ("E_θ̇", "θ̈", "E_ψ", "Ė_ψ", "ψ̈")
 
 
 def check_scales(name: str, value) -> list[float]:
@@ -75,6 +81,10 @@ def fig6_grid(params: BalloonParams, Q_diag, R_diag, *, scales, entries, drives,
         grid point with ``scale_first``, ``scale_second``, ``command_entry``, ``drive``, ``Q_diag``,
         the :data:`FIG6_METRICS` and ``angle_deg`` (the kept samples).
     """
+    if sampling not in discretize.SAMPLINGS:
+        raise ValueError(f"sampling = {sampling!r}: must be one of {discretize.SAMPLINGS}")
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ValueError(f"every = {every!r}: must be an integer >= 1")
     i, j = fig6_weights(Q_diag)
     pairs = list(itertools.product(scales, scales))
     gains = []
@@ -103,6 +113,19 @@ def return_difference_grid(params: BalloonParams, Q_diag, R_diag, *, frictions, 
     For each ``(friction, motor_constant)`` change, :func:`balloonlqr.design.loops.analyse_models`
     gives, for each loop model, σ_min(I + L) (Fig. 9, which does not depend on the change),
     σ_min(T) with T = I + L⁻¹ and σ_max(L_p) of Eq. (51) (Fig. 10), and the Eq. (46) verdict.
+
+    Parameters
+    ----------
+    params : BalloonParams
+        The nominal plant.
+    Q_diag, R_diag : sequence of float
+        The MIMO weights.
+    frictions, motor_constants : sequence of float
+        The relative changes of Sec. V (:meth:`BalloonParams.varied`).
+    omega : array_like
+        The frequency grid, rad/s.
+    every : int
+        Keep every ``every``-th frequency of the curves.
 
     Returns
     -------
