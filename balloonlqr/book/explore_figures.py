@@ -11,20 +11,18 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["fig6", "fig9", "stability_map", "envelope"]
+__all__ = ["LOOP_TITLES", "fig6", "fig9", "stability_map", "envelope"]
 
 from ..studies.explore import STATE_NAMES
 from . import report
 
 _STABLE, _UNSTABLE = "#cfe3f3", "#f1c7c1"
-_LOOP_TITLES = {"mimo": "MIMO", "siso": "decoupler-only"}
+#: The azimuth loops as the page names them.
+LOOP_TITLES = {"mimo": "MIMO", "siso": "decoupler-only"}
 
-
-def _g(x) -> str:
-    """A grid value as a control's option and in a command: the shortest text that round-trips (``repr``), so
-    that two values never share an option and the command line reads it back exactly."""
-    r = repr(float(x))
-    return r[:-2] if r.endswith(".0") else r
+#: A grid value as a control's option and in a command (:func:`balloonlqr.book.report.exact`): two values never
+#: share an option, and the command line reads it back exactly.
+_g = report.exact
 
 
 def _layout(controls, plot, info):
@@ -143,7 +141,7 @@ def stability_map(explore: dict, curves: dict):
     maps, mr = explore["maps"], curves["maps"]["max_real"]
     fr, mk = np.asarray(maps["friction"]), np.asarray(maps["motor_constant"])
     F, K = (a.ravel().tolist() for a in np.meshgrid(fr, mk, indexing="ij"))
-    labels = [f"{_LOOP_TITLES[m['loop']]} ({m['loop_model']})" for m in maps["loops"]]
+    labels = [f"{LOOP_TITLES[m['loop']]} ({m['loop_model']})" for m in maps["loops"]]
     reruns = curves["maps"]["rerun"]
     points = [[(f"{r} -p friction_variation {_g(f)} -p motor_constant_variation {_g(k)}"
                 if m["loop"] == "mimo" else r) for f, k in zip(F, K)] for r, m in zip(reruns, maps["loops"])]

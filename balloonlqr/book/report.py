@@ -39,7 +39,7 @@ from ..model.paper import printed_decimals
 
 __all__ = [
     "MAX_SIGNIFICANT", "EPS", "round_sig", "sig", "below", "accuracy_floor", "condition_number",
-    "condition_value", "glue",
+    "condition_value", "glue", "exact",
     "num", "signed_pct", "settling", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
     "gain_comparison_table", "eigenvalue_comparison_table", "claims_table", "show",
 ]
@@ -67,6 +67,19 @@ def sig(x, digits: int = MAX_SIGNIFICANT) -> str:
         return "—"
     s = f"{round_sig(x, digits):.{digits}g}"
     return s.lstrip("-") if float(s) == 0.0 else s
+
+
+def exact(x) -> str:
+    """A number as a command line reads it back exactly: the shortest text that round-trips (``repr``), without
+    a trailing ``.0``.
+
+    Examples
+    --------
+    >>> exact(1000.0), exact(-0.99), exact(1 / 3)
+    ('1000', '-0.99', '0.3333333333333333')
+    """
+    r = repr(float(x))
+    return r[:-2] if r.endswith(".0") else r
 
 
 def _power_of_ten(bound: float) -> str:

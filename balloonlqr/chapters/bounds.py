@@ -24,7 +24,7 @@ from typing import Any, Callable, Mapping
 __all__ = ["CPU_SECONDS", "PEAK_BYTES", "MACHINE", "Estimate", "Size", "Sizes", "duration_text", "bytes_text",
            "COMMAND_MAX_DEG", "check_command", "DT_RULE", "check_sample_rule", "check_design_models", "DT_NOTE",
            "COMMAND_NOTE",
-           "SEED_NOTE"]
+           "SEED_NOTE", "check_count"]
 
 #: A run's budget of CPU time, one core's seconds: half of the hour, since the two cores are shared
 #: (wall time ran 1 to 2.5 times the CPU time while the costs were measured).
@@ -335,3 +335,13 @@ DT_NOTE = (f"dt·|λ|max of each loop's continuous closed loop at most {DT_RULE:
 COMMAND_NOTE = f"nonzero, within ±{COMMAND_MAX_DEG:g} deg (the sensors' range, and the linear design's small twists)"
 #: What ``balloonlqr list`` says of every seed parameter: the one seed rule.
 SEED_NOTE = "an integer from 0 to 2**63 - 1 (balloonlqr.studies.pointing.check_seed, the rule of every seed)"
+
+
+def check_count(low: int, high: int, what: str = ""):
+    """The validator of an integer parameter from ``low`` to ``high`` (its type is the annotation's, checked
+    before), whose refusal says what it counts."""
+    def check(name, value):
+        if not low <= value <= high:
+            raise ValueError(f"{name} = {value!r}: must be an integer from {low} to {high}"
+                             + (f" ({what})" if what else ""))
+    return check

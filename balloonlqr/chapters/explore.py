@@ -25,12 +25,14 @@ from typing import ClassVar
 import numpy as np
 
 from ..book import explore_page, report, results
+from ..book.explore_figures import LOOP_TITLES
 from ..design import robustness as rb, stability
 from ..sim import closed_loop
 from ..studies import explore
 from . import singular_values, time_responses
 from ..model.params import BalloonParams
 from .base import ParameterError, WeightParams, param, plant_params
+from .bounds import check_count
 
 __all__ = ["Params", "Explore", "compute", "CURVES_SUFFIX", "FIGURES", "rerun_fig6", "rerun_sv", "rerun_map"]
 
@@ -74,15 +76,6 @@ def _variations(parameter: str):
     return check
 
 
-def _count(low: int, high: int):
-    """A validator of an integer from ``low`` to ``high``."""
-    def check(name, value):
-        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise ValueError(f"{name} = {value!r}: must be an integer from {low} to {high}")
-        return value
-    return check
-
-
 def _scales(name, value):
     """Two to nine scales (:func:`balloonlqr.studies.explore.check_scales`): the Fig. 6 grid is their square."""
     v = explore.check_scales(name, value)
@@ -102,13 +95,13 @@ class Params(WeightParams):
                                             "explorer", check=_subset(closed_loop.COMMAND_ENTRIES))
     fig6_drives: list[str] = param(list(closed_loop.DRIVES), "drives of the Fig. 6 explorer",
                                    check=_subset(closed_loop.DRIVES))
-    fig6_every: int = param(10, "keep every n-th sample of the Fig. 6 curves", check=_count(1, 100))
+    fig6_every: int = param(10, "keep every n-th sample of the Fig. 6 curves", check=check_count(1, 100))
     sv_frictions: list[float] = param([-1.0, 0.0, 1.0], "friction changes of the Figs. 9-10 explorer (Sec. V: P "
                                       "+100 %, M -100 %)", check=_variations("friction"))
     sv_motor_constants: list[float] = param([-0.5, 0.0, 0.5], "motor-constant changes of the Figs. 9-10 explorer "
                                             "(P -50 %, M +50 %)", check=_variations("motor_constant"))
     sv_n_omega: int = param(400, "frequencies of the Figs. 9-10 explorer, log-spaced over the singular-value "
-                            "chapter's range", check=_count(50, 4000))
+                            "chapter's range", check=check_count(50, 4000))
     stability_map_friction: list[float] = param([-1.0, 4.0, 26], "friction changes of the stability-map explorer: "
                                                 "[start, stop, points]")
     stability_map_motor_constant: list[float] = param([-0.99, 2.01, 31], "motor-constant changes of the "
@@ -123,14 +116,8 @@ class Params(WeightParams):
                 raise ParameterError(f"{name}[2] = {n!r}: must be from 3 to 101 points")
 
 
-def _exact(x) -> str:
-    """A number as the command line reads it back exactly: the shortest text that round-trips (``repr``)."""
-    r = repr(float(x))
-    return r[:-2] if r.endswith(".0") else r
-
-
 def _vector(values) -> str:
-    return "'[" + ", ".join(_exact(v) for v in values) + "]'"
+    return "'[" + ", ".join(report.exact(v) for v in values) + "]'"
 
 
 def _weights(P: Params, loop: str, Q=None) -> str:
@@ -148,8 +135,8 @@ def rerun_fig6(P: Params, point: dict) -> str:
 def rerun_sv(P: Params, cell: dict) -> str:
     """The command that reproduces one Figs. 9-10 cell with the singular-value chapter."""
     return (f"balloonlqr run singular_values {_weights(P, 'mimo')} -p n_omega {P.sv_n_omega} "
-            f"-p loop_model {cell['loop_model']} -p friction_variation {_exact(cell['friction'])} "
-            f"-p motor_constant_variation {_exact(cell['motor_constant'])}")
+            f"-p loop_model {cell['loop_model']} -p friction_variation {report.exact(cell['friction'])} "
+            f"-p motor_constant_variation {report.exact(cell['motor_constant'])}")
 
 
 def rerun_map(P: Params, loop: str, loop_model: str) -> str:
@@ -216,7 +203,7 @@ class Explore:
 
     def map_text(self) -> str:
         """The stability-map explorer's caption: its grid and each loop's three boxes."""
-        parts = [f"{_LOOP_TITLES[m['loop']]} ({m['loop_model']}): μ box ±{m['k_mu']:.3f}, Eq. (46) box "
+        parts = [f"{LOOP_TITLES[m['loop']]} ({m['loop_model']}): μ box ±{m['k_mu']:.3f}, Eq. (46) box "
                  f"±{m['k_eq46']:.3f}, exact box ±{m['k_exact']:.3f}" for m in self.maps["loops"]]
         fr, mk = self.maps["friction"], self.maps["motor_constant"]
         return (f"**{FIGURES['map']}.** The largest real part of the perturbed closed loop's eigenvalues on "
@@ -285,7 +272,6 @@ def _envelope_text() -> str:
 
 _NOT_INTERPOLATED = ("Precomputed over this grid; values between grid points are not interpolated. The page "
                      "shows the command that reproduces each point.")
-_LOOP_TITLES = {"mimo": "MIMO", "siso": "decoupler-only"}
 
 
 def compute(P: Params) -> Explore:

@@ -29,7 +29,7 @@ from .monte_carlo_sensitivity import sensitivity_table, sensitivity_text
 from .monte_carlo_records import (_SUMMARY_KEYS, HOLD_STATISTICS, SAMPLES_SUFFIX, _worst_records, growth_record,
                                   statistical_spec, stress_record, write_samples)
 from .base import ParameterError, WeightParams, check_plant, param, plant_params
-from .bounds import (COMMAND_NOTE, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_design_models,
+from .bounds import (COMMAND_NOTE, check_count, DT_NOTE, SEED_NOTE, Size, Sizes, check_command, check_design_models,
                      check_sample_rule)
 
 from .. import lazy
@@ -46,14 +46,6 @@ _NM_PER_LBF_FT = 1.3558179483314
 
 
 # -- validators: the domain checks, as ``check(name, value)`` ---------------------------------
-
-
-def _count(low: int, high: int, what: str):
-    """The validator of an integer from ``low`` to ``high``."""
-    def check(name, value):
-        if not low <= value <= high:
-            raise ValueError(f"{name} = {value!r}: must be an integer from {low} to {high} ({what})")
-    return check
 
 
 def _check_overshoot_ratio(name, value):
@@ -83,18 +75,18 @@ class Params(WeightParams):
     renamed: ClassVar[dict] = {"t_final": "step_duration_s", "hold_duration_s": "sample_hold_duration_s"}
     removed: ClassVar[dict] = {"progress": "balloonlqr run shows the chunks' progress itself (--no-progress hides it)"}
     coupled: ClassVar[dict] = {"hold_samples": lambda v: min(200, v["n_samples"])}
-    n_samples: int = param(10000, "number of sampled plants", check=_count(2, 10**9, "the number of sampled plants"),
+    n_samples: int = param(10000, "number of sampled plants", check=check_count(2, 10**9, "the number of sampled plants"),
                            limit=SIZES.note("n_samples"))
     seed: int = param(2026, "seed of the samples (numpy SeedSequence, one child per chunk; the stress test's "
                       "stream is SeedSequence([seed, 1]))", check=pointing.check_seed,
                       limit=SEED_NOTE)
     chunk_size: int = param(500, "samples per chunk, the unit of work of a Dask task, and part of the seed (each "
-                            "chunk draws from its own stream): results depend on it, not on the scheduler", check=_count(1, 10**6, "samples per chunk, the unit of work of a "
+                            "chunk draws from its own stream): results depend on it, not on the scheduler", check=check_count(1, 10**6, "samples per chunk, the unit of work of a "
                                                                    "Dask task"), limit=SIZES.note("chunk_size"))
     scheduler: str = param("none", '"none" (in-process), "local" (a LocalCluster) or a Dask scheduler\'s '
                            'address, "tcp://host:8786"', check=mc.check_scheduler)
     n_workers: int = param(2, 'processes of the LocalCluster (scheduler "local")',
-                           check=_count(1, 1024, "processes of the LocalCluster"), limit=SIZES.note("n_workers"))
+                           check=check_count(1, 1024, "processes of the LocalCluster"), limit=SIZES.note("n_workers"))
     distributions: dict = param({}, "distributions that replace the defaults, e.g. {K_D: {dist: normal, sd: "
                                 "0.05}}; null fixes one")
     back_emf_tied: bool = param(True, "each back-emf constant follows its motor constant (one magnet flux sets "
@@ -118,7 +110,7 @@ class Params(WeightParams):
     voltage_limit_V: float = param(pointing.PointingConfig().voltage_limit_V, "amplifier limit, +-V (pointing "
                                    "chapter)", check=pointing.check_positive("the amplifier limit, V"))
     hold_samples: int = param(200, "samples that also run the pointing hold, evenly spread (0: none)",
-                              check=_count(0, 10**9, "samples that also run the pointing hold"),
+                              check=check_count(0, 10**9, "samples that also run the pointing hold"),
                               limit=lambda cls: f"default min(200, n_samples), at most n_samples; "
                                                 f"{SIZES.note('hold_samples')(cls)}")
     sample_hold_duration_s: float = param(360.0, "length of each sample's pointing hold (statistics after the first "
@@ -128,7 +120,7 @@ class Params(WeightParams):
     hold_seed: int = param(2026, "seed of the hold's noise, the same for every sample", check=pointing.check_seed,
                            limit=SEED_NOTE)
     stress_samples: int = param(2000, "samples of the stress test (0: none)",
-                                check=_count(0, 10**9, "samples of the stress test; 0: none"),
+                                check=check_count(0, 10**9, "samples of the stress test; 0: none"),
                                 limit=SIZES.note("stress_samples"))
     stress_distributions: dict = param(dict(uq.STRESS_DISTRIBUTIONS), "the stress test's changes to the spec")
     sobol_base_samples: int = param(128, "first base of SALib's Sobol design (base * (d + 2) step runs), doubled "
@@ -137,7 +129,7 @@ class Params(WeightParams):
     sobol_max_base_samples: int = param(2048, "largest base the doubling may reach (not converged there: said so)",
                                         check=mc.check_base_samples, limit=SIZES.note("sobol_max_base_samples"))
     eq46_points_per_decade: int = param(20, "frequencies per decade of the Eq. (46) test",
-                                        check=_count(5, 1000, "frequencies per decade of the Eq. (46) test"))
+                                        check=check_count(5, 1000, "frequencies per decade of the Eq. (46) test"))
     loop_model: str = param("motor", 'design model of the Eq. (46) test and μ: "design", "motor" or '
                             '"design_gains_on_motor"', choices=loops.LOOP_MODELS)
     plant: dict = param({}, "overrides of Table 1 values by field name: the nominal plant the factors multiply",
@@ -147,7 +139,7 @@ class Params(WeightParams):
         SIZES.check(self)
         params = plant_params(self)
         if self.hold_samples > self.n_samples:
-            _count(0, self.n_samples, "samples that also run the pointing hold; at most n_samples")(
+            check_count(0, self.n_samples, "samples that also run the pointing hold; at most n_samples")(
                 "hold_samples", self.hold_samples)
         if self.sobol_base_samples and self.sobol_max_base_samples < self.sobol_base_samples:
             raise ValueError(f"sobol_max_base_samples = {self.sobol_max_base_samples}: must be at least "
