@@ -15,13 +15,14 @@ parts:
     chapters:
       - file: book/06_pointing_accuracy
       - file: book/07_monte_carlo
-      - file: book/10_pointing_design
+      - file: book/08_pointing_design
   - caption: Explore
     chapters:
-      - file: book/11_explore
+      - file: book/09_explore
   - caption: Reference
     chapters:
-      - file: book/08_errata
-      - file: book/09_reproducing
+      - file: book/10_errata
+      - file: book/11_reproducing
+      - file: book/api
       - file: book/glossary
       - file: book/references

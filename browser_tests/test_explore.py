@@ -2,10 +2,14 @@
 
 For each figure: Tab reaches its first control, the down arrow changes it, and the plotted data (read
 from the Bokeh document on the page) becomes the precomputed values for the new setting, which this
-test looks up on its own in the committed files (``book/11_explore.json``, its curves file, and the
+test looks up on its own in the committed files (``book/09_explore.json``, its curves file, and the
 pointing chapters' results).  No request leaves the machine, the console holds no error, each figure
 has a text alternative, the page weighs at most 15 MB (every file it requests: 5.7 MB), and a screenshot of each figure is saved before
 and after (``_build/screenshots/explore-<figure>-{before,after}.png``).
+
+Issue 30, item 12: at 1280 and 800 px, the pointer over points of each figure (left, middle and right, at
+three heights) shows tooltips that lie inside the viewport; the stability map's and the envelope's show
+their numbers and the rerun command.
 """
 
 import json
@@ -18,7 +22,7 @@ import pytest
 from balloonlqr.book.explore_page import read_curves
 from test_offline_book import HTML, LOCAL, REPO, SHOTS, browser, server  # noqa: F401 (fixtures)
 
-PAGE = "book/11_explore.html"
+PAGE = "book/09_explore.html"
 BOOK = REPO / "book"
 MAX_BYTES = 15 * 2**20
 
@@ -33,7 +37,7 @@ READ = f"""([select, source, column]) => {{ const f = {FIND};
 
 
 def _files():
-    rec = json.loads((BOOK / "11_explore.json").read_text(encoding="utf-8"))
+    rec = json.loads((BOOK / "09_explore.json").read_text(encoding="utf-8"))
     curves = read_curves(BOOK / rec["curves_file"])
     pointing = json.loads((BOOK / "06_pointing_accuracy.json").read_text(encoding="utf-8"))
     return rec, curves, pointing
@@ -72,8 +76,8 @@ FIGURES = {
 }
 
 
-def _open(browser, url, local_only):  # noqa: F811 (the fixture)
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
+def _open(browser, url, local_only, width=1280):  # noqa: F811 (the fixture)
+    context = browser.new_context(viewport={"width": width, "height": 900})
     log = {"external": [], "errors": [], "urls": set()}
 
     def route(r):
@@ -140,3 +144,72 @@ def test_every_figure_follows_its_control_offline(server, browser, origin):  # n
         files = {HTML / unquote(urlparse(u).path).lstrip("/") for u in log["urls"]}
         weight = sum(f.stat().st_size for f in files if f.is_file())
         assert 4 * 2**20 < weight <= MAX_BYTES, f"the page weighs {weight / 2**20:.1f} MB"
+
+
+#: Points of a figure (its plot named ``<figure>-plot``) in the page's coordinates: on a grid, the first, middle and last
+#: column at the first, middle and 60 % row (the top rows are under the stability map's legend, which takes
+#: the pointer); on a curve, its points at 2, 50 and 98 % of its length.
+POINTS = f"""([plot, source, xc, yc]) => {{ const f = {FIND};
+    const v = Bokeh.index.find_one(f(plot)), r = v.canvas_view.el.getBoundingClientRect();
+    const d = f(source).data, xs = Array.from(d[xc]), ys = Array.from(d[yc]);
+    const at = (a, q) => a[Math.round(q * (a.length - 1))];
+    const pick = (a, top) => [at(a, 0), at(a, 0.5), at(a, top)];
+    let pts;
+    if ('rerun' in d) {{
+        const sorted = (a) => [...new Set(a)].sort((p, q) => p - q);
+        const ux = pick(sorted(xs), 1), uy = pick(sorted(ys), 0.6);
+        pts = ux.flatMap(x => uy.map(y => [x, y]));
+    }} else {{
+        pts = [0.02, 0.5, 0.98].map(q => Math.round(q * (xs.length - 1))).map(i => [xs[i], ys[i]]);
+    }}
+    return pts.map(([x, y]) => [r.x + v.frame.x_scale.compute(x), r.y + v.frame.y_scale.compute(y)]); }}"""
+#: figure -> its plotted source and the columns of its x and y
+PLOTTED = {"fig6": ("fig6-source", "t", "y"), "fig9": ("fig9-source", "w", "rd"), "map": ("map-source", "x", "y"),
+           "envelope": ("envelope-source", "j", "i")}
+#: Every tooltip shown on the page (Bokeh draws them in shadow roots): its box and its text.
+TOOLTIPS = """() => { const out = [];
+    const walk = (root) => { for (const e of root.querySelectorAll('*')) {
+        if (e.shadowRoot) { walk(e.shadowRoot); }
+        if (!e.classList.contains('bk-Tooltip')) { continue; }
+        const r = e.getBoundingClientRect(), cs = getComputedStyle(e);
+        if (cs.display === 'none' || cs.visibility === 'hidden' || r.width === 0) { continue; }
+        const body = (e.shadowRoot && e.shadowRoot.querySelector('.bk-tooltip-content')) || e;
+        out.push({left: r.left, top: r.top, right: r.right, bottom: r.bottom, text: body.innerText}); } };
+    walk(document); return out; }"""
+#: What the tooltips of a figure must show (None: the figure has no hover tool).
+TOOLTIP_TEXT = {"fig6": None, "fig9": None, "map": ("δ_f", "δ_k", "max Re λ", "rerun", "balloonlqr run"),
+                "envelope": ("a (deg)", "Ω_B (deg/s)", "yield", "median rms", "rerun", "balloonlqr run")}
+
+
+@pytest.mark.parametrize("width", [1280, 800])
+def test_every_tooltip_fits_in_the_viewport(server, browser, width):  # noqa: F811 (fixtures)
+    context, page, log = _open(browser, f"{server}/{PAGE}", lambda u: urlparse(u).hostname in LOCAL, width)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    seen = {}
+    for figure, want in TOOLTIP_TEXT.items():
+        page.locator(f"#explore-{figure}").scroll_into_view_if_needed()
+        page.evaluate("(id) => document.getElementById(id).scrollIntoView({block: 'center'})", f"explore-{figure}")
+        points = page.evaluate(POINTS, [f"{figure}-plot", *PLOTTED[figure]])
+        vw, vh = page.evaluate("() => [window.innerWidth, window.innerHeight]")
+        seen[figure] = 0
+        for n, (x, y) in enumerate(points):            # left to right
+            assert 0 <= x <= vw and 0 <= y <= vh, f"{figure} at {width} px: point {n} at ({x}, {y}) off the screen"
+            page.mouse.move(x, y)
+            if want:
+                page.wait_for_function(f"() => ({TOOLTIPS})().length > 0", timeout=5000)
+            else:
+                page.wait_for_timeout(100)
+            tips = page.evaluate(TOOLTIPS)
+            at = f"{figure} at {width} px, pointer at ({round(x)}, {round(y)})"
+            for t in tips:
+                assert t["left"] >= 0 and t["top"] >= 0 and t["right"] <= vw and t["bottom"] <= vh, \
+                    f"{at}: tooltip {[round(t[k]) for k in ('left', 'top', 'right', 'bottom')]} outside {vw}×{vh}"
+                for label in want or ():
+                    assert label in t["text"], f"{at}: {label!r} not in the tooltip {t['text']!r}"
+            seen[figure] += len(tips)
+            if n == len(points) - 1 and want:
+                page.screenshot(path=str(SHOTS / f"explore-{figure}-tooltip-{width}.png"))
+        page.mouse.move(0, 0)
+    context.close()
+    assert seen["map"] >= 9 and seen["envelope"] >= 9, f"tooltips shown: {seen}"
+    assert log["errors"] == [], f"console errors: {log['errors']}"

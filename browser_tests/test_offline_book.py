@@ -7,6 +7,14 @@ Markdown table syntax, every Markdown table that a notebook output emits arrives
 table, code cells are folded away except the parameters cell, which stays visible, and no
 code or output line, unfolded, is wider than the text column.  One full-page screenshot per page
 goes to ``_build/screenshots/``.  Run by ``make browser-test`` after ``make book``.
+
+Issue 30: no table is wider than its column at 1280 px, and at 800 px a wider one scrolls inside its
+own container; no number in a table is split across lines (item 14).  From ``file://`` as from the
+server, the landing page, a chapter and the search page (with a query) log no console error, and the
+search finds pages (item 16).
+
+``BALLOONLQR_HTML`` points the tests at another build of the HTML (its screenshots then go beside
+it, to ``../screenshots``).
 """
 
 import functools
@@ -21,14 +29,42 @@ from urllib.parse import urlparse
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-HTML = REPO / "_build" / "html"
-SHOTS = REPO / "_build" / "screenshots"
+HTML = Path(os.environ["BALLOONLQR_HTML"]).resolve() if os.environ.get("BALLOONLQR_HTML") else REPO / "_build" / "html"
+SHOTS = HTML.parent / "screenshots"
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 # every page of the book; _static/ holds theme template fragments, not pages
 PAGES = sorted(p.relative_to(HTML).as_posix() for p in HTML.rglob("*.html")
                if not p.relative_to(HTML).as_posix().startswith(("_static/", "_sources/"))) if HTML.exists() else []
 LOCAL = {"127.0.0.1", "localhost"}
 TABLE_RULE = re.compile(r"^\|(?:\s*:?-{3,}:?\s*\|)+\s*$", re.M)
+
+
+#: Every visible table of the article: whether it is wider than its column (its parent's content box), whether that
+#: parent scrolls sideways and itself stays inside the article's text column, and the numbers of its cells that are
+#: split across two lines.
+TABLES = r"""() => { const art = document.querySelector('article');
+    if (!art) { return []; }
+    const a = art.getBoundingClientRect(), as = getComputedStyle(art);
+    const colRight = a.left + art.clientLeft + art.clientWidth - parseFloat(as.paddingRight);
+    const NUM = /^[-+−±<>≈~]?\d[\d.,]*(?:e[-+]?\d+)?%?$/;
+    return Array.from(document.querySelectorAll('article table')).filter(t => t.offsetParent !== null).map(t => {
+        const c = t.parentElement, cs = getComputedStyle(c);
+        const width = c.clientWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight);
+        const split = [];
+        for (const cell of t.querySelectorAll('td, th')) {
+            const walk = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT);
+            for (let n = walk.nextNode(); n; n = walk.nextNode()) {
+                for (const m of n.data.matchAll(/\S+/g)) {
+                    if (!NUM.test(m[0])) continue;
+                    const r = document.createRange(); r.setStart(n, m.index); r.setEnd(n, m.index + m[0].length);
+                    if (new Set(Array.from(r.getClientRects()).map(x => Math.round(x.top))).size > 1) split.push(m[0]);
+                }
+            }
+        }
+        return {over: t.scrollWidth > width + 1, width: t.scrollWidth, column: width,
+                scrolls: ['auto', 'scroll'].includes(cs.overflowX),
+                inside: c.getBoundingClientRect().right <= colRight + 1, split,
+                text: t.innerText.slice(0, 60).replace(/\s+/g, ' ')}; }); }"""
 
 
 def markdown_tables_in_outputs(page_path):
@@ -77,17 +113,16 @@ def browser():
         b.close()
 
 
-def test_there_are_pages():
-    assert "index.html" in PAGES and len(PAGES) >= 5
+def offline_page(browser, width: int, local):
+    """A page of a new browser context ``width`` px wide that lets only ``local(url)`` requests through.
 
-
-@pytest.mark.parametrize("page_path", PAGES)
-def test_page_reads_offline(server, browser, page_path):
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    Returns the context, the page, and the lists that collect the requests refused and the console errors.
+    """
+    context = browser.new_context(viewport={"width": width, "height": 900})
     external, errors = [], []
 
     def route(r):
-        if urlparse(r.request.url).hostname in LOCAL:
+        if local(r.request.url):
             r.continue_()
         else:
             external.append(r.request.url)
@@ -97,6 +132,16 @@ def test_page_reads_offline(server, browser, page_path):
     page = context.new_page()
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(str(e)))
+    return context, page, external, errors
+
+
+def test_there_are_pages():
+    assert "index.html" in PAGES and len(PAGES) >= 5
+
+
+@pytest.mark.parametrize("page_path", PAGES)
+def test_page_reads_offline(server, browser, page_path):
+    context, page, external, errors = offline_page(browser, 1280, lambda u: urlparse(u).hostname in LOCAL)
     page.goto(f"{server}/{page_path}", wait_until="networkidle")
     page.evaluate("async () => { if (window.MathJax && MathJax.startup) { await MathJax.startup.promise; } }")
     page.wait_for_load_state("networkidle")
@@ -125,11 +170,8 @@ def test_page_reads_offline(server, browser, page_path):
     too_wide = page.evaluate("""() => Array.from(document.querySelectorAll('article pre'))
         .filter(p => p.offsetParent !== null && p.scrollWidth > p.clientWidth + 1)
         .map(p => p.innerText.split('\\n').reduce((a, b) => a.length > b.length ? a : b).slice(0, 80))""")
-    # a table wider than the column must scroll inside its container, not be cut off
-    too_wide += page.evaluate("""() => Array.from(document.querySelectorAll('article table'))
-        .filter(t => t.offsetParent !== null && t.scrollWidth > t.parentElement.clientWidth + 1
-                     && !['auto', 'scroll'].includes(getComputedStyle(t.parentElement).overflowX))
-        .map(t => 'table: ' + t.innerText.slice(0, 60))""")
+    # at 1280 px no table is wider than its column (issue 30, item 14; at 800 px: test_tables_fit_their_column)
+    too_wide += [f"table: {t['text']}" for t in page.evaluate(TABLES) if t["over"]]
     context.close()
     assert external == [], f"requests left localhost: {external}"
     assert errors == [], f"console errors: {errors}"
@@ -148,3 +190,112 @@ def test_page_reads_offline(server, browser, page_path):
     assert too_wide == [], f"lines wider than the text column: {too_wide[:3]}"
     if page_path == "book/03_lqr_synthesis.html":   # a page known to be full of math
         assert n_math > 50, f"only {n_math} typeset formulas on the Table 2 page: is MathJax loading?"
+
+
+def _mathjax_done(page):
+    page.evaluate("async () => { if (window.MathJax && MathJax.startup) { await MathJax.startup.promise; } }")
+
+
+#: The pages with content: not the landing redirect (index.html, to book/intro.html).
+CONTENT_PAGES = [p for p in PAGES if 'http-equiv="Refresh"' not in (HTML / p).read_text(encoding="utf-8")[:300]]
+
+
+@pytest.mark.parametrize("width", [1280, 800])
+@pytest.mark.parametrize("page_path", CONTENT_PAGES)
+def test_tables_fit_their_column(server, browser, page_path, width):
+    """Issue 30, item 14: at 1280 px no table is wider than its column; at 800 px one that is scrolls inside its
+    own container, which stays in the column; at both, no number in a table is split across two lines."""
+    page = browser.new_page(viewport={"width": width, "height": 900})
+    page.goto(f"{server}/{page_path}", wait_until="load")
+    _mathjax_done(page)
+    page.evaluate("() => document.querySelectorAll('details').forEach(d => { d.open = true; })")
+    tables = page.evaluate(TABLES)
+    page.close()
+    for t in tables:
+        where = f"{page_path} at {width} px, table {t['text']!r} ({t['width']} px in a {t['column']} px column)"
+        assert t["split"] == [], f"{where}: numbers split across lines: {t['split'][:5]}"
+        if width >= 1280:
+            assert not t["over"], f"{where}: wider than its column"
+        else:
+            assert not t["over"] or (t["scrolls"] and t["inside"]), f"{where}: cut off, not scrolling in its container"
+
+
+#: Pages whose console must stay clean from file:// as from the server: the landing page, a chapter with wide tables,
+#: and the search page with a query (its results list; on file:// without the summaries it cannot fetch).
+CLEAN = ["index.html", "book/06_pointing_accuracy.html", "search.html?q=stiction"]
+
+
+@pytest.mark.parametrize("width", [1280, 800])
+@pytest.mark.parametrize("origin", ["server", "file"])
+@pytest.mark.parametrize("target", CLEAN)
+def test_no_console_error_from_file_or_server(server, browser, target, origin, width):
+    """Issue 30, item 16: no console error (a CORS refusal of the search's page fetches was one), no request leaving
+    the machine, and, on the search page, results."""
+    path, _, query = target.partition("?")
+    if origin == "server":
+        url, local = f"{server}/{target}", lambda u: urlparse(u).hostname in LOCAL
+    else:
+        url, local = (HTML / path).as_uri() + (f"?{query}" if query else ""), lambda u: urlparse(u).scheme == "file"
+    context, page, external, errors = offline_page(browser, width, local)
+    page.goto(url, wait_until="networkidle")
+    _mathjax_done(page)
+    results = []
+    if query:
+        page.wait_for_function("() => /Search finished|did not match/.test(document.querySelector('#search-results')"
+                               ".innerText)", timeout=20000)
+        page.wait_for_load_state("networkidle")
+        results = page.evaluate("() => Array.from(document.querySelectorAll('#search-results li a')).map(a => a.href)")
+    page.wait_for_timeout(300)
+    context.close()
+    assert external == [], f"requests left the machine: {external}"
+    assert errors == [], f"console errors on {url}: {errors[:3]}"
+    if query:
+        assert any("06_pointing_accuracy.html" in h for h in results), f"search for {query!r} found: {results[:5]}"
+
+
+#: The chapter pages: one per executed notebook of book/ (issue 29, E: each links its results file).
+CHAPTERS = sorted(p.stem for p in (REPO / "book").glob("[0-9][0-9]_*.ipynb"))
+
+
+@pytest.mark.parametrize("stem", CHAPTERS)
+def test_every_chapter_page_links_its_results_file(server, browser, stem):
+    page = browser.new_page()
+    page.goto(f"{server}/book/{stem}.html")
+    hrefs = page.evaluate(f"""() => Array.from(document.querySelectorAll('a'))
+        .map(a => a.href).filter(h => h.endsWith('/{stem}.json'))""")
+    assert hrefs, f"book/{stem}.html links no {stem}.json"
+    body = page.request.get(hrefs[0])
+    ok, text = body.ok, body.text()          # read before the page closes (closing disposes the response)
+    page.close()
+    assert ok and json.loads(text).get("parameters") is not None, hrefs[0]
+
+
+def test_a_chapters_code_links_the_functions_it_calls_to_the_api_reference(server, browser):
+    """Issue 29, A: the Table 2 page's code links ``synthesis.design`` to its entry in the API reference."""
+    page = browser.new_page()
+    page.goto(f"{server}/book/03_lqr_synthesis.html")
+    hrefs = page.evaluate("() => Array.from(document.querySelectorAll('a.sphinx-codeautolink-a')).map(a => a.href)")
+    target = [h for h in hrefs if h.endswith("balloonlqr.design.synthesis.html#balloonlqr.design.synthesis.design")]
+    assert target, f"no link from the code to synthesis.design: {sorted(set(hrefs))[:5]}"
+    page.goto(target[0])
+    assert page.locator("dt[id='balloonlqr.design.synthesis.design']").count() == 1
+    assert page.locator("a.viewcode-link, a:has-text('[source]')").count() > 0    # and on to its source
+    page.close()
+
+
+@pytest.mark.parametrize("width", [1280, 800])
+def test_figures_are_shown_at_least_at_the_size_their_fonts_were_checked_for(server, browser, width):
+    """Issue 30, 13: ``plotting.check_layout`` holds every text of a figure to 8 pt when a figure is shown at
+    ``min(1, COLUMN_PX / its width)`` of its size; here every figure of every chapter page is shown at least
+    that large, at 1280 and at 800 px."""
+    from balloonlqr.book.plotting import COLUMN_PX
+
+    page = browser.new_page(viewport={"width": width, "height": 900})
+    small = []
+    for stem in CHAPTERS:
+        page.goto(f"{server}/book/{stem}.html", wait_until="load")
+        sizes = page.evaluate("""() => Array.from(document.querySelectorAll('.cell_output img'))
+            .filter(i => i.naturalWidth > 0).map(i => [i.naturalWidth, i.getBoundingClientRect().width])""")
+        small += [(stem, natural, round(shown)) for natural, shown in sizes if shown + 1 < min(natural, COLUMN_PX)]
+    page.close()
+    assert small == [], f"figures shown smaller than their fonts allow (page, natural px, shown px): {small[:5]}"

@@ -19,6 +19,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -59,7 +60,12 @@ class _Execution:
         self.process = None
         if given:
             self.folder, self.log = Path(given), None
+            # under make test, core 2 may still be writing it: its exit-status file says when it has ended
+            rc = os.environ.get(f"{variable}_RC")
+            self.done = Path(rc) if rc else None
+            self.pid = int(os.environ.get(f"{variable}_PID") or 0) or None
             return
+        self.done = self.pid = None
         self.folder, self.log = base / "runs", base / "verify.log"
         extra = ["--perturb", repr(perturb)] if perturb else []
         with open(self.log, "w", encoding="utf-8") as log:
@@ -75,6 +81,8 @@ class _Execution:
         """
         if self.process is not None:
             self.process.wait()     # verify's exit status 1 (differences) is for the tests to explain
+        while self.done is not None and not (self.done.exists() and self.done.stat().st_size) and _alive(self.pid):
+            time.sleep(1)           # no wall-clock limit: it ends when the execution ends
         if not any((self.folder / f"{s}.json").exists() for s in STEMS):
             log = self.log.read_text(encoding="utf-8")[-5000:] if self.log else \
                 "(see the log of the run that made the folder; under make test: _build/*.log, nbval's output)"
@@ -86,6 +94,19 @@ class _Execution:
         if self.process is not None and self.process.poll() is None:
             self.process.send_signal(signal.SIGINT)
             self.process.wait()
+
+
+def _alive(pid) -> bool:
+    """Whether process ``pid`` is still running (None: unknown, taken as running)."""
+    if pid is None:
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 @pytest.fixture(scope="session")

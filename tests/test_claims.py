@@ -4,13 +4,15 @@ import copy
 
 import pytest
 
-from balloonlqr.chapters import summary as summary_chapter, time_responses as tr
+from balloonlqr.book.pages import summary as summary_page
+from balloonlqr.book.pages.time_responses import sec5_evidence
+from balloonlqr.chapters import time_responses as tr
 from balloonlqr.design import study, synthesis
 from balloonlqr.model import dynamics, design_models as models
 from balloonlqr.model.params import BalloonParams
 from balloonlqr.sim import closed_loop as cl, metrics
 from balloonlqr.sim.engine import simulate
-from balloonlqr.studies import claims
+from balloonlqr.studies import claim_runs, claims
 
 P = BalloonParams()
 RUN = study.RUN
@@ -46,7 +48,7 @@ def _claims(cases, sens, drive="voltage"):
     """The judged claims with the chapter's evidence texts, by claim."""
     d = dynamics.back_emf_damping(P)
     figures = claims.sec5_figures(cases["mimo"], cases["siso"], sens, drive)
-    evidence = tr.sec5_evidence(figures, CHANGES, {"W": d["W"] / P.mu_W, "D": d["D"] / P.mu_D})
+    evidence = sec5_evidence(figures, CHANGES, {"W": d["W"] / P.mu_W, "D": d["D"] / P.mu_D})
     return {c["claim"]: {**c, "evidence": evidence[c["claim"]]}
             for c in claims.sec5_response_claims(figures, flywheel_rpm=RUN["flywheel_rpm"])}
 
@@ -99,8 +101,24 @@ def test_motor_dynamics_cost_and_fig7_overspeed(gains):
     assert over["error"]["nominal"][1] > 65.0 > over["integral"]["nominal"][1] > 60.0
 
 
+def _summary_rows() -> dict:
+    """The summary's rows on the motor dynamics and on Sec. V's responses, computed as its notebook does."""
+    designs = claim_runs.designs(P)
+    cost = claims.motor_dynamics_cost(P, designs["mimo"].K_continuous, **STEP)
+    steps = claim_runs.case_steps(P, designs)
+    changes, sens = claim_runs.sensitivity(P, designs)
+    d = dynamics.back_emf_damping(P)
+    figures = claims.sec5_figures(steps["mimo"], steps["siso"], sens, RUN["drive"])
+    evidence = sec5_evidence(figures, changes, {"W": d["W"] / P.mu_W, "D": d["D"] / P.mu_D})
+    judged = claims.sec5_response_claims(figures, flywheel_rpm=RUN["flywheel_rpm"])
+    over = claims.fig7_overspeed(P, designs["mimo"].K_discrete_zoh, **STEP, drive=RUN["drive"])
+    rows = [summary_page.motor_cost_row(cost, RUN["command_entry"]), *summary_page.response_rows(judged, evidence, steps),
+            summary_page.overspeed_row(over)]
+    return {r["claim"]: r for r in rows}
+
+
 def test_summary_verdicts_that_issue_9_changed():
-    rows = {r["claim"]: r for r in summary_chapter.claim_rows(P)}
+    rows = _summary_rows()
     motor = rows["removing the motor dynamics costs little or no performance"]
     assert motor["verdict"].startswith("differs") and "+27 %" in motor["ours"]
     fig7 = rows["Fig. 7 speed axis labels 65.0 and 70.1 rpm"]

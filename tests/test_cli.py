@@ -64,15 +64,15 @@ def test_smoke_run_writes_notebook_and_json(tmp_path):
     assert "Executing: 100%" in r.stderr and "Traceback" not in r.stderr
     first, second = r.stdout.splitlines()
     assert first == "running errata with every parameter at its default"
-    assert second.startswith(f"wrote {out / '08_errata.ipynb'} and {out / '08_errata.json'} (")
-    assert sorted(p.name for p in out.iterdir()) == ["08_errata.ipynb", "08_errata.json"]
+    assert second.startswith(f"wrote {out / '10_errata.json'}, {out / '10_errata.ipynb'} and {out / '10_errata.html'} (")
+    assert sorted(p.name for p in out.iterdir()) == ["10_errata.html", "10_errata.ipynb", "10_errata.json"]
     for p in out.iterdir():
         assert p.stat().st_mode & 0o777 == 0o644, p.name
-    res = json.loads((out / "08_errata.json").read_text())
-    assert res["parameters"]["notebook"] == chapters.params_class("08_errata")().record()
-    nb = json.loads((out / "08_errata.ipynb").read_text())
+    res = json.loads((out / "10_errata.json").read_text())
+    assert res["parameters"]["notebook"] == chapters.params_class("10_errata")().record()
+    nb = json.loads((out / "10_errata.ipynb").read_text())
     meta = nb["metadata"]["balloonlqr"]
-    assert meta["parameters"] == {} and meta["source"] == "notebooks/08_errata.ipynb" and "perturbation" not in meta
+    assert meta["parameters"] == {} and meta["source"] == "notebooks/10_errata.ipynb" and "perturbation" not in meta
     text = json.dumps(nb)
     for key in ('"start_time"', '"end_time"', '"duration"', '"iopub.execute_input"'):
         assert key not in text
@@ -156,7 +156,7 @@ def test_a_yaml_1_1_directive_does_not_bring_back_octal_or_sexagesimal():
     ("count", "true", "count = True: must be an integer, got a bool"),
     ("switch", "yes", "switch = 'yes': must be a boolean (true or false), got a string"),
     ("switch", "", "switch = None: must be a boolean (true or false), got null"),
-    ("weights", "[1, x]", "weights = [1, 'x']: must be a list of numbers, got a list"),
+    ("weights", "[1, x]", "weights = [1, 'x']: must be a list of numbers, but element 1 is 'x', a string"),
     ("weights", "3", "weights = 3: must be a list of numbers, got an integer"),
     ("table", "[1]", "table = [1]: must be a mapping, got a list"),
     ("name", "c", "name = 'c': must be one of 'a', 'b'"),
@@ -323,7 +323,7 @@ def test_bad_out_dir(tmp_path, monkeypatch, capsys, kind):
         "file": (str(a_file), f"--out {a_file}: exists and is not a directory"),
         "under_file": (str(a_file / "sub"), f"--out {a_file / 'sub'}: cannot be a directory, because {a_file} is a file"),
         "proc": ("/proc/x", "--out /proc/x: cannot create a directory there (in /proc)"),
-        "empty": ("", "--out '' is empty; name an output directory"),
+        "empty": ("", "--out '' is empty or blank; name an output directory"),
     }[kind]
     monkeypatch.chdir(tmp_path)
     assert cli.main(["run", "lqr_synthesis", "--out", out]) == 2
@@ -368,11 +368,12 @@ def test_verify_lists_each_difference(tmp_path, capsys):
     (tmp_path / "99_nothing.json").write_text("{}")
     assert cli.main(["verify", str(tmp_path)]) == 1
     out = capsys.readouterr().out
-    assert "NOT reproduced: 4 values of" in out
+    assert "NOT reproduced: 3 values of" in out
     assert "03_lqr_synthesis.mimo.K_continuous[0][0]: book " in out
-    assert "03_lqr_synthesis.mimo.dt: book 0.1, this run fast (exact)" in out
+    # issue 30, 5: the types are shown when they differ, and a file that is no chapter's is named, not compared
+    assert "03_lqr_synthesis.mimo.dt: book 0.1 (number), this run fast (string) (exact)" in out
     assert "03_lqr_synthesis.siso: book {" in out and "this run (missing) (exact)" in out
-    assert "99_nothing: book (no such chapter in the book), this run 99_nothing.json (exact)" in out
+    assert "not compared: 99_nothing.json: not a chapter's results file" in out
 
 
 def test_the_input_hash_covers_every_module_of_every_subpackage(tmp_path, monkeypatch):

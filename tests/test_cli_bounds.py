@@ -1,7 +1,7 @@
 """Issue 18, defects 6, 7, 8 (the plant and the step), 12, and the frictions of coupled defaults and seeds.
 
 * Defect 6: every size parameter has a bound derived from the chapter's cost model
-  (:mod:`balloonlqr.chapters.costs`), stated by ``balloonlqr list``; above it, or when several sizes
+  (:mod:`balloonlqr.limits.costs`), stated by ``balloonlqr list``; above it, or when several sizes
   together exceed a run's budget, the run is refused with the estimate.  A Monte Carlo run on a
   ``tcp://`` or ``tls://`` scheduler keeps a higher bound.
 * Defect 7: a refusal names each parameter that moved from its default; Table 1 values have a
@@ -148,7 +148,7 @@ def test_the_listing_states_each_bound():
 
 
 SIZED = ["01_dynamics", "04_singular_values", "05_time_responses", "06_pointing_accuracy", "07_monte_carlo",
-         "10_pointing_design"]
+         "08_pointing_design"]
 
 
 @pytest.mark.parametrize("stem", SIZED)
@@ -286,7 +286,7 @@ def _unknown(capsys, stub, tmp_path, chapter, name, value) -> str:
 
 def test_every_duration_is_named_by_one_rule():
     """A parameter in seconds ends in ``_s``; the length of a run is ``<run>_duration_s``; ``dt`` keeps its name."""
-    for stem in SIZED + ["00_summary", "02_state_spaces", "03_lqr_synthesis", "08_errata", "09_reproducing"]:
+    for stem in SIZED + ["00_summary", "02_state_spaces", "03_lqr_synthesis", "10_errata", "11_reproducing"]:
         for name, info in params_class(stem).fields_info().items():
             if info["unit"] == "s" and name != "dt":
                 assert name.endswith("_s"), (stem, name)
@@ -331,15 +331,17 @@ def test_a_summary_plant_whose_sensitivity_steps_diverge_is_refused_up_front(cap
 def test_a_step_without_overshoot_has_no_relative_overshoot_change(plant):
     """I_G x 1000 and K_D / 1000 gave a ZeroDivisionError: the motor-dynamics claim compares with a step
     that does not overshoot.  The change from zero has no relative size: ``None``, shown as "from 0"."""
+    from balloonlqr.book.pages import summary as page
     from balloonlqr.chapters import summary
+    from balloonlqr.chapters.base import plant_params
     from balloonlqr.design import study
-    from balloonlqr.studies import claims
+    from balloonlqr.studies import claim_runs, claims
 
-    params = summary.plant_params(summary.Params(plant=plant))
-    cost = claims.motor_dynamics_cost(params, summary.designs_of(params)["mimo"].K_continuous,
+    params = plant_params(summary.Params(plant=plant))
+    cost = claims.motor_dynamics_cost(params, claim_runs.designs(params)["mimo"].K_continuous,
                                       command_deg=study.RUN["command_deg"], flywheel_rpm=study.RUN["flywheel_rpm"],
                                       t_final=study.RUN["t_final"], dt=study.RUN["dt"])
     kept = [c for c in cost.values() if c["kept"]["overshoot_deg"] == 0.0]
     assert kept and all(c["overshoot_change"] is None for c in kept)
-    row = next(r for r in summary.claim_rows(params) if r["claim"].startswith("removing the motor dynamics"))
+    row = page.motor_cost_row(cost, study.RUN["command_entry"])
     assert "(from 0)" in row["ours"]

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from balloonlqr.book import explore_page, verify
+from balloonlqr.book.pages import explore as page
 from balloonlqr.chapters import explore
 from balloonlqr.studies import explore as grid_module
 
@@ -24,7 +25,7 @@ SEED, N_FIG6, N_SV = 20261220, 3, 2
 
 @pytest.fixture(scope="module")
 def grids(fresh_runs):
-    rec = json.loads((fresh_runs / "11_explore.json").read_text())
+    rec = json.loads((fresh_runs / "09_explore.json").read_text())
     curves = explore_page.read_curves(fresh_runs / rec["curves_file"])
     return rec, curves
 
@@ -115,12 +116,12 @@ def test_the_rerun_commands_carry_the_weights_exactly():
     """Every command names both MIMO weights in full (the Explore chapter's own, scaled for Fig. 6)."""
     P = explore.Params.from_values({"mimo_R_diag": [1, 3]})
     point = {"Q_diag": [1, 0, 50, 1000 / 3, 0], "command_entry": "integral", "drive": "current"}
-    assert explore.rerun_fig6(P, point) == (
+    assert page.rerun_fig6(P, point) == (
         "balloonlqr run time_responses -p mimo_Q_diag '[1, 0, 50, 333.3333333333333, 0]' -p mimo_R_diag '[1, 3]' "
         "-p command_entry integral -p drive current")
     cell = {"loop_model": "design", "friction": -1.0, "motor_constant": 0.5}
-    assert explore.rerun_sv(P, cell).startswith("balloonlqr run singular_values -p mimo_Q_diag '[1, 0, 50, 1000, 0]' "
-                                                "-p mimo_R_diag '[1, 3]' -p n_omega 400 -p loop_model design "
-                                                "-p friction_variation -1 -p motor_constant_variation 0.5")
-    assert "-p map_friction '[-1, 4, 26]' -p map_motor_constant '[-0.99, 2.01, 31]'" in explore.rerun_map(
+    assert page.rerun_sv(P, cell).startswith("balloonlqr run singular_values -p mimo_Q_diag '[1, 0, 50, 1000, 0]' "
+                                             "-p mimo_R_diag '[1, 3]' -p n_omega 400 -p loop_model design "
+                                             "-p friction_variation -1 -p motor_constant_variation 0.5")
+    assert "-p map_friction '[-1, 4, 26]' -p map_motor_constant '[-0.99, 2.01, 31]'" in page.rerun_map(
         P, "siso", "motor")

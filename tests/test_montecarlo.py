@@ -313,8 +313,24 @@ def runs(tmp_path_factory):
         out[name].mkdir()
         with _temporary_folder(out["local_tmp"] if name == "local" else None), \
                 _progress_file(out["bars"] if name == "a" else None):
-            chapter.setup(chapter.Params.from_values({**small, **extra})).save(out[name])
+            _execute_chapter({**small, **extra}, out[name])
     return out
+
+
+def _execute_chapter(values: dict, out: Path) -> dict:
+    """The chapter notebook's code cells run in this process, ``values`` over its parameters cell and its
+    files written to ``out``; returns the notebook's namespace."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    nb = json.loads((REPO / "notebooks" / "07_monte_carlo.ipynb").read_text(encoding="utf-8"))
+    ns = {}
+    for cell in (c for c in nb["cells"] if c["cell_type"] == "code"):
+        exec("".join(cell["source"]), ns)
+        if "parameters" in cell["metadata"].get("tags", []):
+            ns.update(values, results_dir=str(out))
+    plt.close("all")
+    return ns
 
 
 @contextlib.contextmanager

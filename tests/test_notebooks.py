@@ -102,3 +102,12 @@ def test_no_package_index_is_named():
     hits = [(f, n) for f in files if (REPO / f).is_file() and not f.endswith((".png", ".ipynb"))
             for n in needles if n in (REPO / f).read_text(encoding="utf-8", errors="replace")]
     assert hits == []
+
+
+@pytest.mark.parametrize("path", EXECUTED, ids=lambda p: p.stem)
+def test_no_cell_displays_a_raw_value(path):
+    """A cell shows what the page formats (tables, figures, printed lines), never a raw Python value: its repr
+    carries every digit, which the precision policy forbids (a cell ending in an expression displays it)."""
+    raw = [i for i, c in enumerate(_code_cells(path)) for o in c.get("outputs", [])
+           if o.get("output_type") == "execute_result"]
+    assert raw == [], f"code cells (by index) that display their last expression: {raw}"

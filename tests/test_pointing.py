@@ -4,11 +4,14 @@ import dataclasses
 import json
 
 import matplotlib
+import nbformat
 import numpy as np
 import pytest
 
-from balloonlqr.book import results, verify
-from balloonlqr.chapters import pointing_accuracy as chapter
+from balloonlqr.book import verify
+from balloonlqr.book.pages import pointing_accuracy as page
+from balloonlqr.chapters import pointing_accuracy as chapter, pointing_records as records
+from balloonlqr.cli import main as cli
 from balloonlqr.chapters.base import ParameterError
 from balloonlqr.design import study
 from balloonlqr.model import friction, torsion
@@ -221,15 +224,14 @@ def test_the_chapter_defaults_are_the_studys():
                                                                                      "flywheel_rpm"))
 
 
-def test_the_chapter_record_on_short_runs(capsys):
-    short = chapter.Params.from_values({"hold_duration_s": 120.0, "slew_duration_s": 60.0, "reference_duration_s": 2.0,
-                                        "envelope_duration_s": 70.0, "envelope_seeds": 1, "envelope_rates_deg_s": [0.4],
-                                        "envelope_amplitudes_deg": [0.0, 5.0], "envelope_coulomb_factors": [1.0]})
-    ch = chapter.start(short)
-    for section in ("check_friction", "hold", "show_drive", "seed_spread", "error_budget", "envelope", "noise_levels",
-                    "slews", "improvements", "show_verdict"):
-        getattr(ch, section)()
-    rec = json.loads(results.dumps(ch.record()))
+def test_the_chapter_record_on_short_runs(tmp_path):
+    values = {"hold_duration_s": 120.0, "slew_duration_s": 60.0, "reference_duration_s": 2.0,
+              "envelope_duration_s": 70.0, "envelope_seeds": 1, "envelope_rates_deg_s": [0.4],
+              "envelope_amplitudes_deg": [0.0, 5.0], "envelope_coulomb_factors": [1.0]}
+    short = chapter.Params.from_values(values)
+    args = [a for k, v in values.items() for a in ("-p", k, json.dumps(v))]
+    assert cli.main(["run", "pointing_accuracy", *args, "--out", str(tmp_path), "--no-progress"]) == 0
+    rec = json.loads((tmp_path / f"{short.stem}.json").read_text())
     assert set(rec["modes"]) == set(pt.LOOPS)
     for m in rec["modes"].values():
         assert {"rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "meets_0p1_deg", "max_abs_voltage",
@@ -238,12 +240,14 @@ def test_the_chapter_record_on_short_runs(capsys):
     assert {"source", "mode", "rms_arcsec"} <= set(rec["error_budget"][0])
     assert rec["parameters"]["notebook"] == json.loads(json.dumps(short.record()))
     assert rec["torsion"]["locked_period_s"] == pytest.approx(torsion.torsion_period_locked(P), rel=1e-11)
-    assert "MIMO: the most helpful change is" in capsys.readouterr().out
+    nb = nbformat.read(tmp_path / f"{short.stem}.ipynb", as_version=4)
+    out = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    assert "MIMO: the most helpful change is" in out
 
 
 def test_verify_compares_chaotic_statistics_with_the_statistical_tolerance():
     ref = {"modes": {"mimo": {"rms_error_arcsec": 100.0, "meets_0p1_deg": True}}, "other": 1.0,
-           "statistical": chapter.statistical_spec()}
+           "statistical": records.statistical_spec()}
     near = json.loads(json.dumps(ref))
     near["modes"]["mimo"]["rms_error_arcsec"] = 108.0
     assert verify.compare(ref, near, path="06_pointing_accuracy") == []
@@ -255,12 +259,12 @@ def test_verify_compares_chaotic_statistics_with_the_statistical_tolerance():
 
 
 def test_round_off_sized_statistics_are_stored_and_shown_as_bounds():
-    assert chapter.record(2e-8) == {"below": 0.001} and chapter.record(0.5) == 0.5 and chapter.record(None) is None
-    res = chapter.bounded({"a": {"rms_arcsec": 1e-9, "peak_arcsec": 3.0, "k_BD": 1e-9}})
+    assert records.bound(2e-8) == {"below": 0.001} and records.bound(0.5) == 0.5 and records.bound(None) is None
+    res = records.bounded({"a": {"rms_arcsec": 1e-9, "peak_arcsec": 3.0, "k_BD": 1e-9}})
     assert res == {"a": {"rms_arcsec": {"below": 0.001}, "peak_arcsec": 3.0, "k_BD": 1e-9}}
-    assert chapter.show_arcsec(1e-9, ["stiction", "wind"]) == "< 0.001"
-    assert chapter.show_arcsec(1234.0, ["stiction", "wind"], headline=False) == chapter.CHAOTIC_MARK
-    assert chapter.show_arcsec(12.345, ["wind"]) == "12.3"
+    assert page.show_arcsec(1e-9, ["stiction", "wind"]) == "< 0.001"
+    assert page.show_arcsec(1234.0, ["stiction", "wind"], headline=False) == page.CHAOTIC_MARK
+    assert page.show_arcsec(12.345, ["wind"]) == "12.3"
 
 
 def test_the_budget_rss_is_the_norm_of_the_single_sources():

@@ -100,7 +100,7 @@ def test_the_recommendation_takes_the_surest_design_that_meets_the_criterion():
 
 def test_the_committed_book_recommends_a_design_that_meets_0p1_deg():
     """Issue 19, Done: at least one design meets 0.1° in >= 95 % of the Monte Carlo samples at the defaults."""
-    res = json.loads((BOOK / "10_pointing_design.json").read_text(encoding="utf-8"))
+    res = json.loads((BOOK / "08_pointing_design.json").read_text(encoding="utf-8"))
     best = res["recommended"]
     assert best in res["designs"]
     mc = res["designs"][best]["monte_carlo_yield"]

@@ -3,9 +3,10 @@ into the repository.
 
 The folder of the results file is the notebook's ``results_dir`` (the last line of every parameters
 cell; :func:`balloonlqr.book.location.results_folder`): the folder given, else the output notebook's
-folder when papermill injects its path (``--inject-output-path``), else the working directory.  The
-book's folder and the repository's tracked folders are refused in the notebook's first cell, before
-the chapter computes anything.
+folder when papermill injects its path (``--inject-output-path``), else the working directory.  Where that
+implicit folder is the book's or a tracked folder of the repository (Run All in JupyterLab, papermill by
+hand from the root), the results go to the ignored ``runs/notebooks/``; a ``results_dir`` given
+explicitly is refused there, in the notebook's first cell, before the chapter computes anything.
 """
 
 import json
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from balloonlqr.book.location import BOOK_DIR, REPO, RESULTS_DIR_LINE, results_folder
+from balloonlqr.book.location import BOOK_DIR, JUPYTER_RUNS, REPO, RESULTS_DIR_LINE, results_folder
 from balloonlqr.chapters import MODULES, params_class
 
 #: A guard against a hung subprocess, never a verdict.
@@ -34,12 +35,10 @@ def test_the_folder_given_then_papermills_output_then_the_working_directory(tmp_
 
 
 @pytest.mark.parametrize("namespace, cwd, message", [
-    ({}, REPO, "results_dir = None: the working directory, {repo}, is a folder of the repository that holds "
-               "tracked files. Give the folder of the results (papermill -p results_dir DIR), let papermill "
-               "write them beside the output notebook (papermill --inject-output-path), or run the chapter "
-               "with balloonlqr run"),
-    ({"PAPERMILL_OUTPUT_PATH": "notebooks/out.ipynb"}, REPO,
-     "results_dir = None: the output notebook's folder, notebooks, is a folder of the repository"),
+    ({"results_dir": str(REPO)}, None, "results_dir = '{repo}': the folder given, {repo}, is a folder of the "
+                                       "repository that holds tracked files. Give another folder, or leave "
+                                       "results_dir = None (the results then go to runs/notebooks/), or run the "
+                                       "chapter with balloonlqr run"),
     ({"results_dir": str(BOOK_DIR)}, None, "is the book's folder, which holds the reference results"),
     ({"results_dir": ""}, None, "results_dir = '': must be a folder's path, or None"),
     ({"results_dir": 3}, None, "results_dir = 3: must be a folder's path, or None"),
@@ -48,7 +47,20 @@ def test_the_repository_and_bad_values_are_refused(namespace, cwd, message, monk
     monkeypatch.chdir(cwd or tmp_path)
     with pytest.raises(ValueError) as exc:
         results_folder(namespace)
-    assert message.format(repo=REPO) in str(exc.value).replace(str(REPO / "notebooks"), "notebooks")
+    assert message.format(repo=REPO) in str(exc.value)
+
+
+@pytest.mark.parametrize("namespace, cwd", [
+    ({}, REPO),                                                   # papermill by hand from the root
+    ({}, REPO / "notebooks"),                                     # Run All in JupyterLab
+    ({"PAPERMILL_OUTPUT_PATH": "notebooks/out.ipynb"}, REPO),    # papermill --inject-output-path into notebooks/
+    ({"PAPERMILL_OUTPUT_PATH": str(BOOK_DIR / "x.ipynb")}, None),
+])
+def test_an_implicit_folder_of_the_repository_becomes_the_ignored_runs_folder(namespace, cwd, monkeypatch, tmp_path):
+    monkeypatch.chdir(cwd or tmp_path)
+    assert results_folder(namespace) == JUPYTER_RUNS
+    assert subprocess.run(["git", "check-ignore", "-q", str(JUPYTER_RUNS / "03_lqr_synthesis.json")],
+                          cwd=REPO).returncode == 0
 
 
 @pytest.mark.parametrize("stem", list(MODULES))
@@ -74,15 +86,21 @@ def test_papermill_by_hand_writes_beside_the_output_or_refuses_and_leaves_the_re
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"{BY_HAND}.json", "out.ipynb"]
     assert json.loads((tmp_path / f"{BY_HAND}.json").read_text())["parameters"]["notebook"] == \
         params_class(BY_HAND)().record()
-    # as the issue ran it, `papermill notebooks/X.ipynb out.ipynb` from the repository's root: refused in the
-    # first cell, before the chapter computes; papermill's own output notebook is ignored by git (/*.ipynb)
+    # as the issue ran it, `papermill notebooks/X.ipynb out.ipynb` from the repository's root (and Run All in
+    # JupyterLab, whose working directory is notebooks/): the results go to runs/notebooks/, which git ignores;
+    # papermill's own output notebook is ignored too (/*.ipynb)
     out = REPO / f"out-{os.getpid()}.ipynb"
+    result = JUPYTER_RUNS / f"{BY_HAND}.json"
+    kept = result.read_bytes() if result.exists() else None
     try:
         r = _papermill(out.name)
-        assert r.returncode == 1
-        assert r.stderr.rstrip().splitlines()[-1].startswith(
-            f"ValueError: results_dir = None: the working directory, {REPO}, is a folder of the repository")
+        assert r.returncode == 0, r.stderr
+        assert json.loads(result.read_text())["parameters"]["notebook"] == params_class(BY_HAND)().record()
         assert not (REPO / f"{BY_HAND}.json").exists()
         assert _status() == before        # nothing landed in the repository that git sees
     finally:
         out.unlink(missing_ok=True)
+        if kept is None:
+            result.unlink(missing_ok=True)
+        else:
+            result.write_bytes(kept)

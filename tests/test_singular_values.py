@@ -57,31 +57,41 @@ def test_bad_values_are_refused(name, value, message):
 
 @pytest.fixture(scope="module")
 def coarse():
-    """The chapter on four decades at the coarsest grid it accepts."""
+    """The chapter's parameters, plant and grid on four decades at the coarsest grid it accepts."""
     P = sv.Params.from_values({"omega_min": 1e-2, "omega_max": 1e2,
                                "n_omega": rb.min_grid_points(1e-2, 1e2)})
-    return sv.compute(P)
+    return P, sv.plant_params(P), rb.frequency_grid(P.omega_min, P.omega_max, P.n_omega)
 
 
-def test_compute_analyses_every_loop_model(coarse):
-    P, p = coarse.P, coarse.params
-    assert coarse.omega.size == P.n_omega and coarse.omega[0] == P.omega_min
-    for loop, case in (("mimo", p.varied(friction=P.friction_variation, motor_constant=P.motor_constant_variation)),
-                       ("siso", study.case_params(p, "siso", "P")), ("elevation", None)):
-        results = getattr(coarse, loop)
+def _mimo_tests(P, p, omega, plant):
+    return {m: loops.analyse(loops.build_loop("mimo", m, p, *P.weights["mimo"]), omega, plant)["test"]
+            for m in loops.LOOP_MODELS}
+
+
+def test_p_cases_give_each_loop_its_eq46_plant(coarse):
+    P, p, omega = coarse
+    assert omega.size == P.n_omega and omega[0] == P.omega_min
+    cases = sv.p_cases(P, p)
+    expected = {"mimo": p.varied(friction=P.friction_variation, motor_constant=P.motor_constant_variation),
+                "siso": study.case_params(p, "siso", "P"), "elevation": None}
+    assert list(cases) == list(expected)
+    for loop, case in expected.items():
+        results = loops.analyse_models(loop, p, *P.weights[loop], omega, cases[loop])
         assert list(results) == list(loops.LOOP_MODELS)
-        direct = loops.analyse(loops.build_loop(loop, "motor", p, *P.weights[loop]), coarse.omega, case)
+        direct = loops.analyse(loops.build_loop(loop, "motor", p, *P.weights[loop]), omega, case)
         assert results["motor"]["min_sv"] == direct["min_sv"]
         assert ("test" in results["motor"]) is (case is not None)
-    assert coarse.chosen is coarse.mimo[P.loop_model]
+        if case is not None:
+            assert results["motor"]["test"] == direct["test"]
 
 
 def test_variation_cases_hold_the_p_case_and_the_m_case(coarse):
-    tests = coarse.variation_tests
+    P, p, omega = coarse
+    tests = {name: _mimo_tests(P, p, omega, plant) for name, plant in sv.variation_cases(P, p).items()}
     assert list(tests) == ["P: both", "friction only", "motor constants only", "motor and back-emf constants",
                            "M: friction −100 %, motor +50 %"]
-    assert tests["P: both"]["motor"] == coarse.mimo["motor"]["test"]
+    assert tests["P: both"]["motor"] == _mimo_tests(P, p, omega, sv.p_cases(P, p)["mimo"])["motor"]
     # the motor-free loop fails the M case at the grid's low end (no friction: the slow pole at the origin)
     m_case = tests["M: friction −100 %, motor +50 %"]["design"]
-    assert not m_case.passed and m_case.omega_at_min_gap == coarse.P.omega_min
+    assert not m_case.passed and m_case.omega_at_min_gap == P.omega_min
     assert np.isfinite([t.min_gap_db for case in tests.values() for t in case.values()]).all()

@@ -111,3 +111,52 @@ def test_a_statistical_group_has_its_own_tolerance():
                                                    "groups": [{"rtol": 0.4, "keys": ["b"]}]}}
     assert verify.compare(ref, {**ref, "a": 109.0, "b": 139.0}) == []
     assert [d.path for d in verify.compare(ref, {**ref, "a": 111.0, "b": 141.0})] == ["a", "b"]
+
+
+def _first_number_path(tree, path=()):
+    """The path of the first finite number outside ``parameters`` in a results tree."""
+    if isinstance(tree, dict):
+        for k, v in tree.items():
+            if not path and k == verify.PARAMETERS_KEY:
+                continue
+            if (found := _first_number_path(v, path + (k,))) is not None:
+                return found
+    elif isinstance(tree, list):
+        for i, v in enumerate(tree):
+            if (found := _first_number_path(v, path + (i,))) is not None:
+                return found
+    elif isinstance(tree, (int, float)) and not isinstance(tree, bool):
+        return path
+    return None
+
+
+@pytest.mark.parametrize("replacement, shown", [
+    (float("nan"), "NaN"), (float("inf"), "Infinity"), (float("-inf"), "-Infinity"),
+    ("STRING", 'STRING (string)'), ({"below": 1e-12}, '{"below": 1e-12} (bound below)'), (None, "null (null)"),
+])
+def test_a_nan_an_infinity_or_a_type_change_in_a_real_results_file_is_one_difference(tmp_path, replacement, shown):
+    """Issue 29, D: a NaN, an infinity or a type change on the run's side fails, one line naming the key."""
+    from balloonlqr.cli.main import verify_run
+    import io
+    ref = json.loads((BOOK / "03_lqr_synthesis.json").read_text())
+    path = _first_number_path(ref)
+    cand = json.loads(json.dumps(ref))
+    node = cand
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = replacement
+    (tmp_path / "03_lqr_synthesis.json").write_text(json.dumps(cand))     # json writes NaN and Infinity literally
+    out = io.StringIO()
+    assert verify_run(str(tmp_path), rtol=1e-6, atol=1e-9, out=out) == 1
+    key = "03_lqr_synthesis." + "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in path).lstrip(".")
+    lines = [line for line in out.getvalue().splitlines() if line.startswith("  03_lqr_synthesis")]
+    assert len(lines) == 1 and lines[0].startswith(f"  {key}: book ") and f"this run {shown}" in lines[0], lines
+    # the same value on both sides agrees (a NaN only with a NaN)
+    assert verify.compare(cand, json.loads(json.dumps(cand))) == []
+
+
+def test_a_nan_on_the_books_side_is_a_difference_too():
+    assert [d.path for d in verify.compare({"a": float("nan")}, {"a": 1.0})] == ["a"]
+    assert verify.compare({"a": float("nan")}, {"a": float("nan")}) == []
+    assert [d.path for d in verify.compare({"a": 1.0}, {"a": {"below": 1.0}})] == ["a"]
+    assert [d.path for d in verify.compare({"a": {"below": 1.0}}, {"a": 1.0})] == ["a"]

@@ -33,9 +33,9 @@ _LOCK = Path(__file__).resolve().parents[2] / "environment.lock"
 
 #: The figures of the landing page: cell tag, file name, caption.
 LANDING_FIGURES = (
-    ("fig-6", "fig6.png", "Fig. 6 reproduced: the MIMO controller's 10° step, nominal and with the "
+    ("fig-6", "fig6.png", "The paper's Fig. 6, reproduced: the MIMO controller's 10° step, nominal and with the "
                           "paper's off-nominal parameters P and M, on the nonlinear plant."),
-    ("fig-9", "fig9.png", "Fig. 9 reproduced: singular values of the return difference of the MIMO loop; "
+    ("fig-9", "fig9.png", "The paper's Fig. 9, reproduced: singular values of the return difference of the MIMO loop; "
                           "its minimum is the −0.9 dB that Sec. V quotes."),
 )
 
@@ -54,7 +54,7 @@ def scoreboard(summary: dict) -> str:
     """Markdown: how many of the paper's claims are matched, differ or cannot be checked."""
     counts = summary["counts"]
     total = sum(counts.values())
-    lines = ["| claims of Secs. III–VI | matched | differ | not checkable |", "|---|---|---|---|",
+    lines = ["| claims of Secs. III–V judged | matched | differ | not checkable |", "|---|---|---|---|",
              f"| {total} | {counts['matched']} | {counts['differs']} | {counts['not checkable']} |", ""]
     differ = [c for c in summary["claims"] if c["verdict"].startswith("differs")]
     if differ:

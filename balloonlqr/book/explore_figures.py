@@ -35,6 +35,21 @@ def _select(title: str, options, value: str, name: str, width: int = 170):
     return Select(title=title, options=list(options), value=value, name=name, width=width)
 
 
+#: The widest a hover tooltip gets, in CSS pixels (and never more than the viewport less a margin).
+TOOLTIP_WIDTH = 340
+
+
+def _tooltip(rows) -> str:
+    """A hover tooltip: one line per ``(label, field)``, then the point's rerun command (``@rerun``), wrapped at its
+    spaces (and inside a word where one is too long) within :data:`TOOLTIP_WIDTH`, so the tooltip fits on the screen
+    wherever the pointer is (issue 30, item 12)."""
+    label = 'style="color: #1f6e9c; font-weight: 600"'
+    lines = "".join(f"<div><span {label}>{name}</span> {field}</div>" for name, field in rows)
+    return (f'<div style="max-width: min({TOOLTIP_WIDTH}px, calc(100vw - 40px)); white-space: normal; '
+            f'line-height: 1.35">{lines}<div><span {label}>rerun</span> <code style="white-space: normal; overflow-wrap: anywhere; '
+            'font-size: 0.9em">@rerun</code></div></div>')
+
+
 def _spread(point: dict) -> str:
     """How far the 2 % settling time moves with the band from 1.9 % to 2.1 % (ill-conditioned when it grazes)."""
     s = point.get("settling_time_2pct_spread_s")
@@ -60,7 +75,7 @@ def fig6(explore: dict, curves: dict):
     src = ColumnDataSource({"t": c["t"], "y": c["angle_deg"][k0]}, name="fig6-source")
     ref = ColumnDataSource({"t": c["t"], "y": c["angle_deg"][k0]}, name="fig6-reference")
     p = figure(width=700, height=330, x_axis_label="t (s)", y_axis_label="azimuth ψ (deg)",
-               title="MIMO step on the nonlinear plant (Fig. 6)", toolbar_location=None)
+               title="MIMO step on the nonlinear plant (Fig. 6)", toolbar_location=None, name="fig6-plot")
     p.line("t", "y", source=ref, color="#888888", line_dash="dashed", legend_label="Table 2 weights (×1, ×1)")
     p.line("t", "y", source=src, color="#1f77b4", line_width=2, legend_label="selected")
     p.legend.location = "bottom_right"
@@ -101,7 +116,8 @@ def fig9(explore: dict, curves: dict):
     src = ColumnDataSource({"w": c["omega"], "rd": cv[k0]["sv_min_return_difference_db"],
                             "T": cv[k0]["sv_min_T_db"], "Lp": cv[k0]["sv_max_Lp_db"]}, name="fig9-source")
     p = figure(width=700, height=330, x_axis_type="log", x_axis_label="ω (rad/s)", y_axis_label="dB",
-               title="Fig. 9: σ_min(I + L); Fig. 10: σ_min(T) against σ_max(L_p)", toolbar_location=None)
+               title="Fig. 9: σ_min(I + L); Fig. 10: σ_min(T) against σ_max(L_p)", toolbar_location=None,
+               name="fig9-plot")
     p.line("w", "rd", source=src, color="#1f77b4", line_width=2, legend_label="σ_min(I + L)")
     p.line("w", "T", source=src, color="#2a7f3f", legend_label="σ_min(T), T = I + L⁻¹")
     p.line("w", "Lp", source=src, color="#b8312f", line_dash="dashed", legend_label="σ_max(L_p), Eq. (51)")
@@ -164,11 +180,12 @@ def stability_map(explore: dict, curves: dict):
                            name="map-source")
     bsrc = ColumnDataSource({**boxes[k0], "colour": ["#000000", "#2a7f3f", "#555555"]}, name="map-boxes")
     p = figure(width=640, height=420, x_axis_label="friction change δ_f", y_axis_label="motor-constant change δ_k",
-               title="Stable region (blue) of the perturbed loop, and the certified boxes", toolbar_location=None)
+               title="Stable region (blue) of the perturbed loop, and the certified boxes", toolbar_location=None,
+               name="map-plot")
     p.rect("x", "y", wx, wy, source=src, fill_color="colour", line_color=None)
     p.multi_line("xs", "ys", source=bsrc, line_color="colour", line_width=2, legend_field="label")
-    p.add_tools(HoverTool(tooltips=[("δ_f", "@x{0.00}"), ("δ_k", "@y{0.00}"), ("max Re λ (1/s)", "@max_real"),
-                                    ("rerun", "@rerun")]))
+    p.add_tools(HoverTool(tooltips=_tooltip([("δ_f", "@x{0.00}"), ("δ_k", "@y{0.00}"),
+                                             ("max Re λ (1/s)", "@max_real")])))
     p.legend.location = "top_right"
     sel = _select("loop", labels, labels[k0], "map-loop", width=300)
     div = Div(text=info[k0], name="map-info", width=640)
@@ -192,7 +209,7 @@ def _envelope_maps(pointing: dict) -> list[dict]:
             "rerun": "balloonlqr run pointing_accuracy -p envelope_amplitudes_deg '[{a}]' "
                      "-p envelope_rates_deg_s '[{r}]'"}
            for loop in ("mimo", "decoupler_only")]
-    design = pointing["10_pointing_design"]
+    design = pointing["08_pointing_design"]
     axes = design["parameters"]["notebook"]
     for name, d in design["designs"].items():
         chatters = bool(d.get("friction_feedforward"))
@@ -264,14 +281,14 @@ def envelope(pointing: dict):
     a0, r0 = maps[0]["amplitude"], maps[0]["rate"]
     p = figure(width=640, height=420, x_axis_label="balloon rate Ω_B (deg/s)",
                y_axis_label="torsion amplitude a (deg)", toolbar_location=None,
-               title="The hold in each cell (hover: the cell's numbers and its rerun command)")
+               title="The hold in each cell (hover: the cell's numbers and its rerun command)", name="envelope-plot")
     p.rect("j", "i", 0.95, 0.95, source=src, fill_color="colour", line_color=None)
     p.xaxis.ticker, p.yaxis.ticker = list(range(len(r0))), list(range(len(a0)))
     p.xaxis.major_label_overrides = {k: _g(v) for k, v in enumerate(r0)}
     p.yaxis.major_label_overrides = {k: _g(v) for k, v in enumerate(a0)}
-    p.add_tools(HoverTool(tooltips=[("a (deg)", "@amplitude"), ("Ω_B (deg/s)", "@rate"), ("yield", "@yield"),
-                                    ("median peak (arcsec)", "@peak_text"), ("median rms (arcsec)", "@rms_text"),
-                                    ("rerun", "@rerun")]))
+    p.add_tools(HoverTool(tooltips=_tooltip([("a (deg)", "@amplitude"), ("Ω_B (deg/s)", "@rate"), ("yield", "@yield"),
+                                             ("median peak (arcsec)", "@peak_text"),
+                                             ("median rms (arcsec)", "@rms_text")])))
     sel = _select("design or loop", labels, labels[0], "envelope-map", width=300)
     metric = _select("colour by", state["metrics"], state["metrics"][0], "envelope-metric", width=200)
     state["info"] = [_envelope_info(c) for c in cols]

@@ -1,9 +1,9 @@
 """The Explore page's interactive figures, drawn with Bokeh when the book is rendered.
 
 The Explore chapter (:mod:`balloonlqr.chapters.explore`) leaves, in its notebook, a place for each
-figure (:func:`placeholder`) and writes its grids to ``book/11_explore.json`` and
-``book/11_explore_curves.json.gz``; the pointing envelopes come from ``book/06_pointing_accuracy.json``
-and ``book/10_pointing_design.json``.  :func:`write_assets` (run by the Sphinx extension
+figure (:func:`placeholder`) and writes its grids to ``book/09_explore.json`` and
+``book/09_explore_curves.json.gz``; the pointing envelopes come from ``book/06_pointing_accuracy.json``
+and ``book/08_pointing_design.json``.  :func:`write_assets` (run by the Sphinx extension
 :mod:`balloonlqr.book.sphinx_offline` once the HTML is written) puts BokehJS and one script per figure in
 ``_static/explore/``: each script stores its figure's precomputed values in
 ``window.balloonlqrExplore[<figure>]`` and embeds the figure, whose controls (native ``<select>``
@@ -62,10 +62,10 @@ def write_assets(book_dir: Path, out_dir: Path) -> list[Path]:
     for name, js in zip(bokeh_files(), res.js_raw):
         (target / name).write_text(js, encoding="utf-8")
         written.append(target / name)
-    explore = json.loads((book_dir / "11_explore.json").read_text(encoding="utf-8"))
+    explore = json.loads((book_dir / "09_explore.json").read_text(encoding="utf-8"))
     curves = read_curves(book_dir / explore["curves_file"])
     pointing = {stem: json.loads((book_dir / f"{stem}.json").read_text(encoding="utf-8"))
-                for stem in ("06_pointing_accuracy", "10_pointing_design")}
+                for stem in ("06_pointing_accuracy", "08_pointing_design")}
     from . import explore_figures as ef
     for figure, (state, model) in {"fig6": ef.fig6(explore, curves), "fig9": ef.fig9(explore, curves),
                                    "map": ef.stability_map(explore, curves),

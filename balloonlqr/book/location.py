@@ -12,12 +12,15 @@ import subprocess
 from pathlib import Path
 from typing import Any, Mapping
 
-__all__ = ["REPO", "BOOK_DIR", "RESULTS_DIR_LINE", "protected", "results_folder"]
+__all__ = ["REPO", "BOOK_DIR", "RESULTS_DIR_LINE", "JUPYTER_RUNS", "protected", "results_folder"]
 
 #: The repository's root (the folder that holds ``balloonlqr/``).
 REPO = Path(__file__).resolve().parents[2]
 #: The book's own folder: the executed notebooks and the reference results that ``verify`` reads.
 BOOK_DIR = REPO / "book"
+
+#: Where a notebook run by hand inside the repository writes its results (ignored by git: ``runs/``).
+JUPYTER_RUNS = REPO / "runs" / "notebooks"
 
 #: The last line of every chapter's parameters cell (not a chapter parameter: never recorded).
 RESULTS_DIR_LINE = ("results_dir = None  # folder of the results file; None: beside the output notebook when "
@@ -53,9 +56,11 @@ def results_folder(namespace: Mapping[str, Any]) -> Path:
     folder is that of the output notebook if papermill injected its path
     (``PAPERMILL_OUTPUT_PATH``: ``papermill --inject-output-path``), else the working
     directory; ``balloonlqr run`` executes in a temporary working directory and moves the
-    files into ``--out`` itself.  The book's folder and the repository's tracked folders are
-    refused (:func:`protected`), so that running a notebook by hand never writes into the
-    repository.
+    files into ``--out`` itself.  Where that implicit folder is the book's or one that git
+    tracks files in (:func:`protected`: a notebook opened in JupyterLab from ``notebooks/``, or
+    papermill run by hand from the repository's root), the results go to :data:`JUPYTER_RUNS`
+    instead, a folder git ignores, so that Run All just works and never writes into the
+    repository.  A ``results_dir`` given explicitly is never redirected: a protected one is refused.
 
     Raises
     ------
@@ -75,9 +80,12 @@ def results_folder(namespace: Mapping[str, Any]) -> Path:
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"results_dir = {results_dir!r}: {how}, {folder}, is not a folder")
     why = protected(folder.resolve())
+    if why and results_dir is None:
+        JUPYTER_RUNS.mkdir(parents=True, exist_ok=True)
+        return JUPYTER_RUNS
     if why:
         raise ValueError(
-            f"results_dir = {results_dir!r}: {how}, {folder.resolve()}, {why}. Give the folder of the results "
-            f"(papermill -p results_dir DIR), let papermill write them beside the output notebook "
-            f"(papermill --inject-output-path), or run the chapter with balloonlqr run")
+            f"results_dir = {results_dir!r}: {how}, {folder.resolve()}, {why}. Give another folder, or leave "
+            f"results_dir = None (the results then go to {JUPYTER_RUNS.relative_to(REPO)}/), or run the chapter "
+            f"with balloonlqr run")
     return folder

@@ -31,13 +31,14 @@ displayed output to stay identical.
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
 from ..model.paper import printed_decimals
 
 __all__ = [
+    "provenance_line",
     "MAX_SIGNIFICANT", "EPS", "round_sig", "sig", "below", "accuracy_floor", "condition_number",
     "condition_value", "glue", "exact",
     "num", "signed_pct", "settling", "sci", "cnum", "pct", "markdown_table", "matrix_table", "latex_matrix",
@@ -306,7 +307,7 @@ def claims_table(rows) -> str:
 def show(markdown: str, source: str | None = None) -> None:
     """Display Markdown in a notebook (its text is what nbval compares).
 
-    With ``source`` (see :func:`balloonlqr.book.plotting.provenance`), a caption line naming the
+    With ``source`` (see :func:`provenance_line`), a caption line naming the
     notebook and parameters that produced the table follows it.
     """
     from IPython.display import Markdown, display
@@ -336,3 +337,26 @@ def decade(x, split: float | None = None) -> str:
     if split is not None and 10.0**k < split < 10.0**(k + 1):
         return f"{lo}–{split:g}" if x < split else f"{split:g}–{hi}"
     return f"{lo}–{hi}"
+
+
+#: At most this many changed parameters are named on a figure or table; the rest are counted.
+PROVENANCE_MAX_NAMED = 8
+
+
+def provenance_line(stem: str, changed: Mapping[str, Any]) -> str:
+    """``balloonlqr · notebooks/<stem>.ipynb · name=value, ...``: every changed parameter (see
+    :attr:`balloonlqr.chapters.base.ChapterParams.source`), a mapping's entries as ``name.key=value``, past
+    :data:`PROVENANCE_MAX_NAMED` the count of the rest; ``defaults`` when nothing changed."""
+    items = []
+    for name, value in changed.items():
+        if isinstance(value, Mapping) and value:
+            items += [f"{name}.{k}={_item(v)}" for k, v in value.items()]
+        else:
+            items.append(f"{name}={_item(value)}")
+    if len(items) > PROVENANCE_MAX_NAMED:
+        items = items[:PROVENANCE_MAX_NAMED] + [f"and {len(items) - PROVENANCE_MAX_NAMED} more"]
+    return f"balloonlqr · notebooks/{stem}.ipynb · " + (", ".join(items) if items else "defaults")
+
+
+def _item(value) -> str:
+    return repr(value) if isinstance(value, str) else str(value)

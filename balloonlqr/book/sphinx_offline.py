@@ -5,9 +5,19 @@ naming a CDN (unpkg.com) and, through a doubled event hook, declares it twice, a
 error.  The book has no live-code buttons, so the thebe scripts are dropped.  The theme's
 colour mode is also left empty by Jupyter Book's configuration, which its JavaScript reports
 as an error; it is set to ``auto``.
+
+Search works from ``file://`` too: Sphinx's index is a script (``searchindex.js``), but for each
+result the search page fetches the result's page to show a summary, which a browser refuses on
+``file://`` (a CORS error in the console for each result).  There, the page lists the results
+without their summaries (:data:`FILE_SEARCH`).
 """
 
-__all__ = ["setup"]
+__all__ = ["setup", "FILE_SEARCH"]
+
+
+#: Run on every page after ``documentation_options.js``: no search summaries on ``file://``.
+FILE_SEARCH = ("if (location.protocol === 'file:' && typeof DOCUMENTATION_OPTIONS !== 'undefined') "
+               "{ DOCUMENTATION_OPTIONS.SHOW_SEARCH_SUMMARY = false; }")
 
 
 def _is_thebe(js) -> bool:
@@ -27,4 +37,5 @@ def _page_context(app, pagename, templatename, context, doctree):
 def setup(app):
     """Register the page-context hook (after the themes' own)."""
     app.connect("html-page-context", _page_context, priority=900)
+    app.add_js_file(None, body=FILE_SEARCH)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

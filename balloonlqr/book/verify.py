@@ -88,7 +88,7 @@ _RULE_WORDS = {
               "yields over seeds (the reference's `statistical.absolute` keys)", "within {rule}"),
     "bound": ('round-off bound {"below"|"above": b}', 'round-off bounds {"below"|"above": b}',
               "on the same side, b within {rule}"),
-    "infinity": ('infinity {"infinite": ±1}', 'infinities {"infinite": ±1}', "equal"),
+    "infinity": ('infinity {"infinite": ±1} or NaN', 'infinities {"infinite": ±1} and NaNs', "equal"),
     "exact": ("string, boolean or null", "strings, booleans and nulls", "equal"),
     "one side": ("key or list item", "keys or list items", "on one side only (always a difference)"),
     "provenance": ("value of the machine's record", "values of the machine's record",
@@ -246,7 +246,12 @@ def _walk(ref: Any, cand: Any, path: str, ctx: _Walk, top: bool = True, note: bo
           ) -> Iterator[Difference]:
     """The differences of ``cand`` from ``ref`` at ``path``; each value compared is counted by its :class:`Rule`."""
     r, c = _number(ref), _number(cand)
-    if r is not None and c is not None:        # two numbers, or an infinity on either side
+    if r is not None and c is not None:        # two numbers, or an infinity or a NaN on either side
+        if math.isnan(r) or math.isnan(c):     # NaN is no number: it agrees only with a NaN
+            rule = ctx.rule("infinity", note=note)
+            if not (math.isnan(r) and math.isnan(c)):
+                yield Difference(path, ref, cand, None, rule)
+            return
         if math.isinf(r) or math.isinf(c):
             rule = ctx.rule("infinity", note=note)
             if r != c:
@@ -344,7 +349,8 @@ def _load(path: Path) -> Any:
 
 
 def verify_dir(directory, reference_dir, *, rtol: float = RTOL, atol: float = ATOL,
-               tally: Counter | None = None) -> tuple[list[str], list[Difference], list[Difference]]:
+               tally: Counter | None = None, skipped: list | None = None
+               ) -> tuple[list[str], list[Difference], list[Difference]]:
     """Compare every ``directory/<stem>.json`` with ``reference_dir/<stem>.json``.
 
     Parameters
@@ -356,6 +362,10 @@ def verify_dir(directory, reference_dir, *, rtol: float = RTOL, atol: float = AT
     tally : collections.Counter, optional
         Filled as in :func:`compare`, over every file, with the values under
         :data:`PROVENANCE_KEYS` counted as ``"provenance"``.
+    skipped : list, optional
+        Given a list, each ``*.json`` entry of ``directory`` that is not a chapter's results
+        file (a folder, or a name the reference does not hold) is appended to it as
+        ``(name, why)`` and not compared; without it such a file is a difference.
 
     Returns
     -------
@@ -382,14 +392,26 @@ def verify_dir(directory, reference_dir, *, rtol: float = RTOL, atol: float = AT
     if not directory.is_dir():
         raise FileNotFoundError(f"{directory} is not a directory")
     files = sorted(p for p in directory.glob("*.json") if not p.name.startswith("."))
+    if skipped is not None:
+        for f in files:
+            if not f.is_file():
+                skipped.append((f.name, "a folder, not a results file"))
+            elif not (reference_dir / f.name).is_file():
+                skipped.append((f.name, f"not a chapter's results file (the reference {reference_dir} has none "
+                                        "of that name)"))
+        files = [f for f in files if f.is_file() and (reference_dir / f.name).is_file()]
     if not files:
-        raise FileNotFoundError(f"{directory} holds no results JSON (<stem>.json)")
+        raise FileNotFoundError(f"{directory} holds no results JSON (<stem>.json)"
+                                + (f" of a chapter ({', '.join(n for n, _ in skipped)} are not)" if skipped else ""))
     stems, diffs, notes = [], [], []
     for f in files:
         ref = reference_dir / f.name
         stems.append(f.stem)
         if not ref.exists():
             diffs.append(Difference(f.stem, "(no such chapter in the book)", f.name, None))
+            continue
+        if not f.is_file():
+            diffs.append(Difference(f.stem, "(a results file)", "a folder", None))
             continue
         try:
             cand = _load(f)
@@ -442,6 +464,15 @@ def describe_tally(tally: Mapping[Rule, int]) -> str:
             + "; ".join(r.describe(tally[r]) for r in rules))
 
 
+def _kind(x: Any) -> str:
+    """The JSON type of a value, as a difference names it when the two sides' types differ."""
+    if _is_bound(x):
+        return f"bound {next(iter(x))}"
+    if _number(x) is not None and not isinstance(x, str):
+        return "number"
+    return {bool: "boolean", str: "string", type(None): "null", dict: "mapping", list: "list"}.get(type(x), "number")
+
+
 def _short(x: Any, width: int = 60) -> str:
     s = json.dumps(x, ensure_ascii=False) if not isinstance(x, str) else x
     return s if len(s) <= width else s[: width - 1] + "…"
@@ -454,7 +485,10 @@ def format_differences(diffs: list[Difference]) -> str:
         tol = "exact" if d.tolerance is None else f"tolerance {d.tolerance:.3g}"
         if d.rule is not None and d.rule.kind == "statistical":
             tol += f", statistical {100 * d.rule.rtol:g} %"
-        lines.append(f"  {d.path}: book {_short(d.reference)}, this run {_short(d.candidate)} ({tol})")
+        ref, cand = _short(d.reference), _short(d.candidate)
+        if _kind(d.reference) != _kind(d.candidate) and "(missing)" not in (d.reference, d.candidate):
+            ref, cand = f"{ref} ({_kind(d.reference)})", f"{cand} ({_kind(d.candidate)})"
+        lines.append(f"  {d.path}: book {ref}, this run {cand} ({tol})")
     return "\n".join(lines)
 
 

@@ -23,10 +23,10 @@ MODULES = {
     "05_time_responses": "time_responses",
     "06_pointing_accuracy": "pointing_accuracy",
     "07_monte_carlo": "monte_carlo",
-    "08_errata": "errata",
-    "09_reproducing": "reproducing",
-    "10_pointing_design": "pointing_design",
-    "11_explore": "explore",
+    "08_pointing_design": "pointing_design",
+    "09_explore": "explore",
+    "10_errata": "errata",
+    "11_reproducing": "reproducing",
 }
 
 

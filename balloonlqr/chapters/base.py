@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Mapping
 
 from ..book.location import RESULTS_DIR_LINE
+from ..book import report
 from ..book.report import sig
 from ..design import study
 from ..model.params import GUARD_FACTOR, BalloonParams, check_guarded
@@ -121,10 +122,12 @@ def check_type(name: str, tp, value):
         if not isinstance(value, (list, tuple)):
             raise bad()
         (arg,) = typing.get_args(tp) or (Any,)
-        if arg is float and not all(_is_number(v) for v in value):
-            raise bad()
-        if arg is str and not all(isinstance(v, str) for v in value):
-            raise bad()
+        fits = {float: _is_number, str: lambda v: isinstance(v, str)}.get(arg)
+        wrong = [i for i, v in enumerate(value) if fits is not None and not fits(v)]
+        if wrong:
+            i = wrong[0]
+            raise ParameterError(f"{name} = {value!r}: must be {_a(type_name(tp))}, but element {i} is "
+                                 f"{value[i]!r}, {_a(_kind(value[i]))}")
         return list(value)
     if origin is dict or tp is dict:
         if not isinstance(value, Mapping):
@@ -284,8 +287,15 @@ class ChapterParams:
         it follows the parameters it depends on.
         """
         info = cls.fields_info()
-        return cls.from_values({n: namespace[n] for n in cls.names() if n in namespace
-                                and not (n in cls.coupled and namespace[n] == info[n]["default"])})
+        values = {n: namespace[n] for n in cls.names() if n in namespace
+                  and not (n in cls.coupled and namespace[n] == info[n]["default"])}
+        for name, value in values.items():
+            tp = info[name]["type"]
+            if isinstance(value, str) and (typing.get_origin(tp) in (list, dict) or tp is dict):
+                raise ParameterError(
+                    f"{name} = {value!r}: must be {_a(type_name(tp))}, got a string; papermill's -p passes its value "
+                    f"as text: give a list or a mapping as YAML with -y, e.g. papermill ... -y '{name}: {value}'")
+        return cls.from_values(values)
 
     def validate(self) -> None:
         """Rules that join several fields (override); raise :class:`ValueError` naming the parameter."""
@@ -302,9 +312,30 @@ class ChapterParams:
         return dataclasses.replace(type(self)(), **{n: rule(values) for n, rule in self.coupled.items()})
 
     def changed(self) -> dict[str, Any]:
-        """The values that differ from the defaults (a coupled default from the value it follows)."""
+        """The values that differ from the defaults (a coupled default from the value it follows).
+
+        Numbers within a relative 1e-9 of their default count as the default: the parameters cell
+        holds each default as the literal ``repr`` writes, and the round-off check moves the plant's
+        defaults by 1e-12 (:mod:`balloonlqr.model.perturbation`), so the cell's literal is then a hair
+        off a default that nobody changed.
+        """
         defaults = self.defaults()
-        return {n: getattr(self, n) for n in self.names() if getattr(self, n) != getattr(defaults, n)}
+        return {n: getattr(self, n) for n in self.names() if not _same(getattr(self, n), getattr(defaults, n))}
+
+    @property
+    def source(self) -> str:
+        """The provenance line of the chapter's tables and figures: the notebook and every parameter
+        that differs from its defaults, ``plant`` entries one by one (``defaults`` when none does).
+
+        Examples
+        --------
+        >>> from balloonlqr.chapters.lqr_synthesis import Params
+        >>> Params().source
+        'balloonlqr · notebooks/03_lqr_synthesis.ipynb · defaults'
+        >>> Params(mimo_R_diag=[1, 20], plant={"g": 32.2}).source
+        'balloonlqr · notebooks/03_lqr_synthesis.ipynb · mimo_R_diag=[1, 20], plant.g=32.2'
+        """
+        return report.provenance_line(self.stem, self.changed())
 
     def blame(self, message: str) -> str:
         """A refusal of :meth:`validate` that names the changed parameters it does not name already.
@@ -336,6 +367,17 @@ class ChapterParams:
         width = max((len(n) for n in info), default=0)
         return "\n".join(f"  {n:<{width}} {_shown(i['default'])}  # {cls.comment(n)}{_limit(cls, i)}"
                          for n, i in info.items())
+
+
+def _same(a, b) -> bool:
+    """``a == b``, numbers (at any depth of lists and mappings) within a relative 1e-9."""
+    if _is_number(a) and _is_number(b):
+        return math.isclose(a, b, rel_tol=1e-9, abs_tol=0.0)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return a == b
 
 
 def _limit(cls, info) -> str:

@@ -1,17 +1,42 @@
-"""The pointing chapter's results file (``06_pointing_accuracy.json``): its records, the round-off-sized
-statistics stored as bounds, and the ``statistical`` record that tells ``balloonlqr verify`` which keys are
-chaotic statistics and their tolerance.
-"""
+"""The records of ``06_pointing_accuracy.json``: round-off-sized statistics as bounds, the error budget, the
+envelope maps, the disturbances, and the ``statistical`` record (which keys ``verify`` treats as chaotic)."""
 
 from __future__ import annotations
+
+import numpy as np
 
 from ..book import results
 from ..studies import pointing as pt
 
-__all__ = ["DRIFT_BOUND_RAD", "FEEDFORWARD_KEYS", "feedforward_group", "budget_records", "statistical_spec", "record", "bounded", "chapter_results"]
+__all__ = ["DRIFT_BOUND_RAD", "FEEDFORWARD_KEYS", "ENVELOPE_LOOPS", "bound", "bounded", "budget_records",
+           "envelope_records", "yield_tolerance", "disturbance_records", "feedforward_group", "statistical_spec"]
 
 #: The bound below which a stuck bearing's drift is round-off, rad.
 DRIFT_BOUND_RAD = 1e-12
+#: The keys of the friction feed-forward's runs, whose tolerance is derived from their measured round-off spread:
+#: the disturbance section's runs at each estimate factor, and the improvements table's feed-forward row (the
+#: same kind of run, the estimate at the true T_C, which chatters as they do).
+FEEDFORWARD_KEYS = (r"friction_feedforward\.\w+\.(rms|peak)_error_arcsec\[\d+\]"
+                    r"|improvements\.friction feed-forward\.\w+\.(rms|peak)_error_arcsec")
+#: The loops of the envelope maps: the azimuth loops (the elevation axis sees neither twist nor balloon).
+ENVELOPE_LOOPS = ("mimo", "decoupler_only")
+_ARCSEC_KEYS = ("rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "rms_arcsec", "peak_arcsec",
+                "rms_all_but_arcsec", "rms_error_after_arcsec", "min", "max", "mean")
+
+
+def bound(value):
+    """A statistic for the results file: ``{"below": 0.001}`` if round-off-sized, else the number."""
+    if value is None or isinstance(value, bool):
+        return value
+    return results.below(value, pt.ROUND_OFF_ARCSEC)
+
+
+def bounded(obj):
+    """``obj`` with every arcsec statistic (:data:`_ARCSEC_KEYS`) passed through :func:`bound`."""
+    if isinstance(obj, dict):
+        return {k: (bound(v) if k in _ARCSEC_KEYS and not isinstance(v, (dict, list)) else bounded(v))
+                for k, v in obj.items()}
+    return [bounded(v) for v in obj] if isinstance(obj, list) else obj
 
 
 def budget_records(budget: dict, sources) -> list[dict]:
@@ -20,8 +45,7 @@ def budget_records(budget: dict, sources) -> list[dict]:
     for loop, b in budget.items():
         for s in sources:
             a, w = b["alone"][s], b["without"][s]
-            out.append({"source": s, "mode": loop,
-                        "rms_arcsec": None if a is None else a["rms_error_arcsec"],
+            out.append({"source": s, "mode": loop, "rms_arcsec": None if a is None else a["rms_error_arcsec"],
                         "peak_arcsec": None if a is None else a["peak_error_arcsec"],
                         "rms_all_but_arcsec": None if w is None else w["rms_error_arcsec"]})
         out.append({"source": "all", "mode": loop, "rms_arcsec": b["all"]["rms_error_arcsec"],
@@ -31,8 +55,50 @@ def budget_records(budget: dict, sources) -> list[dict]:
     return out
 
 
-#: The keys of the friction feed-forward's runs, whose tolerance is derived from their measured round-off spread.
-FEEDFORWARD_KEYS = r"friction_feedforward\.\w+\.(rms|peak)_error_arcsec\[\d+\]"
+def envelope_records(P, env: dict) -> dict:
+    """The ``envelope`` and ``coulomb_envelope`` records: each cell's yield, the first map's median rms and
+    peak error over the seeds per cell (the Explore page shows them), and the analytic lines."""
+    def yields(grid):
+        return {f"{loop}_yield": np.asarray(grid[loop]["yield"]).tolist() for loop in ENVELOPE_LOOPS}
+    medians = {f"{loop}_{stat}_arcsec_median": np.median(env["rate"][loop][f"{stat}_error_arcsec"], axis=-1).tolist()
+               for loop in ENVELOPE_LOOPS for stat in ("rms", "peak")}
+    common = {"n_seeds": len(env["seeds"]), "duration_s": P.envelope_duration_s, "sources": P.envelope_sources}
+    return {
+        "envelope": {"amplitude_deg": list(P.envelope_amplitudes_deg), "balloon_rate_deg_s": list(P.envelope_rates_deg_s),
+                     **yields(env["rate"]), **medians,
+                     "boundary_amplitude_deg": np.asarray(env["boundary_deg"]).tolist(), **common},
+        "coulomb_envelope": {"coulomb_factor": list(P.envelope_coulomb_factors),
+                             "amplitude_deg": list(P.envelope_amplitudes_deg), **yields(env["coulomb"]),
+                             "breakaway_limit_factor": env["limit_factor"],
+                             "boundary_amplitude_deg": env["default_boundary_deg"], **common},
+    }
+
+
+def yield_tolerance(env: dict) -> float:
+    """How far round-off can move a cell's yield: the largest fraction of one cell's seeds whose peak lies
+    within :data:`~balloonlqr.studies.pointing.STATISTICAL_RTOL` of 0.1° (those seeds can cross it when the
+    stick/slip statistics move by that much)."""
+    req, rt, worst = pt.REQUIREMENT_ARCSEC, pt.STATISTICAL_RTOL, 0.0
+    for grid in (env["rate"], env["coulomb"]):
+        for m in grid.values():
+            near = np.abs(np.asarray(m["peak_error_arcsec"]) - req) <= rt * req
+            worst = max(worst, float(near.mean(axis=-1).max()))
+    return worst
+
+
+def _plain(v):
+    return {k: x for k, x in v.items() if k != "series"} if isinstance(v, dict) else v
+
+
+def disturbance_records(dist: dict) -> dict:
+    """The ``torsion_mode``, ``balloon_rate`` and ``friction_feedforward`` records of the disturbances ``dist``
+    (``torsion``, ``balloon``, ``feedforward``, ``boundary_deg``), series left out."""
+    ff = dist["feedforward"]           # its round-off spread goes under statistical.groups
+    return {"torsion_mode": {k: _plain(v) for k, v in dist["torsion"].items()}
+            | {"boundary_amplitude_deg": dist["boundary_deg"]},
+            "balloon_rate": {k: _plain(v) for k, v in dist["balloon"].items()},
+            "friction_feedforward": {"factors": ff["factors"]}
+            | {loop: {k: [bound(x) for x in v] for k, v in ff[loop].items()} for loop in pt.LOOPS}}
 
 
 def feedforward_group(spread: float) -> dict:
@@ -47,11 +113,8 @@ def feedforward_group(spread: float) -> dict:
 def statistical_spec(yield_atol: float = 0.0, groups=()) -> dict:
     """The results file's ``statistical`` record: which keys are chaotic statistics, and their tolerance.
 
-    Every error, voltage and time statistic of a run (the round-off-sized
-    ones are stored as bounds, see :func:`record`).  The tolerance is set
-    from the measured sensitivity: a relative change of 1e-12 of the plant
-    moves an hour's stick-slip statistics by 1e-9 to 2e-2 (the decoupler
-    loop, whose light body rattles against its bearing, the most).
+    Every error, voltage and time statistic of a run (round-off-sized ones are bounds, :func:`bound`), within
+    five times the measured sensitivity: a 1e-12 change of the plant moves them by 1e-9 to 2e-2.
     """
     stat = r"(rms|peak|p95)_error_arcsec|max_abs_voltage|saturated_fraction|flywheel_rpm_(min|max)"
     return {
@@ -76,49 +139,3 @@ def statistical_spec(yield_atol: float = 0.0, groups=()) -> dict:
                             "tolerance of 0.1°; atol is the largest fraction of a cell's seeds that do "
                             "(pointing_envelope.yield_tolerance)"},
     }
-
-
-def record(value):
-    """A statistic for the results file: ``{"below": 0.001}`` if round-off-sized, else the number."""
-    if value is None or isinstance(value, bool):
-        return value
-    return results.below(value, pt.ROUND_OFF_ARCSEC)
-
-
-_ARCSEC_KEYS = ("rms_error_arcsec", "peak_error_arcsec", "p95_error_arcsec", "rms_arcsec", "peak_arcsec",
-                "rms_all_but_arcsec", "rms_error_after_arcsec", "min", "max", "mean")
-
-
-def bounded(obj):
-    """``obj`` with every arcsec statistic (:data:`_ARCSEC_KEYS`) passed through :func:`record`."""
-    if isinstance(obj, dict):
-        return {k: (record(v) if k in _ARCSEC_KEYS and not isinstance(v, (dict, list)) else bounded(v))
-                for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [bounded(v) for v in obj]
-    return obj
-
-
-def chapter_results(*, modes, budget, sources, slew, windup, noise_levels, improvements, check, spread, torsion,
-                    envelope, yield_atol, parameters, disturbances=None, groups=()) -> dict:
-    """The pointing chapter's results file: the keys the chapter documents, round-off-sized values as bounds."""
-    out = {
-        "modes": {loop: {k: v for k, v in m.items() if k != "stick_events"}
-                  | {"stick_slip": {b: bool(k) for b, k in m["stick_events"].items()}} for loop, m in modes.items()},
-        "error_budget": budget_records(budget, sources),
-        "slew": slew,
-        "windup": windup,
-        "noise_levels": noise_levels,
-        "improvements": {name: {m: {k: v[m][k] for k in ("rms_error_arcsec", "peak_error_arcsec", "meets_0p1_deg")}
-                                for m in pt.LOOPS} for name, v in improvements.items()},
-        "verdict": pt.verdict(modes),
-        "stiction_check": {**check, "holding_drift_rad": {k: results.below(v, DRIFT_BOUND_RAD)
-                                                          for k, v in check["holding_drift_rad"].items()}},
-        "torsion": torsion,
-        "seed_spread": spread,
-        **envelope,
-        **(disturbances or {}),
-        "statistical": statistical_spec(yield_atol, groups),
-        "parameters": parameters,
-    }
-    return bounded(out)

@@ -88,7 +88,7 @@ def _execute_changed(force: bool, out) -> tuple[dict, set]:
             print(f"[{i}/{len(nbs)}] {path.stem}: inputs unchanged, kept", file=out, flush=True)
             continue
         print(f"[{i}/{len(nbs)}] {path.stem}: executing", file=out, flush=True)
-        _, _, seconds = execute(path, {}, BOOK_DIR, hash_=h)
+        _, seconds = execute(path, {}, BOOK_DIR, hash_=h)
         timings[path.stem] = round(seconds, 1)
         executed.add(path.stem)
         print(f"[{i}/{len(nbs)}] {path.stem}: done in {seconds:.1f} s", file=out, flush=True)

@@ -12,6 +12,10 @@
     the HTML book with Jupyter Book (:mod:`balloonlqr.cli.build`).
 ``balloonlqr list``
     List the notebooks and their parameters with defaults, from each chapter's ``Params``.
+``balloonlqr compare RUN [REFERENCE]``
+    What a run changed: each chapter's headline results against REFERENCE's (default ``book/``),
+    then every value that differs beyond ``verify``'s tolerances, largest relative change first
+    (:mod:`balloonlqr.book.headlines`).  Exit status 0 whatever changed.
 ``balloonlqr verify [DIR] [--rtol R] [--atol A] [--perturb D] [--out KEEP]``
     Compare every ``DIR/<stem>.json`` with ``book/<stem>.json`` by tolerance (see
     :mod:`balloonlqr.book.verify`); without DIR, execute every notebook first, into a temporary
@@ -36,11 +40,12 @@ from typing import Sequence
 
 from ..book import verify
 from ..book.verify import ATOL, RTOL
-from ..model.params import check_perturbation
+from ..model.perturbation import check_perturbation
 from .common import BOOK_DIR, NotebookFailed, UsageError, quoted, resolve_notebook
+from . import outdir
 from .outdir import check_out_dir
 
-__all__ = ["main", "run", "verify_run"]
+__all__ = ["main", "run", "verify_run", "compare_run"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,11 +57,47 @@ def run(args: argparse.Namespace) -> int:
     values = params_io.check_values(path, params_io.parse_overrides(args.parameter, args.file))
     from . import build, runner  # lazy, and only once the values have passed: papermill and Jupyter
 
-    print(_changed_line(path, values), flush=True)
-    nb, js, seconds = runner.execute(path, values, out, progress=not args.no_progress,
-                                     hash_=build.input_hash(path, values), perturb=args.perturb)
-    extra = "".join(f", {p}" for p in sorted(Path(js).parent.glob(f"{path.stem}_*")))
-    print(f"wrote {nb}{extra} and {js} ({seconds:.1f} s)")
+    with outdir.lock(out):
+        print(_changed_line(path, values), flush=True)
+        written, seconds = runner.execute(path, values, out, progress=not args.no_progress,
+                                          hash_=build.input_hash(path, values), perturb=args.perturb, html=True)
+    print(f"wrote {', '.join(map(str, written[:-1]))} and {written[-1]} ({seconds:.1f} s)")
+    _print_headlines(path.stem, out / f"{path.stem}.json")
+    return 0
+
+
+def _print_headlines(stem: str, results: Path) -> None:
+    """The chapter's headline results against the book's (:mod:`balloonlqr.book.headlines`)."""
+    import json
+
+    from ..book import headlines
+
+    reference = BOOK_DIR / results.name
+    try:
+        run = json.loads(results.read_text(encoding="utf-8"))
+        ref = json.loads(reference.read_text(encoding="utf-8")) if reference.is_file() else None
+    except (OSError, ValueError):
+        return
+    lines = headlines.headline_lines(stem, run, ref)
+    if lines:
+        print("headline results, the book's → this run's (balloonlqr compare "
+              f"{quoted(str(results.parent))} lists every change):" if ref is not None else "headline results:")
+        print("\n".join(f"  {line}" for line in lines))
+
+
+def compare_run(run_dir: str, reference: str | None, out=None) -> int:
+    """``balloonlqr compare``: what a run changed against a reference (default ``book/``); always 0."""
+    from ..book import headlines
+
+    out = out or sys.stdout
+    ref_dir = Path(reference) if reference is not None else BOOK_DIR
+    for label, d in (("RUN", run_dir), ("REFERENCE", str(ref_dir))):
+        _check_dir_argument(d, command="compare", label=label)
+    try:
+        for line in headlines.compare_dirs(Path(run_dir), ref_dir):
+            print(line, file=out)
+    except (FileNotFoundError, ValueError) as exc:
+        raise UsageError(f"compare: {exc}") from None
     return 0
 
 
@@ -102,13 +143,25 @@ def verify_run(directory: str | None, *, rtol: float, atol: float, perturb: floa
             if not directory.is_dir():
                 raise UsageError(f"verify: DIR {str(directory)!r} is not a directory")
             where = str(directory)
-        tally = collections.Counter()      # each class of value compared, with its rule: how many
+        tally, skipped = collections.Counter(), []      # each class of value compared, with its rule: how many
         try:
-            stems, diffs, notes = verify.verify_dir(directory, BOOK_DIR, rtol=rtol, atol=atol, tally=tally)
+            stems, diffs, notes = verify.verify_dir(directory, BOOK_DIR, rtol=rtol, atol=atol, tally=tally,
+                                                    skipped=skipped)
         except FileNotFoundError as exc:
             raise UsageError(f"verify: {exc}") from None
+    for name, why in skipped:
+        print(f"not compared: {name}: {why}", file=out)
     rc = _report(stems, diffs, notes, where, verify.describe_tally(tally), out)
     return 1 if failures else rc
+
+
+#: The header of each group of notes, by the top-level key of the results file that holds them
+#: (:data:`balloonlqr.book.verify.PROVENANCE_KEYS`): what the values are, not a guess at their cause.
+_NOTE_HEADERS = {
+    "environment": "the machine's record (`environment`: the Python and package versions)",
+    "statistical": "the record of the chaotic statistics (`statistical`: which keys they are, their "
+                   "tolerance and the measured spread it was set from)",
+}
 
 
 def _report(stems, diffs, notes, where: str, rules: str, out) -> int:
@@ -119,10 +172,15 @@ def _report(stems, diffs, notes, where: str, rules: str, out) -> int:
     header of the differences.  Differences of the recorded parameters come first: they explain
     the others.
     """
-    if notes:
-        print("note: this machine's environment differs from the book's (not a difference of results):",
-              file=out)
-        print(verify.format_differences(notes), file=out)
+    for key, header in _NOTE_HEADERS.items():
+        group = [d for d in notes if d.path.split(".")[1:2] == [key]]
+        if group:
+            print(f"note: {header} differs from the book's (a record, not a result: not compared):", file=out)
+            print(verify.format_differences(group), file=out)
+    other = [d for d in notes if d.path.split(".")[1:2] not in ([k] for k in _NOTE_HEADERS)]
+    if other:
+        print("note: a record that is not a result differs from the book's (not compared):", file=out)
+        print(verify.format_differences(other), file=out)
     if not diffs:
         print(f"reproduced: {len(stems)} results files of {where} agree with book/ ({rules}): "
               + ", ".join(stems), file=out)
@@ -193,18 +251,27 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"without DIR: {perturb_help}")
     v.add_argument("--out", default=None, metavar="KEEP",
                    help="without DIR: execute into KEEP and keep the files (default: a temporary folder)")
+    c = sub.add_parser("compare", help="what a run changed: headline results, then every changed value",
+                       description="Print what RUN's results changed against REFERENCE's (default: book/): each "
+                                   "chapter's headline results first, then every value that differs beyond verify's "
+                                   "tolerances, the inputs first, then the largest relative change first. Exit "
+                                   "status 0 whatever changed: verify is the reproduction check.")
+    c.add_argument("run", metavar="RUN", help="folder of results JSON, e.g. the --out of balloonlqr run")
+    c.add_argument("reference", nargs="?", default=None, metavar="REFERENCE",
+                   help="folder of the results to compare with (default: book/)")
     return ap
 
 
-def _check_dir_argument(text: str) -> None:
-    """``verify DIR``: an existing directory; a path the system cannot even look up is a usage error too."""
+def _check_dir_argument(text: str, command: str = "verify", label: str = "DIR") -> None:
+    """``verify DIR``, ``compare RUN``: an existing directory; a path the system cannot even look up is a usage
+    error too."""
     try:
         ok = Path(text).is_dir()
         why = "is not a directory"
     except OSError as exc:
         ok, why = False, f"cannot be read: {exc.strerror or exc}"
     if not ok:
-        raise UsageError(f"verify: DIR {quoted(text)} {why}")
+        raise UsageError(f"{command}: {label} {quoted(text)} {why}")
 
 
 def _command(args: argparse.Namespace) -> int:
@@ -224,6 +291,8 @@ def _command(args: argparse.Namespace) -> int:
             option = "--perturb" if args.perturb else "--out"
             raise UsageError(f"verify: {option} applies only without DIR (it changes the execution)")
         return verify_run(args.dir, rtol=args.rtol, atol=args.atol, perturb=args.perturb, keep=args.out)
+    if args.command == "compare":
+        return compare_run(args.run, args.reference)
     return run(args)
 
 
@@ -255,6 +324,28 @@ def _terminating_signals():
             signal.signal(sig, handler)
 
 
+def _check_environment() -> None:
+    """The project's environment variables that the command reads, checked before anything imports them.
+
+    ``BALLOONLQR_PERTURB`` (the round-off check's δ, read by :mod:`balloonlqr.model.params` at
+    import) must be a number; ``BALLOONLQR_PROGRESS`` is only cosmetic (the bars' file), so the
+    command removes it from its own environment (``run`` sets it for its kernel itself).
+    """
+    import os
+
+    from ..model.perturbation import PERTURB_ENV
+    from ..studies.progress import PROGRESS_ENV
+
+    text = os.environ.get(PERTURB_ENV, "").strip()
+    if text:
+        try:
+            check_perturbation(text, PERTURB_ENV)
+        except ValueError as exc:
+            raise UsageError(f"environment variable {exc}; unset it (balloonlqr run --perturb DELTA sets it for "
+                             "a run's kernel)") from None
+    os.environ.pop(PROGRESS_ENV, None)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``balloonlqr`` command; returns the exit status.
 
@@ -264,6 +355,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = _parser().parse_args(argv)
     try:
+        _check_environment()
         with _terminating_signals():
             return _command(args)
     except KeyboardInterrupt as exc:
@@ -281,6 +373,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except NotebookFailed as exc:
         print(f"balloonlqr: notebook failed: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:
+        # the reader of stdout went away (``balloonlqr verify | head``): stop quietly, as a program killed by
+        # SIGPIPE does, and keep Python from reporting the failed flush of stdout at exit
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
 
 
 if __name__ == "__main__":  # pragma: no cover

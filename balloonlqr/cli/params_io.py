@@ -91,11 +91,22 @@ def load_yaml(text: str, what: str) -> Any:
         raise UsageError(f"{what} is not valid YAML: {_yaml_error(exc)}") from None
 
 
+#: The largest parameter file read, in bytes: a chapter's parameters fit in a few kB, and a larger or endless file
+#: (``-f /dev/zero``) is refused before it fills the memory.
+MAX_FILE_BYTES = 1 << 20
+
+
 def _read_file(f: str) -> str:
     try:
-        return Path(f).read_text(encoding="utf-8")
+        with open(f, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise UsageError(f"cannot read parameter file {f}: {exc.strerror}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise UsageError(f"parameter file {f} is larger than {MAX_FILE_BYTES >> 20} MiB (or endless); a chapter's "
+                         "parameters fit in a few kB")
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise UsageError(f"parameter file {f} is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
                          f"at offset {exc.start}); save it as UTF-8") from None
@@ -106,7 +117,9 @@ def parse_overrides(pairs: Sequence[Sequence[str]] = (), files: Sequence[str] = 
 
     Each VALUE is parsed as YAML (see :func:`load_yaml`), so ``'[1, 3]'`` is a list and ``0.2``,
     ``1e-2`` and ``1e6`` are floats.  A ``-p`` value overrides a file's, and a later file an
-    earlier one; the same ``-p NAME`` given twice is refused.
+    earlier one; a mapping (``plant``) is merged key by key instead, a later key replacing an
+    earlier one, so two files or a file and ``-p`` may each set some Table 1 fields.  The same
+    ``-p NAME`` given twice is refused.
 
     Raises
     ------
@@ -121,15 +134,25 @@ def parse_overrides(pairs: Sequence[Sequence[str]] = (), files: Sequence[str] = 
             continue
         if not isinstance(data, dict):
             raise UsageError(f"parameter file {f} must hold a mapping of name: value")
-        values.update({str(k): v for k, v in data.items()})
+        for k, v in data.items():
+            _merge(values, str(k), v)
     given: dict[str, str] = {}
     for name, text in pairs:
         if name in given:
             raise UsageError(f"-p {name} is given twice ({given[name]!r} and {text!r}); give each "
                              "parameter once")
         given[name] = text
-        values[name] = load_yaml(text, f"value of -p {name}")
+        if not text.strip():
+            raise UsageError(f"-p {name} {text!r}: the value is empty, which YAML reads as null; give a value "
+                             "(a mapping is written {}, a list [])")
+        _merge(values, name, load_yaml(text, f"value of -p {name}"))
     return values
+
+
+def _merge(values: dict, name: str, value: Any) -> None:
+    """``values[name] = value``, a mapping over a mapping merged key by key."""
+    old = values.get(name)
+    values[name] = {**old, **value} if isinstance(old, dict) and isinstance(value, dict) else value
 
 
 def chapter_params(path: Path) -> type[ChapterParams]:

@@ -32,11 +32,11 @@ import papermill as pm
 from jupyter_client.manager import AsyncKernelManager
 from nbclient.exceptions import DeadKernelError
 
-from ..model.params import PERTURB_ENV
+from ..model.perturbation import PERTURB_ENV
 from ..studies.progress import PROGRESS_ENV
 from .common import NotebookFailed, UsageError
 
-__all__ = ["KERNEL", "NotebookFailed", "kernel_manager", "execute", "install"]
+__all__ = ["KERNEL", "NotebookFailed", "kernel_manager", "execute", "install", "install_all"]
 
 KERNEL = "python3"
 #: Seconds papermill waits for a started kernel to answer: a guard against a hang, never a verdict.
@@ -215,7 +215,7 @@ def _papermill(path: Path, nb_tmp: Path, values: Mapping[str, Any], tmp: Path, *
 
 
 def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: bool = True,
-            hash_: str | None = None, perturb: float = 0.0) -> tuple[Path, Path, float]:
+            hash_: str | None = None, perturb: float = 0.0, html: bool = False) -> tuple[list[Path], float]:
     """Execute one notebook with papermill into ``out_dir``.
 
     The notebook runs in a temporary directory under :func:`tempfile.gettempdir`, outside
@@ -224,11 +224,14 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
     or a kill therefore never leaves anything in ``out_dir``, not even the directory, and never
     overwrites a good earlier run.  The notebook's metadata records its source, ``values``, the
     input hash ``hash_`` (see :func:`balloonlqr.cli.build.input_hash`) and a perturbation δ ≠ 0.
+    With ``html``, the executed notebook is also rendered as ``<stem>.html`` beside it
+    (:func:`balloonlqr.book.html.notebook_html`: figures embedded, code folded, read offline).
 
     Returns
     -------
-    notebook, results : Path
-        The executed notebook and its results JSON.
+    written : list of Path
+        The files written into ``out_dir`` (:func:`install_all`): the companions the results name,
+        the results JSON, the executed notebook and, with ``html``, its page.
     seconds : float
         Execution time as papermill recorded it.
 
@@ -253,16 +256,57 @@ def execute(path: Path, values: Mapping[str, Any], out_dir: Path, *, progress: b
             meta["perturbation"] = float(perturb)
         nb.metadata["balloonlqr"] = meta
         nbformat.write(nb, nb_tmp)
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise NotebookFailed(f"{path.name} ran, but --out {out_dir} cannot be created: "
-                                 f"{exc.strerror or exc}") from None
-        for companion in sorted(tmp.glob(f"{stem}_*")):   # files the results JSON names, e.g. a samples table
-            install(companion, out_dir / companion.name)
-        install(json_tmp, out_dir / json_tmp.name)
-        install(nb_tmp, out_dir / nb_tmp.name)
-    return out_dir / nb_tmp.name, out_dir / json_tmp.name, float(seconds)
+        if html:
+            from ..book.html import notebook_html
+
+            (tmp / f"{stem}.html").write_text(notebook_html(nb), encoding="utf-8")
+        files = [*sorted(tmp.glob(f"{stem}_*")), json_tmp, nb_tmp]    # companions the results name, e.g. samples
+        if html:
+            files.append(tmp / f"{stem}.html")
+        written = install_all(files, out_dir, what=path.name)
+    return written, float(seconds)
+
+
+def install_all(files: list[Path], out_dir: Path, *, what: str) -> list[Path]:
+    """Move ``files`` into ``out_dir`` together: every file staged first, then each renamed into place.
+
+    The files are first copied (or moved) into a hidden staging folder on ``out_dir``'s file system
+    (in the nearest folder above it that exists, never inside it), where a full disk or any other failure can happen; only
+    when every file is there are they renamed into place, renames within one file system, which
+    need no space.  The folders created for the run are renamed into place whole, with the files.
+    On any failure the staging is removed and ``out_dir`` is as it was, and the one-line
+    :class:`NotebookFailed` says why.
+
+    Returns
+    -------
+    list of Path
+        The files written, in ``out_dir``.
+    """
+    anchor = out_dir.parent if out_dir.exists() else out_dir
+    while not anchor.exists() and anchor.parent != anchor:      # the nearest folder that exists, outside out_dir
+        anchor = anchor.parent
+    missing = () if out_dir.exists() else out_dir.relative_to(anchor).parts   # the folders the run creates
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=".balloonlqr-staging-", dir=anchor))
+    except OSError as exc:
+        raise NotebookFailed(f"{what} ran, but --out {out_dir} cannot be written: {exc.strerror or exc}; "
+                             "nothing was written") from None
+    try:
+        target = staging.joinpath(*missing)
+        target.mkdir(parents=True, exist_ok=True)      # the folders created get the umask's mode, as mkdir gives
+        for f in files:
+            install(f, target / f.name)
+        if missing:
+            os.rename(staging / missing[0], anchor / missing[0])
+        else:
+            for f in files:
+                os.replace(target / f.name, out_dir / f.name)
+        staging.rmdir()
+    except OSError as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise NotebookFailed(f"{what} ran, but its files could not be written into {out_dir}: "
+                             f"{exc.strerror or exc}; {out_dir} is as it was") from None
+    return [out_dir / f.name for f in files]
 
 
 def install(src: Path, dst: Path) -> None:

@@ -50,6 +50,7 @@ class Variation:
                              back_emf=self.motor_constant if back_emf_varies else 0.0, motors=self.motors)
 
 
+#: The LQR weights of each loop (``"mimo"``, ``"siso"``, ``"elevation"``) on its motor-free states.
 WEIGHTS = MappingProxyType({
     "mimo": LoopWeights(tuple(TABLE2["mimo"]["Q_diag"]), tuple(TABLE2["mimo"]["R_diag"]), "Table 2"),
     "siso": LoopWeights(tuple(TABLE2["siso"]["Q_diag"]), tuple(TABLE2["siso"]["R_diag"]), "Table 2"),
@@ -57,6 +58,7 @@ WEIGHTS = MappingProxyType({
                              "chosen here: the paper gives no elevation weights (see the Table 2 chapter)"),
 })
 
+#: The off-nominal cases P and M of Sec. V for each azimuth loop, as relative variations.
 CASES = MappingProxyType({
     "mimo": MappingProxyType({
         "P": Variation(friction=1.0, motor_constant=-0.5,
@@ -72,6 +74,7 @@ CASES = MappingProxyType({
     }),
 })
 
+#: The run settings of Sec. V and Figs. 6-8, and the two controller choices the text leaves open.
 RUN = MappingProxyType({
     "dt": TABLE2["mimo"]["dt"],                 # controller sample interval, s (Table 2)
     "command_deg": SEC5["command_deg"],         # the azimuth step of Figs. 6 and 8, deg

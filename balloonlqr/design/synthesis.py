@@ -27,10 +27,14 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..model.design_models import LOOP_NAMES, design_model, pbh_test
+from ..model.paper import TABLE2
 from .problem import (R_COND_MAX, as_interval, as_matrix, as_weight, care_residual, check_detectable, check_dt,
                       check_problem, dare_residual, vanloan_weights)
 
 from .. import lazy
+
+#: The sample interval of Table 2's discrete gains, s (the same for both azimuth loops).
+TABLE2_DT = TABLE2["mimo"]["dt"]
 
 ct = lazy.module("control")  # executed at first use (balloonlqr.lazy)
 
@@ -557,8 +561,8 @@ def check_sample_interval(loop: str, Q, R, params, dt, *, name: str = "dt") -> N
     if not pbh.controllable:
         raise ValueError(f"{name} = {dt!r}: the {LOOP_NAMES[loop]} design model sampled every {dt:g} s "
                          f"(zero-order hold) is not controllable to working precision (PBH min "
-                         f"σ = {pbh.min_sigma:.3g}), so no discrete gain exists; use a shorter "
-                         "sample interval (Table 2: 0.1 s)")
+                         f"σ = {pbh.min_sigma:.3g}), so no discrete gain exists; use a "
+                         f"{'longer' if dt < TABLE2_DT else 'shorter'} sample interval (Table 2: {TABLE2_DT:g} s)")
     try:
         design(model, Q, R, dt)
     except ValueError as exc:

@@ -56,6 +56,7 @@ __all__ = [
     "check_t_final",
 ]
 
+#: The absolute azimuth state, in order: angles (rad), rates (rad/s), motor currents (A).
 AZ_STATES = ("q_B", "q_D", "q_G", "q_W", "q_BH", "qd_B", "qd_D", "qd_G", "qd_W", "qd_BH", "i_W", "i_D")
 AZ_INPUTS = ("u_W", "u_D")
 EL_STATES = ("phi", "phid", "i_E")

@@ -16,6 +16,7 @@ from .params import BalloonParams
 
 __all__ = ["PAPER_STATES", "relative_accelerations", "paper_coordinates", "paper_linear_model"]
 
+#: The azimuth state in the paper's relative variables, in the order of Eqs. (22)-(31).
 PAPER_STATES = ("sigma", "sigmad", "delta", "deltad", "beta", "betad", "psi", "psid", "theta", "thetad",
                 "i_W", "i_D")
 

@@ -29,6 +29,8 @@ import os
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
+from .perturbation import MAX_PERTURBATION, PERTURB_ENV, check_perturbation, perturbation_from_env
+
 __all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_parameter_derivation", "check_positive",
            "PERTURB_ENV", "MAX_PERTURBATION", "perturbation_from_env", "check_perturbation", "GUARD_FACTOR",
            "check_guarded"]
@@ -37,46 +39,6 @@ __all__ = ["BalloonParams", "MOTORS", "parameter_table", "ASSUMED", "assumed_par
 MOTORS = ("E", "D", "W")
 
 _TABLE1 = "Table 1"
-
-#: Name of the environment variable of the round-off check (see the module docstring).
-PERTURB_ENV = "BALLOONLQR_PERTURB"
-
-
-def perturbation_from_env() -> float:
-    """The relative perturbation δ of the round-off check; 0 when it is not set.
-
-    Raises
-    ------
-    ValueError
-        If ``BALLOONLQR_PERTURB`` is set but is not a finite number with
-        ``|δ| < 1e-3`` (a perturbation, not a new parameter set).
-    """
-    text = os.environ.get(PERTURB_ENV, "").strip()
-    if not text:
-        return 0.0
-    return check_perturbation(text, PERTURB_ENV)
-
-
-#: Largest relative perturbation the round-off check accepts: a perturbation, not a new parameter set.
-MAX_PERTURBATION = 1e-3
-
-
-def check_perturbation(text: str, name: str) -> float:
-    """``text`` as a relative perturbation δ, finite with ``|δ| <`` :data:`MAX_PERTURBATION`.
-
-    Raises
-    ------
-    ValueError
-        Naming ``name`` and the text.
-    """
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and abs(value) < MAX_PERTURBATION):
-        raise ValueError(f"{name} must be a finite number with |value| < {MAX_PERTURBATION:g}, got {text!r}")
-    return value
-
 
 _PERTURB = perturbation_from_env()
 

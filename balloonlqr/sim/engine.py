@@ -157,7 +157,7 @@ def simulate(lp: ClosedLoop, t_final: float, dt: float, *, sampling: str = "samp
         Integration steps per interval (the linear part is exact whatever
         the step; the steps only resolve the spring nonlinearity).
     divergence_limit : float
-        Largest |state| accepted before the run is declared diverged.
+        Largest ``|state|`` accepted before the run is declared diverged.
 
     Returns
     -------
@@ -204,16 +204,23 @@ def simulate(lp: ClosedLoop, t_final: float, dt: float, *, sampling: str = "samp
 
 
 def check_settles(name: str, lp: ClosedLoop, t_final: float, dt: float, command_deg: float, *,
-                  sampling: str = "sampled", what: str = "the step", hint: str = "") -> None:
+                  sampling: str = "sampled", what: str = "the step", hint: str = "",
+                  command_name: str | None = None, reference: ClosedLoop | None = None,
+                  reference_deg: float | None = None) -> None:
     """Refuse a run length ``t_final`` (the parameter ``name``) within which the step of ``lp`` does not settle.
 
     The step must neither diverge nor end outside its ±2 % band
-    (:func:`balloonlqr.sim.metrics.step_metrics`).
+    (:func:`balloonlqr.sim.metrics.step_metrics`).  With ``reference``, the same loop with a step of
+    ``reference_deg`` (the chapter's default), a step that has not settled is blamed on the right
+    parameter: if the reference step settles within the same run, the run is long enough and the
+    step's size (``command_name``) is to blame: its band is finer than the simulation resolves;
+    otherwise the run is too short (``name``, with ``hint``).
 
     Raises
     ------
     ValueError
-        ``name = t_final: what diverges`` or ``... has not settled``, followed by ``hint``.
+        ``name = t_final: what diverges`` or ``... has not settled``, followed by ``hint``; or
+        ``command_name = command_deg: ...`` when a step of the reference's size settles in the run.
 
     Examples
     --------
@@ -229,6 +236,18 @@ def check_settles(name: str, lp: ClosedLoop, t_final: float, dt: float, command_
         run = simulate(lp, t_final, dt, sampling=sampling)
     except SimulationError as exc:
         raise ValueError(f"{name} = {t_final!r}: {what} diverges: {exc}") from None
-    if step_metrics(run, command_deg)[0]["settling_time_s"] is None:
-        raise ValueError(f"{name} = {t_final!r}: {what} has not settled (entered its ±2 % band for good) by the "
-                         f"end of the run{hint}")
+    if step_metrics(run, command_deg)[0]["settling_time_s"] is not None:
+        return
+    if reference is not None and command_name is not None:
+        try:
+            settles = step_metrics(simulate(reference, t_final, dt, sampling=sampling),
+                                   reference_deg)[0]["settling_time_s"]
+        except SimulationError:
+            settles = None
+        if settles is not None:
+            raise ValueError(f"{command_name} = {command_deg!r}: {what} has not settled by the end of the run, "
+                             f"where a {reference_deg:g}° step settles in {settles:g} s: its ±2 % band, "
+                             f"±{0.02 * abs(command_deg):.3g}°, is finer than the simulation resolves; use a "
+                             "larger step")
+    raise ValueError(f"{name} = {t_final!r}: {what} has not settled (entered its ±2 % band for good) by the "
+                     f"end of the run{hint}")

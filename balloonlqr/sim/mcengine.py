@@ -62,7 +62,7 @@ class Plants(NamedTuple):
 
 
 class Grid(NamedTuple):
-    """The run: samples, steps per sample, the sample interval (s), the divergence limit on |s|."""
+    """The run: samples, steps per sample, the sample interval (s), the divergence limit on ``|s|``."""
 
     nsamples: int
     substeps: int

@@ -31,9 +31,23 @@ def enabled() -> bool:
 
 
 def _file():
+    """The bars' file, opened once; ``None`` (no bar, one warning) when it cannot be opened.
+
+    The bars are cosmetic: a variable that names a file nobody can write (a missing folder, set by
+    hand) must not stop the computation.
+    """
     global _stream
-    if _stream is None or _stream.closed or _stream.name != os.environ[PROGRESS_ENV]:
-        _stream = open(os.environ[PROGRESS_ENV], "a", encoding="utf-8", buffering=1)
+    name = os.environ[PROGRESS_ENV]
+    if _stream is None or _stream.closed or _stream.name != name:
+        try:
+            _stream = open(name, "a", encoding="utf-8", buffering=1)
+        except OSError as exc:
+            import warnings
+
+            warnings.warn(f"{PROGRESS_ENV} = {name!r}: {exc.strerror or exc}; the progress bars are not drawn",
+                          stacklevel=3)
+            os.environ.pop(PROGRESS_ENV)
+            return None
     return _stream
 
 
@@ -53,9 +67,10 @@ def bar(iterable: Iterable[T], desc: str, total: int | None = None) -> Iterable[
     >>> bar(items, "runs") is items
     True
     """
-    if not enabled():
+    stream = _file() if enabled() else None
+    if stream is None:
         return iterable
     from tqdm import tqdm  # only when drawn
 
-    return tqdm(iterable, desc=desc, total=total, file=_file(), leave=False, position=1, mininterval=REDRAW_S,
+    return tqdm(iterable, desc=desc, total=total, file=stream, leave=False, position=1, mininterval=REDRAW_S,
                 dynamic_ncols=False, ncols=100)

@@ -4,6 +4,7 @@ Every distribution is of a *factor* that multiplies the parameter's nominal
 value (Table 1, or the assumed value of the dynamics chapter), so one spec
 fits any nominal plant.  The kinds:
 
+================ =============================================================
 ``uniform``      ``low``, ``high``: the factor is uniform on [low, high];
 ``loguniform``   ``low``, ``high``: its logarithm is uniform (for quantities
                  known to a ratio, such as friction);
@@ -11,6 +12,7 @@ fits any nominal plant.  The kinds:
                  (default 3): a normal distribution cut at mean ± truncate·sd,
                  so that its support is bounded;
 ``fixed``        the parameter keeps its nominal value.
+================ =============================================================
 
 Every parameter whose factor is drawn is one dimension of the unit cube
 ``[0, 1)^d``; a point of the cube becomes factors through each

@@ -16,7 +16,8 @@ the plants it flies are drawn from the distributions of
   certified, the worst samples;
 * :mod:`~.sensitivity`: Sobol indices (SALib).
 
-The chapter's tables, verdict and results file are in :mod:`balloonlqr.chapters.monte_carlo`.
+The chapter (`notebooks/07_monte_carlo.ipynb`) calls these in its cells; its tables, figures and verdict are
+formatted by :mod:`balloonlqr.book.pages.monte_carlo`, its results file by :mod:`balloonlqr.chapters.monte_carlo`.
 """
 
 from .analysis import (CONFIDENCE, SPECIFICATIONS, WORST_COLUMNS, binomial_ci, hold_summary, pass_columns,

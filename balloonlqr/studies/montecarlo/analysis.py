@@ -1,8 +1,8 @@
 """What the table of samples says: yields with Clopper-Pearson intervals, stable against certified, the worst samples.
 
 Every function here reads the table of :func:`~balloonlqr.studies.montecarlo.scheduling.run_study`
-(one row per sample) and returns plain numbers, lists and dicts; the chapter
-(:mod:`balloonlqr.chapters.monte_carlo`) formats them.
+(one row per sample) and returns plain numbers, lists and dicts; the chapter's page
+(:mod:`balloonlqr.book.pages.monte_carlo`) formats them.
 """
 
 from __future__ import annotations

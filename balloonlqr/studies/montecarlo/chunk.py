@@ -70,7 +70,7 @@ class ChunkTask:
 
 
 def mu_variation(spec: Spec, F: np.ndarray, loop: str) -> np.ndarray:
-    """Largest |relative change| of the friction coefficients and motor constants of the loop's motors.
+    """Largest ``|relative change|`` of the friction coefficients and motor constants of the loop's motors.
 
     ``F`` (n, d) holds the factors of the spec's parameters; a sample is inside
     the box ``±k`` of μ when this is below ``k``.

@@ -181,8 +181,8 @@ def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10
 
 
 def neutral_modes(scenario: Scenario, nominal: BalloonParams, design: Design) -> list[list[str]]:
-    """The nominal sampled loop's neutral modes: for each eigenvalue with |growth rate| below
-    :data:`NEUTRAL_RATE_PER_S`, the states that make up most of its eigenvector (|component| > 0.5
+    """The nominal sampled loop's neutral modes: for each eigenvalue with ``|growth rate|`` below
+    :data:`NEUTRAL_RATE_PER_S`, the states that make up most of its eigenvector (``|component| > 0.5``
     of the unit vector), sorted by name.
 
     The map is :func:`balloonlqr.sim.mcengine.interval_map`.  Returned sorted, so

@@ -79,7 +79,7 @@ def rss_alone(budget: dict) -> float:
 
 
 def verdict(loops: dict) -> dict:
-    """Does each loop meet 0.1° (peak |error| over the hold window), and which anchors does its rms reach?"""
+    """Does each loop meet 0.1° (peak ``|error|`` over the hold window), and which anchors does its rms reach?"""
     out = {}
     for loop, m in loops.items():
         out[loop] = {"meets_0p1_deg": m["meets_0p1_deg"],

@@ -17,7 +17,7 @@ __all__ = ["REFERENCE_TOLERANCE", "REFERENCE_SOLVER", "REFERENCE_CASES", "sticti
            "held_open", "seed_spread", "perturbed_plant", "spawned_seeds"]
 
 #: Criterion of the check against the event-based reference, fixed before it was run: the largest
-#: angle difference below this fraction of the largest |error|.
+#: angle difference below this fraction of the largest ``|error|``.
 REFERENCE_TOLERANCE = 1e-3
 
 #: The event-based reference's integrator.  DOP853 rather than an implicit method: between events

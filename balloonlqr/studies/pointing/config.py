@@ -32,6 +32,7 @@ AZIMUTH_SOURCES = ("balloon_rotation", "wind", "flight_train_torsion")
 LOOPS = ("mimo", "decoupler_only", "elevation")
 #: Each loop's design (the loop names of :mod:`balloonlqr.design.synthesis`).
 DESIGN_LOOP = {"mimo": "mimo", "decoupler_only": "siso", "elevation": "elevation"}
+#: The scenarios a run can be: a hold, or a slew.
 SCENARIOS = ("hold", "slew")
 #: The hold statistics leave out the first minute.
 HOLD_WINDOW_S = 60.0
@@ -169,7 +170,7 @@ CONFIG_NOTES = {
     "coulomb_E": ("stiction", "lbf·ft", "the 2000 lb payload (Table 1) on trunnion bearings of r ≈ 0.1 ft, "
                   "f ≈ 0.001"),
     "static_ratio": ("stiction", "", "breakaway over kinetic torque; 1.1-2 is the usual range for rolling "
-                     "bearings (friction.STATIC_RATIO_RANGE)"),
+                     "bearings (`friction.STATIC_RATIO_RANGE`)"),
     "stribeck_deg_s": ("stiction", "deg/s", "the rate over which friction falls from T_S to T_C: "
                        "0.87 mrad/s, a guess (no source for these bearings)"),
     "voltage_limit_V": ("saturation", "V", "a 28 V bus with a few volts of amplifier headroom"),
@@ -190,11 +191,11 @@ CONFIG_NOTES = {
     "gyro_lsb_deg_s": ("quantization", "deg/s", "a 12-bit converter over ±5 °/s"),
     "tach_lsb_rpm": ("quantization", "rpm", "a 0.01 rpm count"),
     "balloon_rate_deg_s": ("balloon_rotation", "deg/s", "EBEX 2013: 0.2-0.6 °/s; the middle value"),
-    "wind_torque_rms": ("wind", "lbf·ft", "the random walk only (balloon_rate_model: random_walk): the balloon's "
+    "wind_torque_rms": ("wind", "lbf·ft", "the random walk only (`balloon_rate_model: random_walk`): the balloon's "
                         "rate changes by ≈ 0.06 °/s over a minute, and without bound over the run"),
     "wind_correlation_s": ("wind", "s", "gusts and shear changing over a minute"),
-    "balloon_rate_model": ("wind", "", "gauss_markov: the balloon's aerodynamic damping bounds its rate (the "
-                           "alternative, random_walk, has none and is shown beside it)"),
+    "balloon_rate_model": ("wind", "", "`gauss_markov`: the balloon's aerodynamic damping bounds its rate (the "
+                           "alternative, `random_walk`, has none and is shown beside it)"),
     "balloon_rate_sigma_deg_s": ("wind", "deg/s", "a guess: EBEX 2013's 0.2-0.6 °/s read as the turn rate ± 2σ"),
     "balloon_rate_correlation_s": ("wind", "s", "a guess: the rate changes over minutes"),
     "torsion_amplitude_deg": ("flight_train_torsion", "deg", "a guess, swept by the envelope maps: EBEX 2013 "

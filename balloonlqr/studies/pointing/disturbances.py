@@ -84,7 +84,8 @@ def released_torsion(params, gains: dict, *, config, sources, duration_s: float,
     dict
         ``period_s`` (measured), ``period_model_s``, and per loop ``rms_error_arcsec``,
         ``peak_error_arcsec``, ``meets_0p1_deg``, ``amplitude_after_window_deg`` (the largest windowed
-        amplitude after the first :data:`HOLD_WINDOW_S`), with ``series`` (t, amplitude) for the figure.
+        amplitude after the first :data:`HOLD_WINDOW_S`; a hold too short for a whole window after it:
+        the amplitude of the samples after it), with ``series`` (t, amplitude) for the figure.
     """
     mode = config.replace(torsion_model="mode")
     small = mode.replace(torsion_amplitude_deg=PERIOD_CHECK["amplitude_deg"])
@@ -98,9 +99,12 @@ def released_torsion(params, gains: dict, *, config, sources, duration_s: float,
     for loop, r in zip(TORSION_LOOPS, runs):
         m = hold_metrics(r)
         t, a = twist_amplitude(r)
+        after = a[t >= HOLD_WINDOW_S]
+        if not after.size:  # a hold shorter than HOLD_WINDOW_S + a window: the samples after HOLD_WINDOW_S
+            after = 0.5 * np.ptp(np.degrees(twist(r))[r.t >= HOLD_WINDOW_S], keepdims=True)
         out[loop] = {"rms_error_arcsec": m["rms_error_arcsec"], "peak_error_arcsec": m["peak_error_arcsec"],
                      "meets_0p1_deg": m["meets_0p1_deg"],
-                     "amplitude_after_window_deg": float(a[t >= HOLD_WINDOW_S].max()), "series": (t, a)}
+                     "amplitude_after_window_deg": float(after.max()), "series": (t, a)}
     return out
 
 
@@ -133,6 +137,19 @@ def balloon_rates(params, gain, *, config, seeds, duration_s: float, **kw) -> di
                       "reversed": int(sum(bool(v.min() < 0) for v in rates)),
                       "series": (runs[0].t, rates[0])}
     return out
+
+
+def _relative_change(a: float, b: float) -> float:
+    """``|b/a - 1|``; from an exact zero (an ideal hold, ``sources: []``): 0 if ``b`` is zero too, else 1.
+
+    Examples
+    --------
+    >>> _relative_change(2.0, 3.0), _relative_change(0.0, 0.0), _relative_change(0.0, 1e-9)
+    (0.5, 0.0, 1.0)
+    """
+    if a == 0:
+        return 0.0 if b == 0 else 1.0
+    return abs(b / a - 1)
 
 
 def feedforward_errors(params, gains: dict, *, factors, sources, duration_s: float,
@@ -169,7 +186,7 @@ def feedforward_errors(params, gains: dict, *, factors, sources, duration_s: flo
     for case, m in zip(cases, first):
         if case in second:
             for k in ("rms_error_arcsec", "peak_error_arcsec"):
-                spread = max(spread, abs(second[case][k] / m[k] - 1))
+                spread = max(spread, _relative_change(m[k], second[case][k]))
     out["roundoff_spread"] = spread
     return out
 

@@ -30,7 +30,7 @@ from .config import ARCSEC, HOLD_WINDOW_S, REQUIREMENT_ARCSEC, PointingConfig
 from .setup import Setup, setup, twist_wave, wind_mean_torque
 
 __all__ = ["boundary_amplitude_deg", "breakaway_limit_factor", "hold_cells", "envelope", "coulomb_envelope",
-           "check_axis", "check_envelope_seeds", "MAX_AXIS_POINTS"]
+           "check_axis", "check_envelope_seeds", "MAX_AXIS_POINTS", "cell_settings"]
 
 #: The most values one axis of a map may have (a map of 64 × 64 cells is already 4096 holds per seed).
 MAX_AXIS_POINTS = 64
@@ -190,3 +190,13 @@ def _map(cells: dict, shape: tuple) -> dict:
     return {"yield": cells["meets"].mean(axis=1).reshape(shape),
             "rms_error_arcsec": cells["rms_error_arcsec"].reshape(*shape, S),
             "peak_error_arcsec": cells["peak_error_arcsec"].reshape(*shape, S)}
+
+
+def cell_settings(settings: dict, **kw) -> dict:
+    """The run settings a batch of cells shares: ``settings`` (keywords of :func:`~.setup.setup`) without the
+    configuration and the seed, which each cell and seed sets, and with ``kw`` added.
+
+    >>> cell_settings({"config": None, "seed": 1, "dt": 0.1}, duration_s=300.0)
+    {'dt': 0.1, 'duration_s': 300.0}
+    """
+    return {**{k: v for k, v in settings.items() if k not in ("config", "seed")}, **kw}

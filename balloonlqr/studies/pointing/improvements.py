@@ -5,6 +5,7 @@ from __future__ import annotations
 from functools import partial
 
 from ...design import synthesis
+from .budget import ROUND_OFF_ARCSEC
 from .config import DESIGN_LOOP, LOOPS, SENSOR_FIELDS, SOURCES, PointingConfig, loop_sources
 from .runs import hold_metrics, run_many
 from .setup import setup
@@ -50,5 +51,12 @@ def improvements(params, weights, *, sources=SOURCES, duration_s=3600.0, config=
 
 
 def rank_improvements(improvements: dict, loop: str) -> list[str]:
-    """The changes of :func:`improvements` from the lowest rms error of ``loop`` to the highest."""
-    return sorted(improvements, key=lambda k: improvements[k][loop]["rms_error_arcsec"])
+    """The changes of :func:`improvements` from the lowest rms error of ``loop`` to the highest.
+
+    Round-off-sized errors (below :data:`~balloonlqr.studies.pointing.budget.ROUND_OFF_ARCSEC`, the ideal
+    loop's) tie, in their order of :func:`improvements`: with no error source ``"as designed"`` comes first.
+    """
+    def key(k):
+        v = improvements[k][loop]["rms_error_arcsec"]
+        return v if v >= ROUND_OFF_ARCSEC else 0.0
+    return sorted(improvements, key=key)

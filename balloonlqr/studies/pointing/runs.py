@@ -1,7 +1,7 @@
 """Running a :class:`~balloonlqr.studies.pointing.setup.Setup`, and the figures of a hold and of a slew.
 
 The statistics are those of :mod:`balloonlqr.sim.metrics` (rms, peak, 95th
-percentile of |error|, the settling time in a band), over the hold window
+percentile of ``|error|``, the settling time in a band), over the hold window
 after the first :data:`~balloonlqr.studies.pointing.config.HOLD_WINDOW_S`.
 """
 
@@ -117,7 +117,7 @@ def hold_metrics(r: Run) -> dict:
     -------
     dict
         ``rms_error_arcsec``, ``peak_error_arcsec``, ``p95_error_arcsec`` (of
-        |error|, :mod:`balloonlqr.sim.metrics`), ``meets_0p1_deg`` (peak ≤
+        ``|error|``, :mod:`balloonlqr.sim.metrics`), ``meets_0p1_deg`` (peak ≤
         0.1°), ``max_abs_voltage`` (of the controlled amplifiers, V),
         ``saturated_fraction`` (samples with an output at a limit), and for the
         MIMO loop ``flywheel_rpm_min`` / ``_max`` (relative to the gondola);

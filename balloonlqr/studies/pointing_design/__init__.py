@@ -11,14 +11,16 @@ stick/slip transient that the gondola feels.  Each remedy here is a named, param
 * :mod:`.draws`: the Monte Carlo samples: the Monte Carlo chapter's plant spread, with the
   disturbances' magnitudes drawn from stated distributions;
 * :mod:`.evaluate`: each design's yield over the envelope and over the samples (with a
-  Clopper-Pearson interval), its disk margins and its flywheel and voltage budgets, and the
-  recommendation.
+  Clopper-Pearson interval), its disk margins and its flywheel and voltage budgets, the
+  recommendation, and for the results record the envelope cells' medians and how far round-off can
+  move a yield.
 """
 
 from .designs import DESIGN_NAMES, Design, designs
 from .draws import DisturbanceSpec, Sample, check_range, draw_samples
 from .evaluate import (CRITERION_YIELD, budgets, compare, design_margins, envelope_yield, monte_carlo_yield,
-                       recommend)
+                       recommend, yield_tolerance, envelope_medians)
 
 __all__ = ["DESIGN_NAMES", "Design", "designs", "DisturbanceSpec", "Sample", "check_range", "draw_samples", "CRITERION_YIELD",
-           "budgets", "compare", "design_margins", "envelope_yield", "monte_carlo_yield", "recommend"]
+           "budgets", "compare", "design_margins", "envelope_yield", "monte_carlo_yield", "recommend",
+           "yield_tolerance", "envelope_medians"]

@@ -18,13 +18,14 @@ from ...design import robustness as rb
 from ...sim.engine import SimulationError
 from ..montecarlo.analysis import binomial_ci
 from ..pointing import envelope as pe
+from ..pointing.budget import STATISTICAL_RTOL
 from ..pointing.config import REQUIREMENT_ARCSEC
 from ..pointing.runs import hold_metrics, run, threaded
 from ..pointing.setup import setup
 from .designs import Design
 
 __all__ = ["CRITERION_YIELD", "LOOP", "MARGIN_OMEGA", "monte_carlo_yield", "envelope_yield", "design_margins",
-           "budgets", "compare", "recommend"]
+           "budgets", "compare", "recommend", "yield_tolerance", "envelope_medians"]
 
 #: The criterion stated in advance: a design meets 0.1° when at least this fraction of the Monte Carlo
 #: samples does.
@@ -120,3 +121,37 @@ def recommend(results: dict) -> str | None:
         return None
     return max(ok, key=lambda n: (results[n]["monte_carlo"]["interval"][0], results[n]["envelope"]["yield"],
                                   -results[n]["monte_carlo"]["budgets"]["max_abs_voltage"]))
+
+
+def yield_tolerance(results: dict) -> float:
+    """How far round-off can move a yield: the largest fraction of a design's Monte Carlo samples (or of an
+    envelope cell's seeds) whose peak lies within :data:`~balloonlqr.studies.pointing.STATISTICAL_RTOL` of 0.1°.
+
+    A run whose peak error lies that close to the requirement can cross it when its stick/slip statistics
+    move in their last digits, so a yield (the fraction of runs that meet 0.1°) is reproducible only to
+    within this fraction.
+    """
+    req, rt = REQUIREMENT_ARCSEC, STATISTICAL_RTOL
+    worst = 0.0
+    for r in results.values():
+        peaks = np.array([h["peak_error_arcsec"] if h else np.inf for h in r["monte_carlo"]["holds"]])
+        worst = max(worst, float(np.mean(np.abs(peaks - req) <= rt * req)))
+        env = np.asarray(r["envelope"]["map"]["peak_error_arcsec"])
+        worst = max(worst, float((np.abs(env - req) <= rt * req).mean(axis=-1).max()))
+    return worst
+
+
+def envelope_medians(design: Design, env: dict) -> dict:
+    """Each envelope cell's median rms and peak error over its seeds (``envelope_rms_arcsec_median``,
+    ``envelope_peak_arcsec_median``; the Explore page shows them), from the map of :func:`envelope_yield`.
+
+    They are null (None in every cell) for a design with the friction feed-forward, whose holds chatter:
+    between the book's execution and its ``--perturb 1e-12`` execution its cells' medians moved by up to 25 %
+    (the other designs' by under 3e-7), so no digit of them is fixed (December 2026; the pointing chapter
+    measures the same chatter, 15 %).
+    """
+    out = {}
+    for stat in ("rms", "peak"):
+        m = np.median(env[f"{stat}_error_arcsec"], axis=-1)
+        out[f"envelope_{stat}_arcsec_median"] = np.full(m.shape, None).tolist() if design.friction_feedforward else m
+    return out

@@ -1,8 +1,8 @@
 """The cost models of the chapters with size parameters: one section per chapter, with its constants.
 
-Each ``estimate(P)`` gives a :class:`~balloonlqr.chapters.bounds.Estimate` (one core's CPU seconds
+Each ``estimate(P)`` gives a :class:`~balloonlqr.limits.bounds.Estimate` (one core's CPU seconds
 and the peak bytes) of a run of the chapter with the parameters ``P``, by arithmetic alone; the
-chapter's :class:`~balloonlqr.chapters.bounds.Sizes` derives its bounds from it.
+chapter's :class:`~balloonlqr.limits.bounds.Sizes` derives its bounds from it.
 
 **How the constants were measured** (December 2026, at commit 17a52f4, on this class of
 machine: 2 cores of an AMD EPYC, 24 GiB, shared with other work, load average 0.4 to 9): each
@@ -12,7 +12,7 @@ every cell; ``OMP_NUM_THREADS=1``), timed with ``time.process_time()`` (one core
 twenty times.  A per-unit cost is the difference over the change.  Where a run was measured twice
 the larger value is taken; every constant is then rounded up by about 10 %.  The loaded machine
 makes CPU times vary by up to 30 % between repeats, which the budget's margin
-(:data:`~balloonlqr.chapters.bounds.CPU_SECONDS`, half of the hour) absorbs.
+(:data:`~balloonlqr.limits.bounds.CPU_SECONDS`, half of the hour) absorbs.
 """
 
 from __future__ import annotations
@@ -167,7 +167,7 @@ def monte_carlo(P) -> Estimate:
     return Estimate(seconds, client_bytes + max(workers, 1) * task_bytes + workers * c["worker_bytes"])
 
 
-# -- 10_pointing_design -----------------------------------------------------------------------------
+# -- 08_pointing_design -----------------------------------------------------------------------------
 
 #: Defaults (4 designs, 100 samples and 7 x 5 cells x 5 seeds of 300 s holds, dt = 0.1 s, 40 substeps), December
 #: 2026 at this commit, two threads: 3.9 s (envelope) and 4.6 s (100 samples) of wall time per design, about

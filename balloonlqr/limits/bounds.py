@@ -2,7 +2,7 @@
 
 A run of a chapter gets about one hour and 8 GiB of this class of machine (2 cores shared with
 other work, 24 GiB).  Each chapter with size parameters (frequency counts, sample counts, run
-lengths) has a cost model in :mod:`balloonlqr.chapters.costs`: one core's CPU seconds and the
+lengths) has a cost model in :mod:`balloonlqr.limits.costs`: one core's CPU seconds and the
 peak bytes of the run, from constants measured with small runs.  :class:`Sizes` derives from it
 the bound of each size parameter (the largest value whose run, with the other parameters at
 their defaults, stays within :data:`CPU_SECONDS` and :data:`PEAK_BYTES`), states it in
