@@ -1,6 +1,8 @@
-"""One module per chapter: its ``Params``, its tables, its verdict texts and its results record.
+"""One module per chapter: its ``Params`` (with its checks) and its results record.
 
-A notebook imports its chapter module and little else.  :data:`MODULES` maps each notebook
+A notebook shows its computation as calls into ``model``, ``design``, ``sim`` and ``studies``; it
+takes its parameters and writes its results file through its chapter module, and formats its
+tables and figures with :mod:`balloonlqr.book.pages`.  :data:`MODULES` maps each notebook
 stem to its module; :func:`params_class` imports one on demand (the CLI stays light for
 ``--help``).
 """

@@ -10,8 +10,8 @@ computation matches it, by criteria stated here in advance:
   the last printed digit;
 * Sec. V margins matched when they round to the quoted digits (:func:`compare_margins`);
 * the Sec. V claims about Figs. 6-8 by :func:`sec5_response_claims`;
-* the thresholds of the summary chapter's claims, named below (its table is built by
-  :mod:`balloonlqr.chapters.summary`).
+* the thresholds of the summary chapter's claims, named below (its table is built in the summary
+  chapter's notebook and formatted by :mod:`balloonlqr.book.pages.summary`).
 """
 
 from __future__ import annotations
