@@ -160,3 +160,14 @@ def test_a_nan_on_the_books_side_is_a_difference_too():
     assert verify.compare({"a": float("nan")}, {"a": float("nan")}) == []
     assert [d.path for d in verify.compare({"a": 1.0}, {"a": {"below": 1.0}})] == ["a"]
     assert [d.path for d in verify.compare({"a": {"below": 1.0}}, {"a": 1.0})] == ["a"]
+
+
+def test_a_yield_group_has_a_tolerance_of_its_own():
+    """``statistical.absolute.groups``: each group of yields is compared within its own atol."""
+    from balloonlqr.book import verify as vf
+    ref = {"a": {"yield": 0.5}, "b": {"yield": 0.5},
+           "statistical": {"rtol": 0.1, "keys": [], "absolute": {"atol": 0.0, "keys": [r"a\.yield"],
+                                                                  "groups": [{"atol": 0.5, "keys": [r"b\.yield"]}]}}}
+    cand = {"a": {"yield": 1.0}, "b": {"yield": 1.0}, "statistical": ref["statistical"]}
+    paths = [d.path for d in vf.compare(ref, cand)]
+    assert any(p.endswith("a.yield") for p in paths) and not any(p.endswith("b.yield") for p in paths)

@@ -58,7 +58,8 @@ def _expected_classes() -> dict:
         res = json.loads(path.read_text(encoding="utf-8"))
         spec = res.get("statistical", {})
         patterns = [re.compile(p) for p in spec.get("keys", []) + [k for g in spec.get("groups", []) for k in g["keys"]]]
-        yields = [re.compile(p) for p in res.get("statistical", {}).get("absolute", {}).get("keys", [])]
+        absolute = spec.get("absolute", {})
+        yields = [re.compile(p) for p in absolute.get("keys", []) + [k for g in absolute.get("groups", []) for k in g["keys"]]]
         for key, value in _leaves(res):
             if key.split(".")[0].split("[")[0] in ("environment", "statistical"):
                 counts["machine"] += 1

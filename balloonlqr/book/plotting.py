@@ -533,8 +533,8 @@ def envelope_figure(panels: list, *, x, y, xlabel: str, ylabel: str, lines: dict
     x, y : sequence of float
         The cells' values on the horizontal and vertical axes (the cells are drawn at equal spacing,
         labelled with these values).
-    lines : dict
-        ``{label: (xs, ys)}`` drawn on every panel in the axes' value coordinates.
+    lines : dict or list of dict
+        ``{label: (xs, ys)}`` drawn on every panel in the axes' value coordinates (a list: one dict per panel).
     """
     n = len(panels)
     cols = min(n, 2)                                                      # two maps a row at the column's width
@@ -545,9 +545,10 @@ def envelope_figure(panels: list, *, x, y, xlabel: str, ylabel: str, lines: dict
     flat = [first] + [fig.add_subplot(grid[i // cols, i % cols], sharey=first, sharex=first) for i in range(1, n)]
     axes = [flat]
     xi, yi = np.arange(len(x)), np.arange(len(y))
+    per_panel = lines if isinstance(lines, list) else [lines] * n
     for i, (ax, (title, yld)) in enumerate(zip(axes[0], panels)):
         im = ax.pcolormesh(xi, yi, np.asarray(yld, dtype=float), vmin=0.0, vmax=1.0, cmap="RdYlGn", shading="nearest")
-        for (label, (lx, ly)), ls in zip(lines.items(), ("--", ":", "-.")):  # value -> cell coordinates
+        for (label, (lx, ly)), ls in zip(per_panel[i].items(), ("--", ":", "-.")):  # value -> cell coordinates
             ax.plot(np.interp(lx, x, xi), np.interp(ly, y, yi), color="k", ls=ls, lw=1.6, label=label)
         ax.set_xticks(xi, [f"{v:g}" for v in x])
         ax.set_yticks(yi, [f"{v:g}" for v in y])

@@ -183,8 +183,9 @@ def _rtol(where: str, r) -> float:
 def _statistical(reference: Any) -> tuple[float, list, float, list]:
     """The reference's statistical tolerance, the key patterns it applies to as ``(pattern, rtol)`` (with those of
     ``statistical.groups``: ``[{"rtol", "keys"}]``, keys whose measured round-off spread asks for a tolerance of
-    their own), and its absolute tolerance (``statistical.absolute``: ``{"atol", "keys"}``) and the patterns of
-    that (none: ``(0, [], 0, [])``)."""
+    their own), and its absolute tolerance (``statistical.absolute``: ``{"atol", "keys"}``, with those of
+    ``statistical.absolute.groups``: ``[{"atol", "keys"}]``, yields whose runs ask for a tolerance of their own) and
+    the patterns of that as ``(pattern, atol)`` (none: ``(0, [], 0, [])``)."""
     if not isinstance(reference, dict) or not isinstance(reference.get(STATISTICAL_KEY), dict):
         return 0.0, [], 0.0, []
     spec = reference[STATISTICAL_KEY]
@@ -194,10 +195,16 @@ def _statistical(reference: Any) -> tuple[float, list, float, list]:
         g_r = _rtol(f"{STATISTICAL_KEY}.groups[{i}].rtol", g.get("rtol"))
         patterns += [(re.compile(k), g_r) for k in g.get("keys", [])]
     absolute = spec.get("absolute") or {}
-    a = absolute.get("atol", 0.0)
-    if not _is_number(a) or not math.isfinite(a) or a < 0:
-        raise ValueError(f"the reference's {STATISTICAL_KEY}.absolute.atol must be a finite number >= 0, got {a!r}")
-    return r, patterns, float(a), [re.compile(k) for k in absolute.get("keys", [])]
+    def _atol(where, a):
+        if not _is_number(a) or not math.isfinite(a) or a < 0:
+            raise ValueError(f"the reference's {STATISTICAL_KEY}.{where} must be a finite number >= 0, got {a!r}")
+        return float(a)
+    a = _atol("absolute.atol", absolute.get("atol", 0.0))
+    abs_patterns = [(re.compile(k), a) for k in absolute.get("keys", [])]
+    for i, g in enumerate(absolute.get("groups") or []):
+        g_a = _atol(f"absolute.groups[{i}].atol", g.get("atol"))
+        abs_patterns += [(re.compile(k), g_a) for k in g.get("keys", [])]
+    return r, patterns, a, abs_patterns
 
 
 def _is_bound(x) -> bool:
@@ -235,6 +242,12 @@ class _Walk:
         """Whether ``path`` matches one of ``patterns`` (compiled)."""
         return any(p.fullmatch(self._key(path)) for p in patterns)
 
+    def yield_atol(self, path: str) -> float | None:
+        """The largest absolute tolerance of the yield patterns that ``path`` matches (None: none)."""
+        key = self._key(path)
+        ats = [a for p, a in self.abs_patterns if p.fullmatch(key)]
+        return max(ats) if ats else None
+
     def statistical_rtol(self, path: str) -> float | None:
         """The largest relative tolerance of the statistical patterns that ``path`` matches (None: none)."""
         key = self._key(path)
@@ -258,8 +271,9 @@ def _walk(ref: Any, cand: Any, path: str, ctx: _Walk, top: bool = True, note: bo
                 yield Difference(path, ref, cand, None, rule)
             return
         kind, rt, at = "number", ctx.rtol, ctx.atol
-        if ctx.abs_patterns and ctx.statistical(path, ctx.abs_patterns):
-            kind, at = "yield", max(ctx.atol, ctx.stat_atol)
+        yield_atol = ctx.yield_atol(path)
+        if yield_atol is not None:
+            kind, at = "yield", max(ctx.atol, yield_atol)
         elif ctx.patterns and (rt_s := ctx.statistical_rtol(path)) is not None:
             kind, rt = "statistical", max(ctx.rtol, rt_s)
         rule = ctx.rule(kind, rt, note, at)

@@ -96,6 +96,9 @@ class Params(WeightParams):
     feedforward_deadband_deg_s: float = _config("feedforward_deadband_deg_s", "rate below which the friction "
                                                 "feed-forward counts a bearing as stuck")
     encoder_bits: int = _config("encoder_bits", "the bearing encoder the feed-forward reads")
+    friction_ripple: float = _config("friction_ripple", "every bearing's friction T (1 + ε sin(k θ + φ)) around its "
+                                     "revolution θ, ε (0: constant)")
+    friction_ripple_harmonic: int = _config("friction_ripple_harmonic", "the ripple's cycles per revolution k")
     friction_estimate_errors: list[float] = param([0.5, 0.8, 1.0, 1.2], "the feed-forward's friction estimate over "
                                                   "the true T_C, each run", check=pe.check_axis)
     envelope_amplitudes_deg: list[float] = param([0.0, 2.0, 4.0, 5.0, 8.0, 15.0, 30.0], "torsion amplitudes of the "

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..book import results
 from ..studies import pointing as pt
+from ..studies.pointing.disturbances import ROUNDOFF_MULTIPLES
 
 __all__ = ["DRIFT_BOUND_RAD", "FEEDFORWARD_KEYS", "ENVELOPE_LOOPS", "bound", "bounded", "budget_records",
            "envelope_records", "yield_tolerance", "disturbance_records", "feedforward_group", "statistical_spec"]
@@ -106,8 +107,9 @@ def feedforward_group(spread: float) -> dict:
     times their measured round-off spread (never below the file's own ``rtol``)."""
     return {"rtol": max(pt.STATISTICAL_RTOL, pt.ROUNDOFF_MARGIN * spread), "keys": [FEEDFORWARD_KEYS],
             "measured_spread": spread, "margin": pt.ROUNDOFF_MARGIN,
-            "why": "the runs with the feed-forward's estimate off chatter; the chapter reruns them on the plant "
-                   f"changed by ±{pt.ROUNDOFF_DELTA:g} and takes this margin over the largest relative change"}
+            "why": "the runs with the feed-forward's estimate off chatter; the chapter reruns them on "
+                   f"{len(ROUNDOFF_MULTIPLES)} plants changed by {', '.join(f'{m * pt.ROUNDOFF_DELTA:+g}' for m in ROUNDOFF_MULTIPLES)} "
+                   "and takes this margin over the largest relative change"}
 
 
 def statistical_spec(yield_atol: float = 0.0, groups=()) -> dict:

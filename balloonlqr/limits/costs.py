@@ -175,7 +175,7 @@ def monte_carlo(P) -> Estimate:
 #: the disk margins and the imports about 8 s.  Memory: the batch's disturbance inputs per seed and substep
 #: (as the pointing chapter's envelope), and a sample's run while it is measured.
 POINTING_DESIGN = {"fixed_s": 10.0, "fixed_bytes": 400 * _MiB, "envelope_s_per_run_s": 1.4e-4,
-                   "sample_s_per_run_s": 3.4e-4, "envelope_bytes_per_seed_s": 1.3e4, "designs": 4}
+                   "sample_s_per_run_s": 3.4e-4, "envelope_bytes_per_seed_s": 1.3e4, "designs": 5, "backup_designs": 2}
 
 
 def pointing_design(P) -> Estimate:
@@ -183,7 +183,14 @@ def pointing_design(P) -> Estimate:
     c = POINTING_DESIGN
     rate, sub = 0.1 / P.dt, P.substeps / 40
     cells = len(P.envelope_amplitudes_deg) * len(P.envelope_rates_deg_s) * P.envelope_seeds
-    seconds = c["fixed_s"] + c["designs"] * rate * sub * P.design_hold_duration_s * (
-        c["envelope_s_per_run_s"] * cells + c["sample_s_per_run_s"] * P.mc_samples)
+    n = len
+    limits = P.limits_seeds * (n(P.race_limits_amplitudes_deg) * n(P.race_limits_periods_s) * n(P.race_limits_rates_deg_s)
+                               + n(P.ripple_race_rates_deg_s) * n(P.ripple_fractions)
+                               + n(P.dither_search_amplitudes_A) * n(P.dither_search_frequencies_hz)
+                               + c["backup_designs"] * n(P.backup_amplitudes_deg) * n(P.backup_rates_deg_s))
+    seconds = c["fixed_s"] + rate * sub * P.design_hold_duration_s * (
+        c["designs"] * (c["envelope_s_per_run_s"] * cells + c["sample_s_per_run_s"] * P.mc_samples)
+        + (c["designs"] + 1) * c["sample_s_per_run_s"] * P.bound_samples        # + the race at the ripple's rate
+        + c["envelope_s_per_run_s"] * limits)
     return Estimate(seconds, c["fixed_bytes"] + rate * sub * P.design_hold_duration_s * c["envelope_bytes_per_seed_s"]
                     * P.envelope_seeds)

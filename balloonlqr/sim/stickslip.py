@@ -89,9 +89,10 @@ def _signals(ct, y, e, p):
 
 
 @njit(cache=True)
-def _law(ct, x, xi, p, uc, ff_prev):
+def _law(ct, x, xi, p, uc, ff_prev, t):
     """The unlimited outputs ``u0 - K_i ξ - K_p p``, with the friction feed-forward by the sign of the bearing's
-    rate as its encoder measures it: two quantised readings of the bearing's angle differenced over ``dt``."""
+    rate as its encoder measures it (two quantised readings of the bearing's angle differenced over ``dt``) and
+    the dither ``dither_volts sin(dither_omega t)`` at the sample time t."""
     ctrl, u0, Ki, Kp, ff_row, ff_volts, band = ct.ctrl, ct.u0, ct.Ki, ct.Kp, ct.ff_row, ct.ff_volts, ct.ff_band
     for a in range(uc.shape[0]):
         i_in = ctrl[a]
@@ -112,6 +113,8 @@ def _law(ct, x, xi, p, uc, ff_prev):
                 v += ff_volts[i_in]
             elif rate < -band:
                 v -= ff_volts[i_in]
+        if ct.dither_volts[i_in] != 0.0:
+            v += ct.dither_volts[i_in] * np.sin(ct.dither_omega * t)
         uc[a] = v
 
 
@@ -182,25 +185,141 @@ def _combo(stuck):
     return c
 
 
+@njit(cache=True, inline="always")
+def _substep(Phi, Gam, fr, x, xn, w, stuck, dirn, fresh, events, t, rippled, Tc_s, Ts_s, m):
+    """One step of the plant from time ``t`` with the inputs ``w`` (u, r, d filled): breakaway, the slipping
+    bearings' torques, ``x ← Φ_c x + Γ_c w`` (``Phi``, ``Gam``: the step's own length), stick or reverse, and the
+    impulse.  Returns the stuck set at the step's end, and whether a slipping bearing's rate crossed 0 (it stuck
+    or reversed).  Inlined into :func:`_interval`, so that it costs no call."""
+    Sv, Tc, Ts, vs, Lx, Lw = fr.Sv, fr.Tc, fr.Ts, fr.vs, fr.Lx, fr.Lw
+    bias, tau_bias, Pimp, Pbias = fr.bias, fr.tau_bias, fr.Pimp, fr.Pbias
+    nb, n, nw = stuck.shape[0], x.shape[0], w.shape[0]
+    o_tau = m
+    c = 0
+    crossed = False
+    if not fr.on:                             # no dry friction: a driven race's viscous correction only
+        for b in range(nb):
+            w[o_tau + b] = tau_bias[b]
+    if fr.on:                                 # breakaway, then the slipping bearings' friction
+        if rippled:                           # the torques at the bearings' angles
+            for b in range(nb):
+                if fr.ripple[b] != 0.0:
+                    th = bias[b] * t
+                    for i in range(n):
+                        th += fr.Sa[b, i] * x[i]
+                    f = 1.0 + fr.ripple[b] * np.sin(fr.harmonic[b] * th + fr.phase[b])
+                    Tc_s[b], Ts_s[b] = Tc[b] * f, Ts[b] * f
+        for b in range(nb):                   # a stuck bearing's viscous torque at its true rate, 0
+            w[o_tau + b] = tau_bias[b]
+        c = _combo(stuck)
+        if c != 0:
+            released = False
+            for b in range(nb):
+                if stuck[b]:
+                    lam = 0.0
+                    for i in range(n):
+                        lam += Lx[c, b, i] * x[i]
+                    for i in range(nw):
+                        lam += Lw[c, b, i] * w[i]
+                    if abs(lam) > Ts_s[b]:
+                        stuck[b] = False
+                        dirn[b] = 1.0 if lam > 0.0 else -1.0
+                        fresh[b] = True
+                        released = True
+            if released:
+                c = _combo(stuck)
+        for b in range(nb):
+            if not stuck[b]:
+                v = bias[b]
+                for i in range(n):
+                    v += Sv[b, i] * x[i]
+                if fresh[b]:                  # just broken away: its rate is 0 (to round-off),
+                    fresh[b] = False          # it slips the way the torque pushes it
+                elif v > 0.0:
+                    dirn[b] = 1.0
+                elif v < 0.0:
+                    dirn[b] = -1.0
+                z = v / vs[b]
+                w[o_tau + b] = dirn[b] * (Tc_s[b] + (Ts_s[b] - Tc_s[b]) * np.exp(-z * z)) + tau_bias[b]
+    for i in range(n):                        # the exact step of the stuck set c: each row's sum in
+        xn[i] = 0.0                           # the order j = 0, 1, ..., the rows side by side (no
+    for j in range(n):                        # chain of dependent additions: 2-3 times faster than
+        xj = x[j]                             # one row after the other, to the same bits)
+        for i in range(n):
+            xn[i] += Phi[c, i, j] * xj
+    for j in range(nw):
+        wj = w[j]
+        for i in range(n):
+            xn[i] += Gam[c, i, j] * wj
+    if fr.on:                                 # a rate through 0: stick, or reverse
+        for b in range(nb):
+            if stuck[b]:
+                continue
+            v = bias[b]
+            for i in range(n):
+                v += Sv[b, i] * xn[i]
+            if v * dirn[b] > 0.0:
+                continue
+            crossed = True
+            c2 = c + (1 << b)                 # would it hold if stuck now?
+            wb = w[o_tau + b]
+            w[o_tau + b] = tau_bias[b]
+            lam = 0.0
+            for i in range(n):
+                lam += Lx[c2, b, i] * xn[i]
+            for i in range(nw):
+                lam += Lw[c2, b, i] * w[i]
+            if abs(lam) <= Ts_s[b]:
+                stuck[b] = True
+                events[b] += 1
+                c = c2
+            else:
+                w[o_tau + b] = wb
+                dirn[b] = 1.0 if v > 0.0 else -1.0
+    if c != 0:                                # the impulse that holds the stuck rates at 0 (rows
+        for i in range(n):                    # side by side, as the step; a driven race's constant part)
+            x[i] = Pbias[c, i]
+        for j in range(n):
+            xj = xn[j]
+            for i in range(n):
+                x[i] += Pimp[c, i, j] * xj
+    else:
+        for i in range(n):
+            x[i] = xn[i]
+    return c, crossed
+
+
 @njit(cache=True)
-def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
+def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_s, Ts_s):
     """The plant over one sample interval: ``n_sub`` substeps with the outputs u held; d (n_sub, nd).
 
     Each substep: the inputs ``w = [u, τ, r, d]`` at its start (the springs'
     residual from the twists); the stuck bearings whose holding torque exceeds
     breakaway slip; the slipping bearings' Stribeck torques; ``x ← Φ_c x + Γ_c
     w``; a slipping bearing whose rate crossed 0 sticks if it would hold (else
-    it reverses); and the impulse ``Π_c`` holds the stuck rates at 0.  Written
-    as one loop on purpose: every helper call with array arguments would cost
-    their reference counts at each of the hour's 1.44 million substeps (a third
-    of the run time, measured).
+    it reverses); and the impulse ``Π_c`` holds the stuck rates at 0 (:func:`_substep`).  With
+    ``pl.n_micro > 1``, a substep in which a bearing changed state (at whose end a bearing still stuck holds more
+    than its breakaway torque, or a slipping bearing's rate crossed 0) is stepped again from its start in
+    ``n_micro`` steps of ``h/n_micro`` (``pl.PhiM``, ``pl.GamM``), each with its own tests, so that the breakaway,
+    the stick or the reversal falls within ``h/n_micro`` of its time instead of at a substep's end.  A rippled bearing's torques are
+    those at its relative angle at the step's start (``Tc_s``, ``Ts_s`` hold them).  The substep's body is
+    inlined: a helper call with array arguments would cost their reference counts at each of the hour's
+    1.44 million substeps (a third of the run time, measured).
     """
-    Phi, Gam, Pimp, Sv, Tc, Ts, vs, Lx, Lw = pl.Phi, pl.Gam, fr.Pimp, fr.Sv, fr.Tc, fr.Ts, fr.vs, fr.Lx, fr.Lw
-    bias, tau_bias, Pbias = fr.bias, fr.tau_bias, fr.Pbias
+    Lx, Lw = fr.Lx, fr.Lw
     kk, twist, offset = sp.k, sp.twist, sp.offset
     m, nb, n, nw = u.shape[0], stuck.shape[0], x.shape[0], w.shape[0]
     nr, nd = kk.shape[0], d.shape[1]
-    o_tau, o_r, o_d = m, m + nb, m + nb + nr
+    o_r, o_d = m + nb, m + nb + nr
+    M = pl.n_micro
+    refine = fr.on and M > 1
+    xs, st_s, dn_s = np.empty(n), np.empty(nb, dtype=np.bool_), np.empty(nb)
+    fr_s, ev_s = np.empty(nb, dtype=np.bool_), np.empty(nb, dtype=events.dtype)
+    rippled = False
+    for b in range(nb):
+        Tc_s[b], Ts_s[b] = fr.Tc[b], fr.Ts[b]
+        if fr.ripple[b] != 0.0:
+            rippled = True
     for s in range(pl.n_sub):
         for i in range(m):
             w[i] = u[i]
@@ -213,84 +332,32 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events):
             for j in range(nd):
                 tw -= offset[a, j] * d[s, j]
             w[o_r + a] = kk[a] * (np.sin(tw) - tw)
-        c = 0
-        if fr.on:                                 # breakaway, then the slipping bearings' friction
-            for b in range(nb):
-                w[o_tau + b] = 0.0
-            c = _combo(stuck)
-            if c != 0:
-                released = False
-                for b in range(nb):
-                    if stuck[b]:
-                        lam = 0.0
-                        for i in range(n):
-                            lam += Lx[c, b, i] * x[i]
-                        for i in range(nw):
-                            lam += Lw[c, b, i] * w[i]
-                        if abs(lam) > Ts[b]:
-                            stuck[b] = False
-                            dirn[b] = 1.0 if lam > 0.0 else -1.0
-                            fresh[b] = True
-                            released = True
-                if released:
-                    c = _combo(stuck)
-            for b in range(nb):
-                if not stuck[b]:
-                    v = bias[b]
-                    for i in range(n):
-                        v += Sv[b, i] * x[i]
-                    if fresh[b]:                  # just broken away: its rate is 0 (to round-off),
-                        fresh[b] = False          # it slips the way the torque pushes it
-                    elif v > 0.0:
-                        dirn[b] = 1.0
-                    elif v < 0.0:
-                        dirn[b] = -1.0
-                    z = v / vs[b]
-                    w[o_tau + b] = dirn[b] * (Tc[b] + (Ts[b] - Tc[b]) * np.exp(-z * z)) + tau_bias[b]
-        for i in range(n):                        # the exact step of the stuck set c: each row's sum in
-            xn[i] = 0.0                           # the order j = 0, 1, ..., the rows side by side (no
-        for j in range(n):                        # chain of dependent additions: 2-3 times faster than
-            xj = x[j]                             # one row after the other, to the same bits)
+        t = t0 + s * h
+        if refine:                            # the substep's start, to step it again if a bearing breaks away
             for i in range(n):
-                xn[i] += Phi[c, i, j] * xj
-        for j in range(nw):
-            wj = w[j]
-            for i in range(n):
-                xn[i] += Gam[c, i, j] * wj
-        if fr.on:                                 # a rate through 0: stick, or reverse
+                xs[i] = x[i]
+            for b in range(nb):
+                st_s[b], dn_s[b], fr_s[b], ev_s[b] = stuck[b], dirn[b], fresh[b], events[b]
+        c, crossed = _substep(pl.Phi, pl.Gam, fr, x, xn, w, stuck, dirn, fresh, events, t, rippled, Tc_s, Ts_s, m)
+        if refine and (crossed or c != 0):
+            broke = crossed
             for b in range(nb):
                 if stuck[b]:
-                    continue
-                v = bias[b]
+                    lam = 0.0
+                    for i in range(n):
+                        lam += Lx[c, b, i] * x[i]
+                    for i in range(nw):
+                        lam += Lw[c, b, i] * w[i]
+                    if abs(lam) > Ts_s[b]:
+                        broke = True
+            if broke:
                 for i in range(n):
-                    v += Sv[b, i] * xn[i]
-                if v * dirn[b] > 0.0:
-                    continue
-                c2 = c + (1 << b)                 # would it hold if stuck now?
-                wb = w[o_tau + b]
-                w[o_tau + b] = 0.0
-                lam = 0.0
-                for i in range(n):
-                    lam += Lx[c2, b, i] * xn[i]
-                for i in range(nw):
-                    lam += Lw[c2, b, i] * w[i]
-                if abs(lam) <= Ts[b]:
-                    stuck[b] = True
-                    events[b] += 1
-                    c = c2
-                else:
-                    w[o_tau + b] = wb
-                    dirn[b] = 1.0 if v > 0.0 else -1.0
-        if c != 0:                                # the impulse that holds the stuck rates at 0 (rows
-            for i in range(n):                    # side by side, as the step; a driven race's constant part)
-                x[i] = Pbias[c, i]
-            for j in range(n):
-                xj = xn[j]
-                for i in range(n):
-                    x[i] += Pimp[c, i, j] * xj
-        else:
-            for i in range(n):
-                x[i] = xn[i]
+                    x[i] = xs[i]
+                for b in range(nb):
+                    stuck[b], dirn[b], fresh[b], events[b] = st_s[b], dn_s[b], fr_s[b], ev_s[b]
+                for q in range(M):
+                    _substep(pl.PhiM, pl.GamM, fr, x, xn, w, stuck, dirn, fresh, events, t + q * (h / M), rippled,
+                             Tc_s, Ts_s, m)
 
 
 @njit(cache=True, nogil=True)
@@ -322,6 +389,8 @@ def run_kernel(pl, fr, sp, ct, am, se, di, out):
     stuck = fr.stuck0.copy()
     dirn = np.zeros(stuck.shape[0])
     fresh = np.zeros(stuck.shape[0], dtype=np.bool_)
+    Tc_s, Ts_s = np.empty(stuck.shape[0]), np.empty(stuck.shape[0])
+    h = ct.dt / pl.n_sub
     for k in range(pl.nsamples + 1):
         out.error[k] = pl.command - x[pl.angle]
         for i in range(n):
@@ -330,7 +399,7 @@ def run_kernel(pl, fr, sp, ct, am, se, di, out):
             break
         _measure(se, k, x, y)
         _signals(ct, y, e, p)
-        _law(ct, x, xi, p, uc, ff_prev)
+        _law(ct, x, xi, p, uc, ff_prev, k * ct.dt)
         out.saturated[k] = _limit(am, ct.ctrl, x, uc, us)
         _integrate(ct, e, uc, us, xi)
         _apply(ct, us, u_now, u_prev, u_apply)
@@ -339,7 +408,7 @@ def run_kernel(pl, fr, sp, ct, am, se, di, out):
         for a in range(uc.shape[0]):
             out.u_unlimited[k, a] = uc[a]
         _interval(pl, fr, sp, di.d[k * pl.n_sub:(k + 1) * pl.n_sub], u_apply, x, xn, w, stuck, dirn, fresh,
-                  out.stick_events)
+                  out.stick_events, k * ct.dt, h, Tc_s, Ts_s)
         for i in range(n):
             if not np.isfinite(x[i]) or abs(x[i]) > 1e9:
                 return k + 1
@@ -372,7 +441,7 @@ def simulate(model: Model) -> tuple[Outputs, int]:
 
 @njit(cache=True, parallel=True)
 def batch_kernel(pl, fr, sp, ct, am, se, di, x0, stuck0, u0, ff_prev0, Tc, Ts, seed_of, noise, d, amp, unit_twist,
-                 d_bias, error):
+                 d_bias, ripple, phase, dither_volts, error):
     """Step the runs of a :class:`Batch` on one model: run r is :func:`run_kernel` on its own inputs.
 
     Fills ``error[r]`` (the pointing error at the samples, rad) and returns each run's code; the runs are
@@ -393,11 +462,12 @@ def batch_kernel(pl, fr, sp, ct, am, se, di, x0, stuck0, u0, ff_prev0, Tc, Ts, s
                       np.empty((nt - 1, ct.ctrl.shape[0])), np.zeros(nt - 1, dtype=np.bool_),
                       np.zeros(stuck0.shape[1], dtype=np.int64))
         code[r] = run_kernel(
-            Plant(pl.Phi, pl.Gam, x0[r], pl.angle, pl.command, pl.nsamples, pl.n_sub),
+            Plant(pl.Phi, pl.Gam, x0[r], pl.angle, pl.command, pl.nsamples, pl.n_sub, pl.PhiM, pl.GamM, pl.n_micro),
             Friction(fr.on, fr.Sv, Tc[r], Ts[r], fr.vs, stuck0[r], fr.Lx, fr.Lw, fr.Pimp, fr.bias, fr.tau_bias,
-                     fr.Pbias), sp,
+                     fr.Pbias, fr.Sa, ripple[r], fr.harmonic, phase[r]), sp,
             Controller(ct.dt, ct.ctrl, u0[r], ct.Ki, ct.Kp, ct.Ce, ct.ce, ct.Cp, ct.cp, ct.p0, ct.antiwindup, ct.Kaw,
-                       ct.delay, ct.ff_row, ct.ff_volts, ct.ff_band, ct.ff_lsb, ff_prev0[r]),
+                       ct.delay, ct.ff_row, ct.ff_volts, ct.ff_band, ct.ff_lsb, ff_prev0[r], dither_volts[r],
+                       ct.dither_omega),
             am, Sensors(se.C, noise[seed_of[r]], se.lsb), Disturbances(dr), out)
     return code
 
@@ -433,5 +503,6 @@ def simulate_batch(model: Model, batch: Batch) -> tuple[np.ndarray, np.ndarray]:
                         f(batch.ff_prev0, dtype=float),
                         f(batch.Tc, dtype=float), f(batch.Ts, dtype=float), f(batch.seed_of, dtype=np.int64),
                         f(batch.noise, dtype=float), f(batch.d, dtype=float), f(batch.amp, dtype=float),
-                        f(batch.unit_twist, dtype=float), f(batch.d_bias, dtype=float), error)
+                        f(batch.unit_twist, dtype=float), f(batch.d_bias, dtype=float), f(batch.ripple, dtype=float),
+                        f(batch.phase, dtype=float), f(batch.dither_volts, dtype=float), error)
     return error, code

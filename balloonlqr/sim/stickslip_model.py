@@ -36,6 +36,11 @@ class Plant(NamedTuple):
         Its commanded value, rad.
     nsamples, n_sub : int
         Controller intervals of the run, and substeps per interval.
+    PhiM, GamM : ndarray (nc, n, n), (nc, n, nw)
+        ``Φ_c``, ``Γ_c`` over a ``1/n_micro`` of a substep: a substep in which a stuck bearing breaks away is
+        stepped again in ``n_micro`` of them, so that the breakaway falls within ``h/n_micro`` of its time.
+    n_micro : int
+        1: no such refinement (``PhiM``, ``GamM`` unused).
     """
 
     Phi: np.ndarray
@@ -45,6 +50,9 @@ class Plant(NamedTuple):
     command: float
     nsamples: int
     n_sub: int
+    PhiM: np.ndarray
+    GamM: np.ndarray
+    n_micro: int
 
 
 class Friction(NamedTuple):
@@ -71,6 +79,14 @@ class Friction(NamedTuple):
         ... which adds the constant viscous torque ``μ_b bias_b`` while it slips ...
     Pbias : ndarray (nc, n)
         ... and the impulse's constant part: ``x ← Π_c x + Pbias_c`` sets ``v_b = 0`` for the stuck b.
+        While b is stuck, the constraint torque that holds it is also computed with ``τ_b = μ_b bias_b``
+        (the viscous torque at its true relative rate, 0).
+    Sa : ndarray (nb, n)
+        Each bearing's relative angle ``θ_b = S_a,b x + bias_b t`` (its rate is ``v_b``) ...
+    ripple, harmonic, phase : ndarray (nb,)
+        ... on which its torques ripple: ``T_C,b`` and ``T_S,b`` are multiplied by
+        ``1 + ripple_b sin(harmonic_b θ_b + phase_b)`` (0: constant friction), evaluated at each substep's
+        start and held over it.
     """
 
     on: bool
@@ -85,6 +101,10 @@ class Friction(NamedTuple):
     bias: np.ndarray
     tau_bias: np.ndarray
     Pbias: np.ndarray
+    Sa: np.ndarray
+    ripple: np.ndarray
+    harmonic: np.ndarray
+    phase: np.ndarray
 
 
 class Springs(NamedTuple):
@@ -137,6 +157,11 @@ class Controller(NamedTuple):
         The encoder's step, rad (0: not quantised).
     ff_prev0 : ndarray (m,)
         Its reading one sample before the start.
+    dither_volts : ndarray (m,)
+        A dither added to each driven output before the limits, ``u += dither_volts sin(dither_omega t_k)``
+        at the sample times ``t_k`` (0: none) ...
+    dither_omega : float
+        ... at this angular frequency, rad/s.
     """
 
     dt: float
@@ -157,6 +182,8 @@ class Controller(NamedTuple):
     ff_band: float
     ff_lsb: float
     ff_prev0: np.ndarray
+    dither_volts: np.ndarray
+    dither_omega: float
 
 
 class Amplifiers(NamedTuple):
@@ -262,6 +289,10 @@ class Batch(NamedTuple):
     d_bias : ndarray (R, nd)
         ... and whose other inputs are offset by run r's constant ``d_bias[r]`` (where it is not 0; the
         steady wind torque of a damped balloon, which depends on the run's balloon rate).
+    ripple, phase : ndarray (R, nb)
+        Each run's friction ripple and its phases (:class:`Friction`).
+    dither_volts : ndarray (R, m)
+        Each run's dither amplitude (:class:`Controller`).
     """
 
     x0: np.ndarray
@@ -276,6 +307,9 @@ class Batch(NamedTuple):
     amp: np.ndarray
     unit_twist: np.ndarray
     d_bias: np.ndarray
+    ripple: np.ndarray
+    phase: np.ndarray
+    dither_volts: np.ndarray
 
     @classmethod
     def of(cls, model: Model, **changes) -> "Batch":
@@ -283,7 +317,9 @@ class Batch(NamedTuple):
         R = len(next(iter(changes.values()))) if changes else 1
         nsub = model.disturbances.d.shape[0]
         rows = {"x0": model.plant.x0, "stuck0": model.friction.stuck0, "u0": model.controller.u0,
-                "ff_prev0": model.controller.ff_prev0, "Tc": model.friction.Tc, "Ts": model.friction.Ts}
+                "ff_prev0": model.controller.ff_prev0, "Tc": model.friction.Tc, "Ts": model.friction.Ts,
+                "ripple": model.friction.ripple, "phase": model.friction.phase,
+                "dither_volts": model.controller.dither_volts}
         fields = {k: np.repeat(np.asarray(v)[None], R, axis=0) for k, v in rows.items()}
         d = np.array(model.disturbances.d, dtype=float)
         amp = np.zeros(R)
@@ -357,11 +393,11 @@ def open_loop(Phi, Gam, x0, *, u=None, nsamples: int, n_sub: int = 1, dt: float 
     n, m = Gam.shape[1:]
     u0 = np.zeros(m) if u is None else np.asarray(u, dtype=float)
     z = np.zeros
-    plant = Plant(Phi, Gam, np.asarray(x0, dtype=float), 0, 0.0, int(nsamples), int(n_sub))
+    plant = Plant(Phi, Gam, np.asarray(x0, dtype=float), 0, 0.0, int(nsamples), int(n_sub), Phi, Gam, 1)
     friction = Friction(False, z((0, n)), z(0), z(0), z(0), z(0, dtype=np.bool_), z((1, 0, n)), z((1, 0, m)),
-                        np.eye(n)[None], z(0), z(0), z((1, n)))
+                        np.eye(n)[None], z(0), z(0), z((1, n)), z((0, n)), z(0), z(0), z(0))
     controller = Controller(float(dt), z(0, dtype=np.int64), u0, z((0, 0)), z((0, 0)), z((0, 0)), z(0), z((0, 0)),
-                            z(0), z(0), False, z((0, 0)), False, z((m, n)), z(m), 0.0, 0.0, z(m))
+                            z(0), z(0), False, z((0, 0)), False, z((m, n)), z(m), 0.0, 0.0, z(m), z(m), 0.0)
     amplifiers = Amplifiers(False, z(m), z(m), z(m), z((m, n)))
     return Model(plant, friction, Springs(z(0), z((0, n)), z((0, 0))), controller, amplifiers,
                  Sensors(z((0, n)), z((nsamples, 0)), z(0)), Disturbances(z((nsamples * n_sub, 0))))

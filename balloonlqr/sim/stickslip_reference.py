@@ -8,7 +8,33 @@ and is independent of it in what matters:
 * a slipping bearing's rate reaching 0, and a stuck bearing's constraint
   torque reaching its breakaway value, are located as events, and the
   integration restarts there with the new stuck set;
+* the projections of the stuck sets, and the constant part of the impulse
+  of a driven race, are computed here from ``E``, ``S_v`` and the race rates;
 * the controller is written out again, with numpy.
+
+The bearing model it integrates, for bearing b:
+
+* relative rate (the race equation) ``v_b = S_v,b x + β_b``, where ``β_b``
+  (``Friction.bias``) is the constant rate at which a race between the
+  bearing's two sides is driven (0 for an ordinary bearing);
+* relative angle ``θ_b = S_a,b x + β_b t`` and the ripple factor
+  ``f_b = 1 + ε_b sin(k_b θ_b + φ_b)`` (``Friction.ripple``, ``harmonic``,
+  ``phase``), evaluated at the current (t, x);
+* slipping, the torque input (the Stribeck law with ripple)
+  ``τ_b = s_b [f_b T_C,b + f_b (T_S,b - T_C,b) exp(-(v_b / v_S,b)²)] + μ_b β_b``,
+  s_b the side it slips on and ``μ_b β_b`` (``Friction.tau_bias``) the
+  viscous torque of the race's rate, which the plant's A does not see (this
+  term is there with the dry friction off too, ``Friction.on`` False);
+* stuck, ``τ_b = μ_b β_b`` (the viscous torque at its true rate, 0).  It
+  enters the constraint torque λ but not the motion, since ``P_c E_c = 0``;
+* it breaks away when ``|λ_b| = f_b T_S,b``, and a slipping bearing whose
+  rate reaches 0 sticks if ``|λ_b| ≤ f_b T_S,b`` would hold it (else it
+  reverses); on sticking the state jumps to ``x ← P_c x + p_c`` with
+  ``p_c = -E_c (S_c E_c)⁻¹ β_c``, so that ``v_c = 0`` exactly.
+
+The controller's dither (``Controller.dither_volts``, ``dither_omega``) is
+added to each driven output's unlimited command at sample k,
+``u_k += a sin(ω k Δt)``, before the amplifier limits, as the engine does.
 
 What it shares with the engine is the plant's matrices (A, the input map
 ``B_in`` of ``w = [u, τ, r, d]``, where the friction acts) and the run's
@@ -66,12 +92,30 @@ class _EventRun:
         self.x = model.plant.x0.copy()
         self.xi = np.zeros(self.ct.Ce.shape[0])
         self.stuck = list(self.fr.stuck0)
-        self.dirn = [float(np.sign(self.fr.Sv[b] @ self.x)) for b in range(self.nb)]
+        self.dirn = [float(np.sign(self.rate(b, self.x))) for b in range(self.nb)]
         self.u_prev = self.ct.u0.copy()
         self.ff_prev = np.array(self.ct.ff_prev0, dtype=float)
 
+    def rate(self, b, x):
+        """Bearing b's relative rate, the race equation ``v_b = S_v,b x + β_b``."""
+        return self.fr.Sv[b] @ x + self.fr.bias[b]
+
+    def ripple(self, b, t, x):
+        """Bearing b's ripple factor ``f_b = 1 + ε_b sin(k_b θ_b + φ_b)``, ``θ_b = S_a,b x + β_b t``
+        (exactly 1.0 without a ripple)."""
+        fr = self.fr
+        if fr.ripple[b] == 0.0:
+            return 1.0
+        theta = fr.Sa[b] @ x + fr.bias[b] * t
+        return 1.0 + fr.ripple[b] * math.sin(fr.harmonic[b] * theta + fr.phase[b])
+
     def projector(self, stuck):
-        """``(P_c, Lx_c, Lw_c, indices)`` of a stuck set, cached."""
+        """``(P_c, Lx_c, Lw_c, indices, p_c)`` of a stuck set, cached.
+
+        ``P_c = I - E_c (S_c E_c)⁻¹ S_c`` projects the motion onto the stuck set's constraint,
+        ``λ = Lx_c x + Lw_c w`` are its holding torques, and ``p_c = -E_c (S_c E_c)⁻¹ β_c`` is the
+        constant part of the impulse ``x ← P_c x + p_c`` that zeroes the stuck rates ``S_c x + β_c``.
+        """
         key = tuple(bool(b) for b in stuck)
         if key not in self.proj:
             A, Bin, E, Sv = self.cp.A, self.cp.Bin, self.cp.E, self.fr.Sv
@@ -79,13 +123,19 @@ class _EventRun:
             if idx:
                 Ec, Sc = E[:, idx], Sv[idx]
                 M = np.linalg.solve(Sc @ Ec, Sc)
-                self.proj[key] = (np.eye(A.shape[0]) - Ec @ M, -M @ A, -M @ Bin, idx)
+                pc = -Ec @ np.linalg.solve(Sc @ Ec, np.asarray(self.fr.bias, dtype=float)[idx])
+                self.proj[key] = (np.eye(A.shape[0]) - Ec @ M, -M @ A, -M @ Bin, idx, pc)
             else:
-                self.proj[key] = (np.eye(A.shape[0]), None, None, idx)
+                self.proj[key] = (np.eye(A.shape[0]), None, None, idx, np.zeros(A.shape[0]))
         return self.proj[key]
 
     def inputs(self, t, x, u, k, stuck):
-        """``w = [u, τ, r, d]`` at time t: friction of the slipping bearings, the springs' exact residual."""
+        """``w = [u, τ, r, d]`` at time t: the bearings' torque inputs, the springs' exact residual.
+
+        Every bearing's τ carries its race's viscous torque ``μ_b β_b`` (the plant's A sees only
+        ``μ_b S_v,b x``), with the dry friction on or off; a slipping one's adds its rippled Stribeck
+        torque at its rate, race included (with the dry friction on).
+        """
         fr, sp, cp = self.fr, self.md.springs, self.cp
         w = np.zeros(cp.Bin.shape[1])
         w[:self.m] = u
@@ -95,15 +145,18 @@ class _EventRun:
             w[o_d:] = d
             tw = sp.twist @ x - sp.offset @ d
             w[o_r:o_d] = sp.k * (np.sin(tw) - tw)
+        w[o_tau:o_r] = fr.tau_bias                    # a race's viscous torque, dry friction or not
         if fr.on:
             for b in range(self.nb):
                 if not stuck[b]:                      # the sign is the side it slips on (kept by the events)
-                    w[o_tau + b] = self.dirn[b] * float(kinetic(fr.Sv[b] @ x, fr.Tc[b], fr.Ts[b], fr.vs[b]))
+                    f = self.ripple(b, t, x)
+                    w[o_tau + b] += self.dirn[b] * float(kinetic(self.rate(b, x), fr.Tc[b] * f, fr.Ts[b] * f,
+                                                                 fr.vs[b]))
         return w
 
     def constraint(self, t, x, u, k, stuck, b):
         """The torque that holds bearing b (stuck, with the set ``stuck``)."""
-        _, Lxc, Lwc, idx = self.projector(stuck)
+        _, Lxc, Lwc, idx, _ = self.projector(stuck)
         return (Lxc @ x + Lwc @ self.inputs(t, x, u, k, stuck))[idx.index(b)]
 
     def control(self, k):
@@ -122,6 +175,9 @@ class _EventRun:
         rate = (angle - self.ff_prev[ctrl]) / ct.dt
         self.ff_prev[ctrl] = angle
         uc = uc + ct.ff_volts[ctrl] * np.where(np.abs(rate) > ct.ff_band, np.sign(rate), 0.0)
+        dither = ct.dither_volts[ctrl]
+        if np.any(dither):                            # at the sample time k Δt, before the limits
+            uc = uc + dither * math.sin(ct.dither_omega * (k * ct.dt))
         us = uc.copy()
         sat = False
         if am.on:
@@ -149,10 +205,10 @@ class _EventRun:
             return evs
         for b in range(self.nb):
             if not st[b]:                             # slipping: its rate reaches 0 (from the side it moves on)
-                ev = (lambda t, xx, b=b, sg=self.dirn[b]: sg * (fr.Sv[b] @ xx))
+                ev = (lambda t, xx, b=b, sg=self.dirn[b]: sg * self.rate(b, xx))
                 ev.direction = -1
-            else:                                     # stuck: the holding torque reaches breakaway
-                ev = (lambda t, xx, b=b: abs(self.constraint(t, xx, u, k, st, b)) - fr.Ts[b])
+            else:                                     # stuck: the holding torque reaches the (rippled) breakaway
+                ev = (lambda t, xx, b=b: abs(self.constraint(t, xx, u, k, st, b)) - fr.Ts[b] * self.ripple(b, t, xx))
                 ev.direction = 1
             ev.terminal = True
             evs.append((b, ev))
@@ -168,10 +224,11 @@ class _EventRun:
         trial = list(self.stuck)
         trial[b] = True
         lam = self.constraint(t, self.x, u, k, tuple(trial), b)
-        if abs(lam) <= fr.Ts[b]:
+        if abs(lam) <= fr.Ts[b] * self.ripple(b, t, self.x):
             self.stuck[b] = True
             out_events[b] += 1
-            self.x = self.projector(tuple(self.stuck))[0] @ self.x
+            P, _, _, _, pc = self.projector(tuple(self.stuck))
+            self.x = P @ self.x + pc                  # the impulse: the stuck rates to 0, a race's included
         else:                                         # it passes through 0 and slips the other way
             self.dirn[b] = 1.0 if lam > 0 else -1.0
 
@@ -217,6 +274,14 @@ def simulate_events(model: Model, plant: ContinuousPlant, *, rtol: float = 1e-9,
                     method: str = "DOP853", max_step: float = np.inf) -> Outputs:
     """The run of :func:`balloonlqr.sim.stickslip.simulate`, integrated by ``solve_ivp`` with events.
 
+    Between events the state follows ``ẋ = P_c (A x + B_in w(t, x))`` for the current stuck set c, with
+    the bearings' torques, the springs' residual and the twist evaluated at each (t, x) the integrator
+    asks for.  A slipping bearing's rate reaching 0 (its rate including a driven race, ``S_v x + β``)
+    and a stuck bearing's holding torque reaching its breakaway ``f T_S`` (with the friction ripple
+    ``f`` at that instant) are events; at one the stuck set changes, and on sticking the state takes the
+    impulse ``x ← P_c x + p_c`` (the module's docstring gives the model).  The controller runs at the
+    samples, its dither included.
+
     Parameters
     ----------
     model : balloonlqr.sim.stickslip.Model
@@ -235,8 +300,6 @@ def simulate_events(model: Model, plant: ContinuousPlant, *, rtol: float = 1e-9,
     ------
     balloonlqr.sim.engine.SimulationError
         If ``solve_ivp`` fails.
-    ValueError
-        For a bearing with a driven race (``Friction.bias``), which the reference does not model.
 
     Examples
     --------
@@ -250,7 +313,5 @@ def simulate_events(model: Model, plant: ContinuousPlant, *, rtol: float = 1e-9,
     >>> out.x[:, 0].round(8).tolist()
     [1.0, 0.5, 0.25]
     """
-    if np.any(model.friction.bias):
-        raise ValueError("simulate_events: a bearing with a driven race (friction.bias) is not in the reference")
     solver = {"method": method, "rtol": rtol, "atol": atol, "max_step": max_step}
     return _EventRun(model, plant, solver).run()

@@ -108,6 +108,12 @@ class PointingConfig:
         The bearing shaft encoder the feed-forward reads (bits over a turn;
         0: an ideal, unquantised reading); its rate is the difference of two
         readings over the sample interval.
+    friction_ripple : float
+        ε: every bearing's kinetic and breakaway torques vary with its relative
+        angle θ as ``T (1 + ε sin(k θ + φ))`` (0: constant friction, the
+        default), φ drawn from the run's seed ...
+    friction_ripple_harmonic : int
+        ... k, the ripple's cycles per revolution of the bearing.
     """
 
     coulomb_D: float = 0.5
@@ -140,6 +146,8 @@ class PointingConfig:
     torsion_model: str = "prescribed"
     feedforward_deadband_deg_s: float = 0.001
     encoder_bits: int = 16
+    friction_ripple: float = 0.0
+    friction_ripple_harmonic: int = 1
 
     def replace(self, **changes) -> "PointingConfig":
         """A copy with some fields changed."""
@@ -210,6 +218,11 @@ CONFIG_NOTES = {
                                    "fed forward (any count of the encoder exceeds it)"),
     "encoder_bits": ("(feed-forward)", "bits", "a 16-bit shaft encoder, like the angle sensors: 19.8″ a count, "
                      "0.055 °/s a count per 0.1 s sample"),
+    "friction_ripple": ("stiction", "", "0: constant friction (the alternative, a torque that varies around the "
+                        "bearing's revolution, is swept by the design chapter; its size for these bearings is a "
+                        "guess)"),
+    "friction_ripple_harmonic": ("stiction", "cycles/rev", "1: once per revolution, as a race's or a preload's "
+                                 "eccentricity would give"),
 }
 
 #: The fields that name a modelling choice, and their choices (the first is the default).
@@ -286,7 +299,8 @@ def check_scenario(name: str, scenario) -> str:
 
 def check_config_field(name: str, value):
     """A :class:`PointingConfig` field: one of :data:`CHOICES` for a modelling choice, an integer 0-32 for
-    ``encoder_bits``, a bool for ``antiwindup``; > 0 for the rates, limits and times
+    ``encoder_bits``, 1-1000 for ``friction_ripple_harmonic``, [0, 1) for ``friction_ripple``, a bool for
+    ``antiwindup``; > 0 for the rates, limits and times
     (:data:`_POSITIVE`); ``static_ratio`` >= 1; every other magnitude >= 0."""
     unit = CONFIG_NOTES[name][1]
     if name in CHOICES:
@@ -297,6 +311,14 @@ def check_config_field(name: str, value):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 0 <= value <= 32:
             _fail(name, value, "must be an integer from 0 to 32 (bits over a turn; 0: an ideal reading)")
         return int(value)
+    if name == "friction_ripple_harmonic":
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 1 <= value <= 1000:
+            _fail(name, value, "must be an integer from 1 to 1000 (the ripple's cycles per revolution)")
+        return int(value)
+    if name == "friction_ripple":
+        if not 0 <= _number(name, value) < 1:
+            _fail(name, value, "must be >= 0 and < 1 (the ripple's fraction of the friction torque)")
+        return float(value)
     if name == "antiwindup":
         if not isinstance(value, bool):
             _fail(name, value, "must be true or false")

@@ -152,6 +152,13 @@ def _relative_change(a: float, b: float) -> float:
     return abs(b / a - 1)
 
 
+#: The perturbations of the plant on which :func:`feedforward_errors` reruns the azimuth runs, as multiples of its
+#: ``roundoff_delta``: one perturbation is one draw of the round-off spread, and the chattering runs' spread varies
+#: between draws by a factor of two or more (one draw gave 6.5 %, the CLI's ``--perturb`` another 18 %), so the
+#: tolerance is taken over several.
+ROUNDOFF_MULTIPLES = (1.0, -1.0, 2.0, -2.0)
+
+
 def feedforward_errors(params, gains: dict, *, factors, sources, duration_s: float,
                        roundoff_delta: float = ROUNDOFF_DELTA, **kw) -> dict:
     """The all-sources hold of every loop with the friction feed-forward's estimate of T_C at each factor.
@@ -160,33 +167,33 @@ def feedforward_errors(params, gains: dict, *, factors, sources, duration_s: flo
     (:func:`~balloonlqr.studies.pointing.setup.controller`); a factor of 0.5 feeds forward half the
     true kinetic friction.
 
-    The azimuth runs are repeated on the plant perturbed by ``roundoff_delta`` (:func:`perturbed_plant`,
-    the gains kept): the over-compensated runs chatter, and their statistics move with round-off by more
-    than the chapter's other ones.
+    The azimuth runs are repeated on the plant perturbed by each multiple :data:`ROUNDOFF_MULTIPLES` of
+    ``roundoff_delta`` (:func:`perturbed_plant`, the gains kept): the over-compensated runs chatter, and their
+    statistics move with round-off by more than the chapter's other ones.
 
     Returns
     -------
     dict
         ``factors``, per loop ``rms_error_arcsec`` and ``peak_error_arcsec`` (lists over the factors), and
-        ``roundoff_spread``: the largest relative change of an azimuth statistic on the perturbed plant.
+        ``roundoff_spread``: the largest relative change of an azimuth statistic on a perturbed plant.
     """
     cases = [(loop, f) for loop in LOOPS for f in factors]
-    shaken = perturbed_plant(params, roundoff_delta)
+    shaken = [perturbed_plant(params, m * roundoff_delta) for m in ROUNDOFF_MULTIPLES]
     again = [(loop, f) for loop, f in cases if loop != "elevation"]
+    plans = [(params, cases)] + [(p, again) for p in shaken]
     jobs = [partial(setup, loop, p, gains[loop], sources=loop_sources(loop, sources), duration_s=duration_s,
-                    friction_feedforward=f, **kw) for p, cs in ((params, cases), (shaken, again)) for loop, f in cs]
+                    friction_feedforward=f, **kw) for p, cs in plans for loop, f in cs]
     runs = [hold_metrics(r) for r in run_many(jobs, desc="feed-forward runs")]
-    first, second = runs[:len(cases)], dict(zip(again, runs[len(cases):]))
+    first = runs[:len(cases)]
     out = {"factors": [float(f) for f in factors]}
-    spread = 0.0
     for loop in LOOPS:
         ms = [m for (lp, _), m in zip(cases, first) if lp == loop]
         out[loop] = {"rms_error_arcsec": [m["rms_error_arcsec"] for m in ms],
                      "peak_error_arcsec": [m["peak_error_arcsec"] for m in ms]}
-    for case, m in zip(cases, first):
-        if case in second:
-            for k in ("rms_error_arcsec", "peak_error_arcsec"):
-                spread = max(spread, _relative_change(m[k], second[case][k]))
+    spread, base = 0.0, dict(zip(cases, first))
+    for case, m in zip(again * len(shaken), runs[len(cases):]):
+        for k in ("rms_error_arcsec", "peak_error_arcsec"):
+            spread = max(spread, _relative_change(base[case][k], m[k]))
     out["roundoff_spread"] = spread
     return out
 

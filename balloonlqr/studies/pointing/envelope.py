@@ -95,7 +95,8 @@ def breakaway_limit_factor(params: BalloonParams, cfg: PointingConfig) -> float:
 
 #: The inputs in which the runs of one batch may differ (part, field of the engine's :class:`~balloonlqr.sim.stickslip.Model`).
 _VARYING = {("plant", "x0"), ("plant", "nsamples"), ("friction", "Tc"), ("friction", "Ts"), ("friction", "stuck0"),
-            ("controller", "u0"), ("controller", "ff_prev0"), ("sensors", "noise"), ("disturbances", "d")}
+            ("controller", "u0"), ("controller", "ff_prev0"), ("sensors", "noise"), ("disturbances", "d"),
+            ("friction", "ripple"), ("friction", "phase"), ("controller", "dither_volts")}
 
 
 def _check_shared(base: Setup, cell: Setup, what: str) -> None:
@@ -146,7 +147,10 @@ def hold_cells(loop: str, params: BalloonParams, gain, configs: Sequence[Pointin
                      d=np.array([f.model.disturbances.d for f in full]),
                      amp=rep([c.continuous.torsion_amplitude for c in cells], S),
                      unit_twist=twist_wave(base.continuous.torsion_rate, base.nsamples * substeps, dt / substeps),
-                     d_bias=rep([[0.0, wind_mean_torque(c, set(sources), params)] for c in configs], S, axis=0))
+                     d_bias=rep([[0.0, wind_mean_torque(c, set(sources), params)] for c in configs], S, axis=0),
+                     ripple=rep([c.model.friction.ripple for c in cells], S, axis=0),
+                     phase=np.tile([f.model.friction.phase for f in full], (C, 1)),
+                     dither_volts=rep([c.model.controller.dither_volts for c in cells], S, axis=0))
     error, code = ss.simulate_batch(base.model, batch)
     if np.any(code):
         r = int(np.flatnonzero(code)[0])

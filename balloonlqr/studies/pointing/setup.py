@@ -28,7 +28,7 @@ import numpy as np
 
 from ...design.synthesis import zoh
 from ...model import dynamics
-from ...model.dynamics import PHI, PHID, QD, QG, UD, UW, VB, VD, VG, VW, IW, ID
+from ...model.dynamics import PHI, PHID, QD, QG, QW, UD, UW, VB, VD, VG, VW, IW, ID
 from ...model.friction import stribeck
 from ...model.params import BalloonParams
 from ...sim import closed_loop as cl
@@ -39,7 +39,15 @@ from .config import (ARCSEC, DESIGN_LOOP, LOOPS, RPM, SOURCES, PointingConfig, c
                      check_sources)
 
 __all__ = ["Setup", "setup", "closed_loop", "sensors", "friction_columns", "stuck_set_matrices",
-           "disturbances", "wind_mean_torque", "wind_torque_rms", "twist_wave", "bearing_angle", "steady_state", "controller", "amplifiers", "noise_streams"]
+           "disturbances", "wind_mean_torque", "wind_torque_rms", "twist_wave", "bearing_angle", "bearing_angles",
+           "steady_state", "controller", "amplifiers", "noise_streams", "BREAKAWAY_REFINEMENT"]
+
+#: The parts in which the engine steps again a substep in which a stuck bearing breaks away (so that the
+#: breakaway falls within 1/8 of a substep of its time, not at the next substep's start).  Chosen against the
+#: event-based reference: with 1, a dither's breakaways (which follow its steps at the samples within a
+#: winding's L/R, about one substep) put the engine 1.3e-3 to 2.5e-3 of the peak error from the reference,
+#: outside the 1e-3 of the pointing study's criterion (``08_pointing_design``'s two-integrator check).
+BREAKAWAY_REFINEMENT = 8
 
 
 @dataclass(frozen=True)
@@ -98,10 +106,10 @@ class Setup:
 
 
 def noise_streams(seed: int, loop: str):
-    """Independent generators for (sensors, wind) of a loop, from the one seed."""
+    """Independent generators for (sensors, wind, the bearings' ripple phases) of a loop, from the one seed."""
     base = np.random.SeedSequence(seed)
     key = LOOPS.index(loop)
-    return [np.random.default_rng(np.random.SeedSequence(base.entropy, spawn_key=(key, j))) for j in range(2)]
+    return [np.random.default_rng(np.random.SeedSequence(base.entropy, spawn_key=(key, j))) for j in range(3)]
 
 
 def closed_loop(loop: str, p: BalloonParams, gain, *, command_deg: float, flywheel_rpm: float,
@@ -160,6 +168,17 @@ def friction_columns(p: BalloonParams, loop: str) -> tuple[np.ndarray, np.ndarra
     Sv[0, VG], Sv[0, VD] = 1.0, -1.0
     Sv[1, VW], Sv[1, VG] = 1.0, -1.0
     return E, Sv
+
+
+def bearing_angles(loop: str) -> np.ndarray:
+    """Sa (nb × n): each bearing's relative angle in the state, whose rate is its relative rate of
+    :func:`friction_columns`: ``q_G - q_D`` and ``q_W - q_G`` (azimuth), φ (elevation)."""
+    if loop == "elevation":
+        return bearing_angle(loop)[None]
+    Sa = np.zeros((2, 12))
+    Sa[0] = bearing_angle(loop)
+    Sa[1, QW], Sa[1, QG] = 1.0, -1.0
+    return Sa
 
 
 def stuck_set_matrices(A, Bin, E, Sv, h: float):
@@ -338,7 +357,8 @@ def bearing_angle(loop: str) -> np.ndarray:
 
 
 def controller(loop: str, p: BalloonParams, lp, C, u0, cfg: PointingConfig, on: set, Sv, *, dt: float,
-               friction_feedforward: float, x0=None) -> ss.Controller:
+               friction_feedforward: float, x0=None, dither_amplitude_A: float = 0.0,
+               dither_frequency_hz: float = 0.0) -> ss.Controller:
     """The law ``u = u0 - K_i ξ - K_p p`` in the measurements, anti-windup, delay and friction feed-forward.
 
     The integrated and proportional signals are read from the sensors:
@@ -349,6 +369,11 @@ def controller(loop: str, p: BalloonParams, lp, C, u0, cfg: PointingConfig, on: 
     the true torque), by the sign of the bearing's rate as measured: the
     bearing's shaft encoder (``encoder_bits`` over a turn) differenced over
     ``dt``.  Its reading a sample before the start is that of the steady state.
+
+    The dither adds ``R I_d sin(2π f t_k)`` to the decoupler's (elevation's) command at each sample
+    ``t_k``, before the limits: the voltage whose current, through the winding's resistance alone, has
+    the amplitude ``I_d = dither_amplitude_A`` (the winding's time constant L/R and the back-emf are
+    neglected in choosing it; the plant's motor model keeps both).
     """
     C_pinv = np.linalg.pinv(C)
     Ce_y, Cp_y = lp.Ce @ C_pinv, lp.Cp @ C_pinv
@@ -366,12 +391,16 @@ def controller(loop: str, p: BalloonParams, lp, C, u0, cfg: PointingConfig, on: 
             * friction_feedforward
         before = angle @ x0 - dt * (Sv[0] @ x0)
         ff_prev0[j] = lsb * round(before / lsb) if lsb else before
+    dither = np.zeros(m)
+    if dither_amplitude_A:
+        dither[UD if loop != "elevation" else 0] = (p.R_D if loop != "elevation" else p.R_E) * dither_amplitude_A
     f = np.ascontiguousarray
     return ss.Controller(float(dt), np.array(lp.controlled, dtype=np.int64), f(u0, dtype=float), f(Ki), f(Kp),
                          f(Ce_y), f(lp.ce, dtype=float), f(Cp_y), f(lp.cp, dtype=float), f(lp.p0, dtype=float),
                          "saturation" in on and cfg.antiwindup,
                          f((dt / cfg.antiwindup_tracking_s) * np.linalg.pinv(Ki)), "delay" in on, ff_row, ff_volts,
-                         math.radians(cfg.feedforward_deadband_deg_s), lsb, ff_prev0)
+                         math.radians(cfg.feedforward_deadband_deg_s), lsb, ff_prev0, dither,
+                         2 * math.pi * float(dither_frequency_hz))
 
 
 def _springs(loop: str, p: BalloonParams, A):
@@ -387,11 +416,18 @@ def _springs(loop: str, p: BalloonParams, A):
                                                         offset), Bd)
 
 
+def _check_refinement(name: str, value) -> None:
+    """A breakaway refinement: a whole number from 1 to 1000."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 1000:
+        raise ValueError(f"{name} = {value!r}: must be a whole number from 1 to 1000")
+
+
 def setup(loop: str, params: BalloonParams, gain, *, sources: Sequence[str] = SOURCES,
           config: PointingConfig | None = None, scenario: str = "hold", duration_s: float = 3600.0,
           seed: int = 0, dt: float = 0.1, substeps: int = 40, command_deg: float = 10.0,
           flywheel_rpm: float = 60.0, command_entry: str = "error", noise_scale: float = 1.0,
-          friction_feedforward: float = 0.0, race_rate_deg_s: float = 0.0) -> Setup:
+          friction_feedforward: float = 0.0, race_rate_deg_s: float = 0.0, dither_amplitude_A: float = 0.0,
+          dither_frequency_hz: float = 0.0, breakaway_refinement: int = BREAKAWAY_REFINEMENT) -> Setup:
     """Build one run: plant, controller, sensors and disturbances.
 
     Parameters
@@ -413,6 +449,9 @@ def setup(loop: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
         Seed of all the noise (:class:`numpy.random.SeedSequence`).
     substeps : int
         Engine substeps per sample interval.
+    breakaway_refinement : int
+        A substep in which a stuck bearing breaks away is stepped again in this many parts
+        (:data:`BREAKAWAY_REFINEMENT`; 1: the breakaway waits for the next substep's start).
     command_deg : float
         The slew's step, deg.
     flywheel_rpm : float
@@ -433,6 +472,10 @@ def setup(loop: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
         plus this, and does not reverse while the rate exceeds the twist's
         swing (``balloonlqr.studies.pointing_design``).  Not with the feed-forward,
         whose encoder reads the body, not the race.
+    dither_amplitude_A, dither_frequency_hz : float
+        0 (no dither), or a sine added to the decoupler's (elevation's) command at
+        every sample, of this current amplitude (A, through the winding's
+        resistance) and frequency (Hz, below the sampling's Nyquist frequency).
     """
     check_loop("loop", loop)
     check_scenario("scenario", scenario)
@@ -440,21 +483,32 @@ def setup(loop: str, params: BalloonParams, gain, *, sources: Sequence[str] = SO
     if not duration_s > 0:
         raise ValueError(f"duration_s = {duration_s!r}: must be > 0, a whole number of sample intervals")
     nsamples = check_multiple("duration_s", duration_s, dt)
+    _check_refinement("breakaway_refinement", breakaway_refinement)
     if race_rate_deg_s and (loop == "elevation" or friction_feedforward):
         raise ValueError(f"race_rate_deg_s = {race_rate_deg_s!r}: a driven race is an azimuth decoupler's, "
                          "and not with the friction feed-forward (its encoder reads the body, not the race)")
+    if dither_amplitude_A or dither_frequency_hz:
+        for name, v in (("dither_amplitude_A", dither_amplitude_A), ("dither_frequency_hz", dither_frequency_hz)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"{name} = {v!r}: must be a finite number > 0 (both, or neither, for a dither)")
+        if not dither_frequency_hz < 0.5 / dt:
+            raise ValueError(f"dither_frequency_hz = {dither_frequency_hz!r}: must be below the sampling's Nyquist "
+                             f"frequency, {0.5 / dt:g} Hz (the dither is added at the samples)")
     lp = closed_loop(loop, params, gain, command_deg=command_deg if scenario == "slew" else 0.0,
                      flywheel_rpm=flywheel_rpm, command_entry=command_entry)
     return _assemble(loop, scenario, src, params, lp, config or PointingConfig(), seed=seed, dt=dt,
                      nsamples=nsamples, substeps=substeps, flywheel_rpm=flywheel_rpm, noise_scale=noise_scale,
-                     friction_feedforward=friction_feedforward, race_rate_deg_s=race_rate_deg_s)
+                     friction_feedforward=friction_feedforward, race_rate_deg_s=race_rate_deg_s,
+                     dither_amplitude_A=dither_amplitude_A, dither_frequency_hz=dither_frequency_hz,
+                     breakaway_refinement=breakaway_refinement)
 
 
 def _assemble(loop, scenario, src, p, lp, cfg, *, seed, dt, nsamples, substeps, flywheel_rpm, noise_scale,
-              friction_feedforward, race_rate_deg_s=0.0) -> Setup:
+              friction_feedforward, race_rate_deg_s=0.0, dither_amplitude_A=0.0, dither_frequency_hz=0.0,
+              breakaway_refinement=BREAKAWAY_REFINEMENT) -> Setup:
     """The :class:`Setup` of a checked run, from the builders."""
     on = set(src)
-    rng_sensor, rng_wind = noise_streams(seed, loop)
+    rng_sensor, rng_wind, rng_phase = noise_streams(seed, loop)
     A, B = lp.A[0], lp.B[0]
     C, sigma, lsb, names = sensors(loop, cfg)
     E, Sv = friction_columns(p, loop)
@@ -471,6 +525,8 @@ def _assemble(loop, scenario, src, p, lp, cfg, *, seed, dt, nsamples, substeps, 
               and cfg.torsion_model == "mode" else 0.0)
     Bin = np.concatenate([B, E, F, Bd], axis=1)             # w = [u, τ, r, d]
     Phi, Gam, Lx, Lw, Pimp = stuck_set_matrices(A, Bin, E, Sv, dt / substeps)
+    M = int(breakaway_refinement)
+    PhiM, GamM = stuck_set_matrices(A, Bin, E, Sv, dt / substeps / M)[:2] if M > 1 else (Phi, Gam)
     bearings = cfg.bearings(loop)
     bias = np.zeros(Sv.shape[0])
     bias[0] = -math.radians(race_rate_deg_s)          # v = q̇_G - (q̇_D + race rate)
@@ -482,12 +538,15 @@ def _assemble(loop, scenario, src, p, lp, cfg, *, seed, dt, nsamples, substeps, 
                            np.array([b.breakaway for b in bearings], dtype=float),
                            np.array([b.stribeck_velocity for b in bearings], dtype=float), stuck0, Lx, Lw, Pimp,
                            bias, bias * np.array([p.mu_D, p.mu_W] if loop != "elevation" else [p.mu_E]),
-                           race_impulse(E, Sv, bias))
+                           race_impulse(E, Sv, bias), bearing_angles(loop),
+                           np.full(Sv.shape[0], float(cfg.friction_ripple) if "stiction" in on else 0.0),
+                           np.full(Sv.shape[0], float(cfg.friction_ripple_harmonic)),
+                           rng_phase.uniform(0.0, 2 * math.pi, Sv.shape[0]))
     plant = ss.Plant(Phi, Gam, x0, int(PHI if loop == "elevation" else QG), float(lp.command), nsamples,
-                     int(substeps))
+                     int(substeps), PhiM, GamM, M)
     model = ss.Model(plant, friction, springs,
                      controller(loop, p, lp, C, u0, cfg, on, Sv, dt=dt, friction_feedforward=friction_feedforward,
-                                x0=x0),
+                                x0=x0, dither_amplitude_A=dither_amplitude_A, dither_frequency_hz=dither_frequency_hz),
                      amplifiers(loop, p, lp, cfg, on),
                      ss.Sensors(C, noise, lsb if "quantization" in on else np.zeros_like(lsb)), ss.Disturbances(d))
     return Setup(loop, scenario, src, ss.contiguous(model), ContinuousPlant(A, Bin, E, a_T, w_T, wind), bearings,

@@ -10,7 +10,10 @@
   already has the pivot law's structure, its decoupler row acting on the flywheel's speed error and
   its integral (Table 2);
 * ``reweighted``: the LQR with every state weight ×``weights_factor`` (a stiffer loop against the
-  friction transients).
+  friction transients);
+* ``dither``: the same gains, with a sine of ``dither_amplitude_A`` at ``dither_frequency_hz`` added to
+  the decoupler's command, which keeps the bearing slipping through the twist's reversals (the classic
+  software answer to stiction; :func:`~balloonlqr.studies.pointing_design.dither_search` chooses it).
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from ..pointing.improvements import loop_gains
 __all__ = ["DESIGN_NAMES", "Design", "designs"]
 
 #: The designs, in the order the chapter shows them.
-DESIGN_NAMES = ("as_designed", "race", "feedforward", "reweighted")
+DESIGN_NAMES = ("as_designed", "race", "feedforward", "reweighted", "dither")
 
 
 @dataclass(frozen=True)
@@ -40,6 +43,8 @@ class Design:
         Rate of the decoupler bearing's driven race, deg/s (0: an ordinary bearing).
     friction_feedforward : float
         The feed-forward's estimate of the decoupler bearing's kinetic friction over the true one (0: off).
+    dither_amplitude_A, dither_frequency_hz : float
+        The dither added to the decoupler's command: its current amplitude (A) and frequency (Hz); 0: none.
     """
 
     name: str
@@ -48,6 +53,8 @@ class Design:
     weights_factor: float = 1.0
     race_rate_deg_s: float = 0.0
     friction_feedforward: float = 0.0
+    dither_amplitude_A: float = 0.0
+    dither_frequency_hz: float = 0.0
 
     def weights(self, weights: dict) -> dict:
         """The design's LQR weights: ``weights`` (design loop -> (Q_diag, R_diag)) with Q × ``weights_factor``."""
@@ -59,25 +66,32 @@ class Design:
 
     def run_settings(self) -> dict:
         """The keywords of :func:`~balloonlqr.studies.pointing.setup` that make the design."""
-        return {"race_rate_deg_s": self.race_rate_deg_s, "friction_feedforward": self.friction_feedforward}
+        out = {"race_rate_deg_s": self.race_rate_deg_s, "friction_feedforward": self.friction_feedforward}
+        if self.dither_amplitude_A:
+            out.update(dither_amplitude_A=self.dither_amplitude_A, dither_frequency_hz=self.dither_frequency_hz)
+        return out
 
     def record(self) -> dict:
         """The design's parameters for the results file."""
         return {"title": self.title, "remedy": self.remedy, "weights_factor": self.weights_factor,
-                "race_rate_deg_s": self.race_rate_deg_s, "friction_feedforward": self.friction_feedforward}
+                "race_rate_deg_s": self.race_rate_deg_s, "friction_feedforward": self.friction_feedforward,
+                "dither_amplitude_A": self.dither_amplitude_A, "dither_frequency_hz": self.dither_frequency_hz}
 
 
-def designs(*, race_rate_deg_s: float, feedforward_estimate: float, weights_factor: float) -> dict:
+def designs(*, race_rate_deg_s: float, feedforward_estimate: float, weights_factor: float,
+            dither_amplitude_A: float, dither_frequency_hz: float) -> dict:
     """The designs of :data:`DESIGN_NAMES` with the given parameters, by name.
 
     Examples
     --------
-    >>> d = designs(race_rate_deg_s=4.0, feedforward_estimate=1.0, weights_factor=100.0)
+    >>> d = designs(race_rate_deg_s=4.0, feedforward_estimate=1.0, weights_factor=100.0,
+    ...             dither_amplitude_A=1.0, dither_frequency_hz=2.0)
     >>> list(d), d["race"].run_settings()
-    (['as_designed', 'race', 'feedforward', 'reweighted'], {'race_rate_deg_s': 4.0, 'friction_feedforward': 0.0})
+    (['as_designed', 'race', 'feedforward', 'reweighted', 'dither'], {'race_rate_deg_s': 4.0, 'friction_feedforward': 0.0})
     """
     for name, v in (("race_rate_deg_s", race_rate_deg_s), ("feedforward_estimate", feedforward_estimate),
-                    ("weights_factor", weights_factor)):
+                    ("weights_factor", weights_factor), ("dither_amplitude_A", dither_amplitude_A),
+                    ("dither_frequency_hz", dither_frequency_hz)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
             raise ValueError(f"{name} = {v!r}: must be a finite number > 0")
     return {
@@ -91,4 +105,7 @@ def designs(*, race_rate_deg_s: float, feedforward_estimate: float, weights_fact
         "reweighted": Design("reweighted", f"weights ×{weights_factor:g}",
                              "the LQR re-weighted: every state weight multiplied",
                              weights_factor=float(weights_factor)),
+        "dither": Design("dither", f"dither {dither_amplitude_A:g} A, {dither_frequency_hz:g} Hz",
+                         "a sine added to the decoupler's command that keeps the bearing slipping",
+                         dither_amplitude_A=float(dither_amplitude_A), dither_frequency_hz=float(dither_frequency_hz)),
     }

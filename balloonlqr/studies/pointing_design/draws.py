@@ -19,7 +19,7 @@ from .. import uncertainty as un
 from ..pointing.checks import spawned_seeds
 from ..pointing.config import PointingConfig
 
-__all__ = ["DisturbanceSpec", "Sample", "draw_samples", "check_range"]
+__all__ = ["DisturbanceSpec", "Sample", "draw_samples", "check_range", "worst_corner"]
 
 
 def check_range(name: str, value, *, closed: bool = False) -> tuple:
@@ -116,3 +116,17 @@ def draw_samples(n: int, seed: int, *, config: PointingConfig, nominal: BalloonP
                              coulomb_W=f * config.coulomb_W, coulomb_E=f * config.coulomb_E)
         out.append(Sample(plants[i], cfg, int(seeds[i]), m))
     return out
+
+
+def worst_corner(config: PointingConfig, disturbances: DisturbanceSpec) -> PointingConfig:
+    """``config`` at the corner of the Monte Carlo's support where the twist swings fastest against the balloon's
+    turn: the largest amplitude, the slowest balloon and the shortest period (the bearing's rate swing
+    ``a 2π/P`` is largest there, its mean rate ``Ω_B`` smallest).
+
+    >>> c = worst_corner(PointingConfig(), DisturbanceSpec())
+    >>> c.torsion_amplitude_deg, c.balloon_rate_deg_s, c.torsion_period_s
+    (30.0, 0.2, 58.0)
+    """
+    return config.replace(torsion_amplitude_deg=disturbances.amplitude_deg[1],
+                          balloon_rate_deg_s=disturbances.balloon_rate_deg_s[0],
+                          torsion_period_s=disturbances.torsion_period_s[0])

@@ -123,9 +123,10 @@ def recommend(results: dict) -> str | None:
                                   -results[n]["monte_carlo"]["budgets"]["max_abs_voltage"]))
 
 
-def yield_tolerance(results: dict) -> float:
+def yield_tolerance(results: dict, extra=()) -> float:
     """How far round-off can move a yield: the largest fraction of a design's Monte Carlo samples (or of an
-    envelope cell's seeds) whose peak lies within :data:`~balloonlqr.studies.pointing.STATISTICAL_RTOL` of 0.1°.
+    envelope cell's seeds, or of the runs of one yield in ``extra``: arrays whose last axis holds them) whose peak
+    lies within :data:`~balloonlqr.studies.pointing.STATISTICAL_RTOL` of 0.1°.
 
     A run whose peak error lies that close to the requirement can cross it when its stick/slip statistics
     move in their last digits, so a yield (the fraction of runs that meet 0.1°) is reproducible only to
@@ -138,6 +139,10 @@ def yield_tolerance(results: dict) -> float:
         worst = max(worst, float(np.mean(np.abs(peaks - req) <= rt * req)))
         env = np.asarray(r["envelope"]["map"]["peak_error_arcsec"])
         worst = max(worst, float((np.abs(env - req) <= rt * req).mean(axis=-1).max()))
+    for peaks in extra:
+        peaks = np.asarray(peaks, dtype=float)
+        if peaks.size:
+            worst = max(worst, float((np.abs(peaks - req) <= rt * req).mean(axis=-1).max()))
     return worst
 
 
