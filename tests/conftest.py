@@ -1,18 +1,18 @@
-"""Shared fixtures: the paper's weights, the nominal designs, and the two executions of every chapter.
+"""Shared fixtures: the paper's weights, the nominal designs, and the executions of every chapter.
 
-The suite executes each chapter at most twice (issue 17, Sec. 6): once with its defaults
-(:func:`fresh_runs`) and once with every default plant value moved by a relative ±1e-12
-(:func:`perturbed_runs`, the round-off check).  Every test that needs an executed chapter uses
-these two folders.
+By hand (``pytest tests``), the suite executes each chapter at most twice (issue 17, Sec. 6):
+once with its defaults (:func:`fresh_runs`) and once with every default plant value moved by a
+relative ±1e-12 (:func:`perturbed_runs`, the round-off check).  The first test that needs a
+folder starts both executions at once, as two ``balloonlqr verify --out`` processes, one per core.
 
-Under ``make test`` neither is executed here: ``make test`` first runs ``pytest --nbval`` on a
-copy of ``book/`` in ``_build/nbval`` (nbval executes every committed notebook, which writes its
-fresh ``<stem>.json`` there), and beside it, on the other core,
-``balloonlqr verify --perturb 1e-12 --out _build/perturbed``; then it runs ``pytest tests`` with
-``BALLOONLQR_TEST_FRESH=_build/nbval`` and ``BALLOONLQR_TEST_PERTURBED=_build/perturbed``, and the
-fixtures use those folders.  Without the variables (``pytest tests`` by hand), the first test
-that needs a folder starts both executions at once, as two ``balloonlqr verify --out``
-processes, one per core.  No wall-clock limit decides the outcome.
+Under ``make test`` each chapter is executed once, and both fixtures are that execution: ``make
+test`` runs ``pytest --nbval`` on a copy of ``book/`` in ``_build/nbval``, its chapters split
+between the two cores, with ``BALLOONLQR_PERTURB=1e-12`` (nbval's kernels inherit it).  nbval so
+compares every displayed output of the perturbed plant with the book's, which is the round-off
+check's first half, and the notebooks leave their ``<stem>.json`` in that folder, which the tests
+judge by verify's tolerances.  ``make test`` sets ``BALLOONLQR_TEST_FRESH`` and
+``BALLOONLQR_TEST_PERTURBED`` both to that folder (:data:`ONE_EXECUTION`), so a test that reads
+:func:`fresh_runs` compares by tolerance, never by bytes.  No wall-clock limit decides the outcome.
 """
 
 import os
@@ -34,6 +34,8 @@ PERTURBATION = 1e-12
 #: Environment variables naming folders that already hold the two executions (set by ``make test``).
 FRESH_ENV, PERTURBED_ENV = "BALLOONLQR_TEST_FRESH", "BALLOONLQR_TEST_PERTURBED"
 STEMS = [p.stem for p in notebooks()]
+#: Whether both fixtures are the one perturbed execution that nbval made and compared (``make test``).
+ONE_EXECUTION = bool(os.environ.get(PERTURBED_ENV)) and os.environ.get(PERTURBED_ENV) == os.environ.get(FRESH_ENV)
 
 
 @pytest.fixture(scope="session")

@@ -21,6 +21,7 @@ import pytest
 
 from balloonlqr import chapters
 from balloonlqr.chapters.base import ChapterParams, ParameterError, param
+from balloonlqr.book import verify
 from balloonlqr.cli import build, main as cli, params_io, runner
 from balloonlqr.cli.common import NotebookFailed, UsageError, notebooks, resolve_notebook
 from balloonlqr.design import loops, robustness as rb, study
@@ -402,7 +403,7 @@ def test_run_with_new_weights(tmp_path, fresh_runs, capsys):
     assert new["parameters"]["notebook"]["mimo_R_diag"] == [1, 3]
     Kn, Ko = np.array(new["mimo"]["K_continuous"]), np.array(old["mimo"]["K_continuous"])
     assert np.max(np.abs(Kn - Ko) / np.abs(Ko)) > 0.05
-    assert new["siso"] == old["siso"]
+    assert verify.compare(old["siso"], new["siso"]) == []  # by tolerance: under make test, old is perturbed
     nb = json.loads((out / f"{STEM}.ipynb").read_text())
     assert nb["metadata"]["balloonlqr"]["parameters"] == {"mimo_R_diag": [1, 3]}
     injected = [c for c in nb["cells"] if "injected-parameters" in c["metadata"].get("tags", [])]

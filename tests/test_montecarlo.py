@@ -511,3 +511,21 @@ def test_no_sentence_or_key_calls_a_sample_inside_the_mu_box_certified():
     sentences = [s for s in re.split(r"(?<=\.)\s+|\n", text) if re.search(r"μ box|mu box", s) and
                  re.search(r"\bcertified\b", s)]                   # sentences and table rows
     assert sentences and all(re.search(r"\bnot\b|only", s) for s in sentences), sentences
+
+
+def test_the_same_commit_and_machine_give_identical_notebooks_and_results(tmp_path):
+    """Determinism: the chapter run twice, seeded noise and holds included, gives the same bytes.
+
+    ``make test`` executes the book once, on the perturbed plant (its nbval and round-off check), so
+    this is where one machine repeating itself to the bit is shown: a small Monte Carlo chapter with
+    chunks, holds and a stress test, twice, its notebook and results file compared byte for byte.
+    """
+    args = ["-p", "n_samples", "200", "-p", "chunk_size", "100", "-p", "hold_samples", "6", "-p", "stress_samples",
+            "100", "-p", "sobol_base_samples", "0", "-p", "sobol_max_base_samples", "0", "--no-progress"]
+    outs = [tmp_path / "first", tmp_path / "second"]
+    for out in outs:
+        r = subprocess.run([sys.executable, "-m", "balloonlqr", "run", "monte_carlo", *args, "--out", str(out)],
+                           cwd=REPO, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr[-2000:]
+    for name in ("07_monte_carlo.json", "07_monte_carlo.ipynb"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name

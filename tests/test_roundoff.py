@@ -25,7 +25,7 @@ import pytest
 
 from balloonlqr.book import verify
 from balloonlqr.cli import main as cli
-from conftest import PERTURBATION, STEMS
+from conftest import ONE_EXECUTION, PERTURBATION, STEMS
 
 REPO = Path(__file__).resolve().parents[1]
 BOOK = REPO / "book"
@@ -37,6 +37,13 @@ def _nb(path):
 
 @pytest.mark.parametrize("stem", STEMS)
 def test_displayed_outputs_survive_a_round_off_perturbation(perturbed_runs, stem):
+    if ONE_EXECUTION:
+        # make test: nbval executed this chapter on the perturbed plant and compared every output with
+        # the book's (make test fails when it finds one that differs); here, that the plant it ran was moved
+        ref = json.loads((BOOK / f"{stem}.json").read_text(encoding="utf-8"))
+        new = json.loads((perturbed_runs / f"{stem}.json").read_text(encoding="utf-8"))
+        assert new["parameters"]["plant"] != ref["parameters"]["plant"]
+        return
     nb = _nb(perturbed_runs / f"{stem}.ipynb")
     assert nb["metadata"]["balloonlqr"]["perturbation"] == PERTURBATION
     assert verify.compare_displayed(_nb(BOOK / f"{stem}.ipynb"), nb) == []

@@ -93,7 +93,8 @@ def test_a_fresh_run_displays_what_the_book_shows(fresh_runs, stem):
     """The outputs nbval compares are the book's.
 
     Under ``make test`` the folder is nbval's: its notebooks are the book's copies, which nbval
-    has just re-executed and compared output by output; by hand, they are this session's run.
+    has just re-executed on the perturbed plant and compared output by output; by hand, they are
+    this session's run with the defaults.
     """
     fresh = json.loads((fresh_runs / f"{stem}.ipynb").read_text(encoding="utf-8"))
     book = json.loads((BOOK / f"{stem}.ipynb").read_text(encoding="utf-8"))

@@ -39,6 +39,8 @@ from .common import NotebookFailed, UsageError
 __all__ = ["KERNEL", "NotebookFailed", "kernel_manager", "execute", "install", "install_all"]
 
 KERNEL = "python3"
+#: The id of the cell papermill injects for ``-p`` values (papermill's own is random).
+INJECTED_ID = "injected-parameters"
 #: Seconds papermill waits for a started kernel to answer: a guard against a hang, never a verdict.
 KERNEL_START_GUARD_S = 3600
 
@@ -48,12 +50,16 @@ def _strip_execution_metadata(nb) -> float | None:
 
     Consecutive pieces of one stream are joined too: the kernel splits
     printed text into outputs wherever its flushes happen to fall, which
-    would make two executions of the same code differ.
+    would make two executions of the same code differ.  The cell papermill
+    injects for ``-p`` values gets a fixed id (:data:`INJECTED_ID`): papermill
+    draws a random one, which would make two runs with the same values differ.
     """
     duration = nb.metadata.pop("papermill", {}).get("duration")
     for cell in nb.cells:
         cell.metadata.pop("papermill", None)
         cell.metadata.pop("execution", None)
+        if "injected-parameters" in cell.metadata.get("tags", []) and "id" in cell:
+            cell.id = INJECTED_ID
         if cell.cell_type == "code":
             cell.outputs = _join_streams(cell.outputs)
     return duration
