@@ -29,7 +29,10 @@ from test_offline_book import LOCAL, REPO, SHOTS, browser  # noqa: F401 (fixture
 
 JUPYTER = [sys.executable, "-m", "jupyter"]
 NOTEBOOK = REPO / "notebooks" / "03_lqr_synthesis.ipynb"
-GUARD_S = 300  # a guard against a hang, never what decides the test
+# A guard against a hang, never what decides the test: Run All of this 10 s notebook took 35 s alone and
+# over 300 s (the guard until December 2026, which then failed CI) while the browser tests ran ten times
+# slower than alone; the hour of every other guard of the project (the Makefile's HANG_GUARD_S).
+GUARD_S = 3600
 STDERR = "[data-mime-type='application/vnd.jupyter.stderr']"  # JupyterLab renders errors and stderr so
 ENAME = re.compile(r"^(Traceback \(most recent call last\)|\w+(Error|Exception): )", re.M)  # as a traceback shows
 USER_SETTINGS = {"apputils-extension/notification": {"fetchNews": "false", "checkForUpdates": False},
