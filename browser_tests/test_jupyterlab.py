@@ -24,15 +24,18 @@ from pathlib import Path
 from urllib.parse import urlparse
 
 import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 from test_offline_book import LOCAL, REPO, SHOTS, browser  # noqa: F401 (fixture)
 
 JUPYTER = [sys.executable, "-m", "jupyter"]
 NOTEBOOK = REPO / "notebooks" / "03_lqr_synthesis.ipynb"
-# A guard against a hang, never what decides the test: Run All of this 10 s notebook took 35 s alone and
-# over 300 s (the guard until December 2026, which then failed CI) while the browser tests ran ten times
-# slower than alone; the hour of every other guard of the project (the Makefile's HANG_GUARD_S).
-GUARD_S = 3600
+GUARD_S = 900  # a guard against a hang, never what decides the test (Run All takes 35 s alone)
+#: How long Run All may take to start a cell before it is given again: JupyterLab can drop a Run All given
+#: as soon as the kernel first reads idle (seen on a loaded machine: no cell ran, the kernel idle for 10 min).
+START_S = 30
+#: Run All is given at most this many times (it starts the notebook afresh, so giving it again is harmless).
+RUN_ALL_TRIES = 5
 STDERR = "[data-mime-type='application/vnd.jupyter.stderr']"  # JupyterLab renders errors and stderr so
 ENAME = re.compile(r"^(Traceback \(most recent call last\)|\w+(Error|Exception): )", re.M)  # as a traceback shows
 USER_SETTINGS = {"apputils-extension/notification": {"fetchNews": "false", "checkForUpdates": False},
@@ -101,8 +104,15 @@ def test_run_all_in_jupyterlab(lab, browser):  # noqa: F811
     page.goto(f"{url}/lab/tree/{NOTEBOOK.name}?token={token}")
     idle = page.locator(".jp-NotebookPanel .jp-Notebook-ExecutionIndicator[data-status='idle']")
     idle.wait_for()
-    page.get_by_role("menuitem", name="Run", exact=True).click()
-    page.locator(".lm-Menu li[data-command='runmenu:run-all']").click()
+    for _ in range(RUN_ALL_TRIES):  # until a cell has started: queued or running ([*]) or numbered
+        page.get_by_role("menuitem", name="Run", exact=True).click()
+        page.locator(".lm-Menu li[data-command='runmenu:run-all']").click()
+        try:
+            page.wait_for_function("""() => [...document.querySelectorAll('.jp-CodeCell .jp-InputArea-prompt')]
+                .some(p => /^\\[(\\*|\\d+)\\]:$/.test(p.textContent.trim()))""", polling=250, timeout=START_S * 1000)
+            break
+        except PlaywrightTimeoutError:
+            continue
     outputs, images = page.locator(".jp-OutputArea-output"), page.locator(".jp-OutputArea-output img")
     try:  # done: no cell queued or running ([*]), and every cell numbered or an error stopped the run
         page.wait_for_function(f"""() => {{
