@@ -59,7 +59,7 @@ __all__ = ["Plant", "Friction", "Springs", "Controller", "Amplifiers", "Sensors"
 # -- the controller at a sample --------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _measure(se, k, x, y):
     """``y = q(C x + noise[k])``."""
     C, noise, lsb = se.C, se.noise[k], se.lsb
@@ -72,7 +72,7 @@ def _measure(se, k, x, y):
         y[j] = v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _signals(ct, y, e, p):
     """The integrated error ``e = Ce y + ce`` and the proportional signals ``p = Cp y + cp - p0``."""
     Ce, ce, Cp, cp, p0 = ct.Ce, ct.ce, ct.Cp, ct.cp, ct.p0
@@ -88,7 +88,7 @@ def _signals(ct, y, e, p):
         p[a] = v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _law(ct, x, xi, p, uc, ff_prev, t):
     """The unlimited outputs ``u0 - K_i ξ - K_p p``, with the friction feed-forward by the sign of the bearing's
     rate as its encoder measures it (two quantised readings of the bearing's angle differenced over ``dt``) and
@@ -118,7 +118,7 @@ def _law(ct, x, xi, p, uc, ff_prev, t):
         uc[a] = v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _limit(am, ctrl, x, uc, us):
     """``us`` = ``uc`` within the amplifiers' voltage window; return whether any output was limited."""
     saturated = False
@@ -144,7 +144,7 @@ def _limit(am, ctrl, x, uc, us):
     return saturated
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _integrate(ct, e, uc, us, xi):
     """``ξ += Δt e``, then the back-calculation ``ξ += Kaw (uc - us)``."""
     dt, Kaw = ct.dt, ct.Kaw
@@ -156,7 +156,7 @@ def _integrate(ct, e, uc, us, xi):
                 xi[a] += Kaw[a, b] * (uc[b] - us[b])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _apply(ct, us, u_now, u_prev, u_apply):
     """The outputs applied over the interval: this sample's, or (with the delay) the previous one's."""
     u0, ctrl, delay = ct.u0, ct.ctrl, ct.delay
@@ -175,150 +175,80 @@ def _apply(ct, us, u_now, u_prev, u_apply):
 # -- the plant over a sample interval ----------------------------------------------------------
 
 
-@njit(cache=True)
-def _combo(stuck):
-    """The bit mask of the stuck bearings."""
-    c = 0
-    for b in range(stuck.shape[0]):
-        if stuck[b]:
-            c += 1 << b
-    return c
-
-
-@njit(cache=True, inline="always")
-def _substep(Phi, Gam, fr, x, xn, w, stuck, dirn, fresh, events, t, rippled, Tc_s, Ts_s, m):
-    """One step of the plant from time ``t`` with the inputs ``w`` (u, r, d filled): breakaway, the slipping
-    bearings' torques, ``x ← Φ_c x + Γ_c w`` (``Phi``, ``Gam``: the step's own length), stick or reverse, and the
-    impulse.  Returns the stuck set at the step's end, and whether a slipping bearing's rate crossed 0 (it stuck
-    or reversed).  Inlined into :func:`_interval`, so that it costs no call."""
-    Sv, Tc, Ts, vs, Lx, Lw = fr.Sv, fr.Tc, fr.Ts, fr.vs, fr.Lx, fr.Lw
-    bias, tau_bias, Pimp, Pbias = fr.bias, fr.tau_bias, fr.Pimp, fr.Pbias
-    nb, n, nw = stuck.shape[0], x.shape[0], w.shape[0]
-    o_tau = m
-    c = 0
-    crossed = False
-    if not fr.on:                             # no dry friction: a driven race's viscous correction only
-        for b in range(nb):
-            w[o_tau + b] = tau_bias[b]
-    if fr.on:                                 # breakaway, then the slipping bearings' friction
-        if rippled:                           # the torques at the bearings' angles
-            for b in range(nb):
-                if fr.ripple[b] != 0.0:
-                    th = bias[b] * t
-                    for i in range(n):
-                        th += fr.Sa[b, i] * x[i]
-                    f = 1.0 + fr.ripple[b] * np.sin(fr.harmonic[b] * th + fr.phase[b])
-                    Tc_s[b], Ts_s[b] = Tc[b] * f, Ts[b] * f
-        for b in range(nb):                   # a stuck bearing's viscous torque at its true rate, 0
-            w[o_tau + b] = tau_bias[b]
-        c = _combo(stuck)
-        if c != 0:
-            released = False
-            for b in range(nb):
-                if stuck[b]:
-                    lam = 0.0
-                    for i in range(n):
-                        lam += Lx[c, b, i] * x[i]
-                    for i in range(nw):
-                        lam += Lw[c, b, i] * w[i]
-                    if abs(lam) > Ts_s[b]:
-                        stuck[b] = False
-                        dirn[b] = 1.0 if lam > 0.0 else -1.0
-                        fresh[b] = True
-                        released = True
-            if released:
-                c = _combo(stuck)
-        for b in range(nb):
-            if not stuck[b]:
-                v = bias[b]
-                for i in range(n):
-                    v += Sv[b, i] * x[i]
-                if fresh[b]:                  # just broken away: its rate is 0 (to round-off),
-                    fresh[b] = False          # it slips the way the torque pushes it
-                elif v > 0.0:
-                    dirn[b] = 1.0
-                elif v < 0.0:
-                    dirn[b] = -1.0
-                z = v / vs[b]
-                w[o_tau + b] = dirn[b] * (Tc_s[b] + (Ts_s[b] - Tc_s[b]) * np.exp(-z * z)) + tau_bias[b]
-    for i in range(n):                        # the exact step of the stuck set c: each row's sum in
-        xn[i] = 0.0                           # the order j = 0, 1, ..., the rows side by side (no
-    for j in range(n):                        # chain of dependent additions: 2-3 times faster than
-        xj = x[j]                             # one row after the other, to the same bits)
+@njit(cache=True, error_model="numpy")
+def _step_matrices(pl, fr):
+    """The step matrices as :func:`_interval` reads them, each ``[c]`` transposed so that a column is contiguous:
+    ``Phis[kind, c]``, ``Gams[kind, c]`` (kind 0: a substep, ``Phi``, ``Gam``; kind 1: a ``1/n_micro`` of one,
+    ``PhiM``, ``GamM``, or ``Phi``, ``Gam`` again where ``n_micro`` is 1) and ``PimpT[c]``."""
+    nc, n, nw = pl.Phi.shape[0], pl.Phi.shape[1], pl.Gam.shape[2]
+    micro = pl.n_micro > 1
+    Phis, Gams = np.empty((2, nc, n, n)), np.empty((2, nc, nw, n))
+    PimpT = np.empty((fr.Pimp.shape[0], n, n))
+    for c in range(nc):
         for i in range(n):
-            xn[i] += Phi[c, i, j] * xj
-    for j in range(nw):
-        wj = w[j]
+            for j in range(n):
+                Phis[0, c, j, i] = pl.Phi[c, i, j]
+                Phis[1, c, j, i] = pl.PhiM[c, i, j] if micro else pl.Phi[c, i, j]
+            for j in range(nw):
+                Gams[0, c, j, i] = pl.Gam[c, i, j]
+                Gams[1, c, j, i] = pl.GamM[c, i, j] if micro else pl.Gam[c, i, j]
+    for c in range(fr.Pimp.shape[0]):
         for i in range(n):
-            xn[i] += Gam[c, i, j] * wj
-    if fr.on:                                 # a rate through 0: stick, or reverse
-        for b in range(nb):
-            if stuck[b]:
-                continue
-            v = bias[b]
-            for i in range(n):
-                v += Sv[b, i] * xn[i]
-            if v * dirn[b] > 0.0:
-                continue
-            crossed = True
-            c2 = c + (1 << b)                 # would it hold if stuck now?
-            wb = w[o_tau + b]
-            w[o_tau + b] = tau_bias[b]
-            lam = 0.0
-            for i in range(n):
-                lam += Lx[c2, b, i] * xn[i]
-            for i in range(nw):
-                lam += Lw[c2, b, i] * w[i]
-            if abs(lam) <= Ts_s[b]:
-                stuck[b] = True
-                events[b] += 1
-                c = c2
-            else:
-                w[o_tau + b] = wb
-                dirn[b] = 1.0 if v > 0.0 else -1.0
-    if c != 0:                                # the impulse that holds the stuck rates at 0 (rows
-        for i in range(n):                    # side by side, as the step; a driven race's constant part)
-            x[i] = Pbias[c, i]
-        for j in range(n):
-            xj = xn[j]
-            for i in range(n):
-                x[i] += Pimp[c, i, j] * xj
-    else:
-        for i in range(n):
-            x[i] = xn[i]
-    return c, crossed
+            for j in range(n):
+                PimpT[c, j, i] = fr.Pimp[c, i, j]
+    return Phis, Gams, PimpT
 
 
-@njit(cache=True)
-def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_s, Ts_s):
+@njit(cache=True, inline="always", error_model="numpy")
+def _holding(Lx, Lw, c, b, x, w):
+    """The constraint torque ``λ = Lx_c x + Lw_c w`` that holds bearing b of the stuck set c."""
+    lam = 0.0
+    for i in range(x.shape[0]):
+        lam += Lx[c, b, i] * x[i]
+    for i in range(w.shape[0]):
+        lam += Lw[c, b, i] * w[i]
+    return lam
+
+
+@njit(cache=True, error_model="numpy")
+def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_s, Ts_s, Phis, Gams, PimpT):
     """The plant over one sample interval: ``n_sub`` substeps with the outputs u held; d (n_sub, nd).
 
     Each substep: the inputs ``w = [u, τ, r, d]`` at its start (the springs'
     residual from the twists); the stuck bearings whose holding torque exceeds
     breakaway slip; the slipping bearings' Stribeck torques; ``x ← Φ_c x + Γ_c
     w``; a slipping bearing whose rate crossed 0 sticks if it would hold (else
-    it reverses); and the impulse ``Π_c`` holds the stuck rates at 0 (:func:`_substep`).  With
-    ``pl.n_micro > 1``, a substep in which a bearing changed state (at whose end a bearing still stuck holds more
-    than its breakaway torque, or a slipping bearing's rate crossed 0) is stepped again from its start in
-    ``n_micro`` steps of ``h/n_micro`` (``pl.PhiM``, ``pl.GamM``), each with its own tests, so that the breakaway,
-    the stick or the reversal falls within ``h/n_micro`` of its time instead of at a substep's end.  A rippled bearing's torques are
-    those at its relative angle at the step's start (``Tc_s``, ``Ts_s`` hold them).  The substep's body is
-    inlined: a helper call with array arguments would cost their reference counts at each of the hour's
-    1.44 million substeps (a third of the run time, measured).
+    it reverses); and the impulse ``Π_c`` holds the stuck rates at 0.  With
+    ``pl.n_micro > 1``, a substep in which a bearing changed state (at whose end a bearing still stuck holds
+    more than its breakaway torque, or a slipping bearing's rate crossed 0) is stepped again from its start in
+    ``n_micro`` steps of ``h/n_micro`` (``pl.PhiM``, ``pl.GamM``), each with its own tests, so that the
+    breakaway, the stick or the reversal falls within ``h/n_micro`` of its time instead of at a substep's end.
+    A rippled bearing's torques are those at its relative angle at the step's start (``Tc_s``, ``Ts_s`` hold
+    them).
+
+    The step matrices come transposed (:func:`_step_matrices`), so that ``Φ_c x`` adds the columns side by side
+    (each row's sum still in the order j = 0, 1, ...: the same bits).  Every array is taken out of its tuple
+    once, here, and the step (one substep, or the ``n_micro`` steps that replace it) is a loop in this body,
+    not a helper: numba counts a reference each time an array is taken from a tuple or passed to a call, and
+    those counts (atomic operations) took two thirds of the run time when they were made at every substep
+    (measured, December 2026).
     """
-    Lx, Lw = fr.Lx, fr.Lw
+    Sv, Tc, Ts, vs, Lx, Lw = fr.Sv, fr.Tc, fr.Ts, fr.vs, fr.Lx, fr.Lw
+    bias, tau_bias, Pbias = fr.bias, fr.tau_bias, fr.Pbias
+    Sa, ripple, harmonic, phase = fr.Sa, fr.ripple, fr.harmonic, fr.phase
+    on = fr.on
     kk, twist, offset = sp.k, sp.twist, sp.offset
     m, nb, n, nw = u.shape[0], stuck.shape[0], x.shape[0], w.shape[0]
     nr, nd = kk.shape[0], d.shape[1]
-    o_r, o_d = m + nb, m + nb + nr
+    o_tau, o_r, o_d = m, m + nb, m + nb + nr
     M = pl.n_micro
-    refine = fr.on and M > 1
+    refine = on and M > 1
     xs, st_s, dn_s = np.empty(n), np.empty(nb, dtype=np.bool_), np.empty(nb)
     fr_s, ev_s = np.empty(nb, dtype=np.bool_), np.empty(nb, dtype=events.dtype)
     rippled = False
     for b in range(nb):
-        Tc_s[b], Ts_s[b] = fr.Tc[b], fr.Ts[b]
-        if fr.ripple[b] != 0.0:
+        Tc_s[b], Ts_s[b] = Tc[b], Ts[b]
+        if ripple[b] != 0.0:
             rippled = True
     for s in range(pl.n_sub):
         for i in range(m):
@@ -338,29 +268,117 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_
                 xs[i] = x[i]
             for b in range(nb):
                 st_s[b], dn_s[b], fr_s[b], ev_s[b] = stuck[b], dirn[b], fresh[b], events[b]
-        c, crossed = _substep(pl.Phi, pl.Gam, fr, x, xn, w, stuck, dirn, fresh, events, t, rippled, Tc_s, Ts_s, m)
-        if refine and (crossed or c != 0):
+        kind, steps = 0, 1                    # one step of h; then, if refined, n_micro steps of h/n_micro
+        while True:
+            c = 0
+            crossed = False
+            for q in range(steps):
+                tq = t if kind == 0 else t + q * (h / M)
+                c = 0
+                crossed = False
+                if not on:                    # no dry friction: a driven race's viscous correction only
+                    for b in range(nb):
+                        w[o_tau + b] = tau_bias[b]
+                if on:                        # breakaway, then the slipping bearings' friction
+                    if rippled:               # the torques at the bearings' angles
+                        for b in range(nb):
+                            if ripple[b] != 0.0:
+                                th = bias[b] * tq
+                                for i in range(n):
+                                    th += Sa[b, i] * x[i]
+                                f = 1.0 + ripple[b] * np.sin(harmonic[b] * th + phase[b])
+                                Tc_s[b], Ts_s[b] = Tc[b] * f, Ts[b] * f
+                    for b in range(nb):       # a stuck bearing's viscous torque at its true rate, 0
+                        w[o_tau + b] = tau_bias[b]
+                    for b in range(nb):       # the bit mask of the stuck bearings
+                        if stuck[b]:
+                            c += 1 << b
+                    if c != 0:
+                        released = False
+                        for b in range(nb):
+                            if stuck[b]:
+                                lam = _holding(Lx, Lw, c, b, x, w)
+                                if abs(lam) > Ts_s[b]:
+                                    stuck[b] = False
+                                    dirn[b] = 1.0 if lam > 0.0 else -1.0
+                                    fresh[b] = True
+                                    released = True
+                        if released:
+                            c = 0
+                            for b in range(nb):
+                                if stuck[b]:
+                                    c += 1 << b
+                    for b in range(nb):
+                        if not stuck[b]:
+                            v = bias[b]
+                            for i in range(n):
+                                v += Sv[b, i] * x[i]
+                            if fresh[b]:      # just broken away: its rate is 0 (to round-off),
+                                fresh[b] = False  # it slips the way the torque pushes it
+                            elif v > 0.0:
+                                dirn[b] = 1.0
+                            elif v < 0.0:
+                                dirn[b] = -1.0
+                            z = v / vs[b]
+                            w[o_tau + b] = dirn[b] * (Tc_s[b] + (Ts_s[b] - Tc_s[b]) * np.exp(-z * z)) + tau_bias[b]
+                for i in range(n):            # the exact step of the stuck set c: the columns side by side
+                    xn[i] = 0.0
+                for j in range(n):
+                    xj = x[j]
+                    for i in range(n):
+                        xn[i] += Phis[kind, c, j, i] * xj
+                for j in range(nw):
+                    wj = w[j]
+                    for i in range(n):
+                        xn[i] += Gams[kind, c, j, i] * wj
+                if on:                        # a rate through 0: stick, or reverse
+                    for b in range(nb):
+                        if stuck[b]:
+                            continue
+                        v = bias[b]
+                        for i in range(n):
+                            v += Sv[b, i] * xn[i]
+                        if v * dirn[b] > 0.0:
+                            continue
+                        crossed = True
+                        c2 = c + (1 << b)     # would it hold if stuck now?
+                        wb = w[o_tau + b]
+                        w[o_tau + b] = tau_bias[b]
+                        lam = _holding(Lx, Lw, c2, b, xn, w)
+                        if abs(lam) <= Ts_s[b]:
+                            stuck[b] = True
+                            events[b] += 1
+                            c = c2
+                        else:
+                            w[o_tau + b] = wb
+                            dirn[b] = 1.0 if v > 0.0 else -1.0
+                if c != 0:                    # the impulse that holds the stuck rates at 0 (a driven race's
+                    for i in range(n):        # constant part)
+                        x[i] = Pbias[c, i]
+                    for j in range(n):
+                        xj = xn[j]
+                        for i in range(n):
+                            x[i] += PimpT[c, j, i] * xj
+                else:
+                    for i in range(n):
+                        x[i] = xn[i]
+            if kind == 1 or not (refine and (crossed or c != 0)):
+                break
             broke = crossed
             for b in range(nb):
                 if stuck[b]:
-                    lam = 0.0
-                    for i in range(n):
-                        lam += Lx[c, b, i] * x[i]
-                    for i in range(nw):
-                        lam += Lw[c, b, i] * w[i]
-                    if abs(lam) > Ts_s[b]:
+                    if abs(_holding(Lx, Lw, c, b, x, w)) > Ts_s[b]:
                         broke = True
-            if broke:
-                for i in range(n):
-                    x[i] = xs[i]
-                for b in range(nb):
-                    stuck[b], dirn[b], fresh[b], events[b] = st_s[b], dn_s[b], fr_s[b], ev_s[b]
-                for q in range(M):
-                    _substep(pl.PhiM, pl.GamM, fr, x, xn, w, stuck, dirn, fresh, events, t + q * (h / M), rippled,
-                             Tc_s, Ts_s, m)
+            if not broke:
+                break
+            for i in range(n):
+                x[i] = xs[i]
+            for b in range(nb):
+                stuck[b], dirn[b], fresh[b], events[b] = st_s[b], dn_s[b], fr_s[b], ev_s[b]
+            kind, steps = 1, M
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def run_kernel(pl, fr, sp, ct, am, se, di, out):
     """Step one run (the seven parts of a :class:`Model`), fill ``out`` (:class:`Outputs`).
 
@@ -391,6 +409,7 @@ def run_kernel(pl, fr, sp, ct, am, se, di, out):
     fresh = np.zeros(stuck.shape[0], dtype=np.bool_)
     Tc_s, Ts_s = np.empty(stuck.shape[0]), np.empty(stuck.shape[0])
     h = ct.dt / pl.n_sub
+    Phis, Gams, PimpT = _step_matrices(pl, fr)
     for k in range(pl.nsamples + 1):
         out.error[k] = pl.command - x[pl.angle]
         for i in range(n):
@@ -408,7 +427,7 @@ def run_kernel(pl, fr, sp, ct, am, se, di, out):
         for a in range(uc.shape[0]):
             out.u_unlimited[k, a] = uc[a]
         _interval(pl, fr, sp, di.d[k * pl.n_sub:(k + 1) * pl.n_sub], u_apply, x, xn, w, stuck, dirn, fresh,
-                  out.stick_events, k * ct.dt, h, Tc_s, Ts_s)
+                  out.stick_events, k * ct.dt, h, Tc_s, Ts_s, Phis, Gams, PimpT)
         for i in range(n):
             if not np.isfinite(x[i]) or abs(x[i]) > 1e9:
                 return k + 1

@@ -28,6 +28,7 @@ from ...sim import stickslip as ss
 from ...sim.engine import SimulationError
 from .config import ARCSEC, HOLD_WINDOW_S, REQUIREMENT_ARCSEC, PointingConfig
 from .setup import Setup, setup, twist_wave, wind_mean_torque
+from .runs import engine_threads
 
 __all__ = ["boundary_amplitude_deg", "breakaway_limit_factor", "hold_cells", "envelope", "coulomb_envelope",
            "check_axis", "check_envelope_seeds", "MAX_AXIS_POINTS", "cell_settings"]
@@ -125,6 +126,12 @@ def hold_cells(loop: str, params: BalloonParams, gain, configs: Sequence[Pointin
         ``rms_error_arcsec`` and ``peak_error_arcsec``, arrays (n_configs, n_seeds) over the hold window
         after :data:`HOLD_WINDOW_S`, and ``meets`` (peak ≤ 0.1°).
     """
+    with engine_threads():
+        return _hold_cells(loop, params, gain, configs, seeds, sources=sources, duration_s=duration_s, dt=dt,
+                           substeps=substeps, **kw)
+
+
+def _hold_cells(loop, params, gain, configs, seeds, *, sources, duration_s, dt, substeps, **kw) -> dict:
     # each seed's noise and wind, the wind without the steady torque of a damped balloon (each run's, below)
     calm = configs[0].replace(balloon_rate_deg_s=0.0)
     full = [setup(loop, params, gain, sources=sources, config=calm, duration_s=duration_s, seed=s, dt=dt,

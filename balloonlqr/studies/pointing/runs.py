@@ -14,6 +14,7 @@ from typing import Callable, Sequence
 
 import numba
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ...model.dynamics import VG, VW
 from ...sim import metrics
@@ -24,7 +25,7 @@ from ..progress import bar
 from .config import ARCSEC, HOLD_WINDOW_S, REQUIREMENT_ARCSEC, RPM
 from .setup import Setup
 
-__all__ = ["Run", "run", "run_many", "threaded", "reference_run", "hold_metrics", "slew_metrics"]
+__all__ = ["Run", "run", "run_many", "threaded", "engine_threads", "reference_run", "hold_metrics", "slew_metrics"]
 
 
 @dataclass
@@ -93,10 +94,21 @@ def reference_run(s: Setup, **solver) -> Run:
     return Run.of(s, simulate_events(s.model, s.continuous, **solver))
 
 
+def engine_threads():
+    """A context in which BLAS runs one thread, for runs of the engine on numba's threads.
+
+    OpenBLAS's threads keep spinning for a while after each call, on the cores the engine's threads need: with
+    the runs' set-up (small matrices) between them, the design chapter's Monte Carlo ran 1.56 times slower on
+    2 cores than with one BLAS thread (December 2026).  One thread gives the same results.
+    """
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def threaded(jobs: Sequence[Callable], *, desc: str) -> list:
-    """Call each job on as many threads as numba's (the engine releases the GIL); the results in their order,
-    with a progress bar when the command shows one (:mod:`~balloonlqr.studies.progress`)."""
-    with ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
+    """Call each job on as many threads as numba's (the engine releases the GIL), BLAS on one
+    (:func:`engine_threads`); the results in their order, with a progress bar when the command shows one
+    (:mod:`~balloonlqr.studies.progress`)."""
+    with engine_threads(), ThreadPoolExecutor(max_workers=numba.get_num_threads()) as pool:
         return list(bar(pool.map(lambda job: job(), jobs), desc, total=len(jobs)))
 
 
