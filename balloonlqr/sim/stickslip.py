@@ -173,6 +173,13 @@ def _apply(ct, us, u_now, u_prev, u_apply):
 
 
 # -- the plant over a sample interval ----------------------------------------------------------
+#
+# Notes on speed.  :func:`_interval` takes every array out of its tuple once, and the step (one substep, or the
+# ``n_micro`` steps that replace it) is a loop in its body, not a helper called at each substep: numba counts a
+# reference each time an array is taken from a tuple or passed to a call, and those counts (atomic operations)
+# took two thirds of a hold's run time when they were made at every substep (measured, December 2026).  The step
+# matrices are transposed (:func:`_step_matrices`), so that ``Φ_c x`` adds contiguous columns side by side, each
+# row's sum still in the order j = 0, 1, ...: the same bits.
 
 
 @njit(cache=True, error_model="numpy")
@@ -214,29 +221,18 @@ def _holding(Lx, Lw, c, b, x, w):
 def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_s, Ts_s, Phis, Gams, PimpT):
     """The plant over one sample interval: ``n_sub`` substeps with the outputs u held; d (n_sub, nd).
 
-    Each substep: the inputs ``w = [u, τ, r, d]`` at its start (the springs'
-    residual from the twists); the stuck bearings whose holding torque exceeds
-    breakaway slip; the slipping bearings' Stribeck torques; ``x ← Φ_c x + Γ_c
-    w``; a slipping bearing whose rate crossed 0 sticks if it would hold (else
-    it reverses); and the impulse ``Π_c`` holds the stuck rates at 0.  With
-    ``pl.n_micro > 1``, a substep in which a bearing changed state (at whose end a bearing still stuck holds
-    more than its breakaway torque, or a slipping bearing's rate crossed 0) is stepped again from its start in
-    ``n_micro`` steps of ``h/n_micro`` (``pl.PhiM``, ``pl.GamM``), each with its own tests, so that the
-    breakaway, the stick or the reversal falls within ``h/n_micro`` of its time instead of at a substep's end.
-    A rippled bearing's torques are those at its relative angle at the step's start (``Tc_s``, ``Ts_s`` hold
-    them).
-
-    The step matrices come transposed (:func:`_step_matrices`), so that ``Φ_c x`` adds the columns side by side
-    (each row's sum still in the order j = 0, 1, ...: the same bits).  Every array is taken out of its tuple
-    once, here, and the step (one substep, or the ``n_micro`` steps that replace it) is a loop in this body,
-    not a helper: numba counts a reference each time an array is taken from a tuple or passed to a call, and
-    those counts (atomic operations) took two thirds of the run time when they were made at every substep
-    (measured, December 2026).
+    Each substep: the inputs ``w = [u, τ, r, d]`` at its start (the springs' residual from the twists); the
+    stuck bearings whose holding torque exceeds breakaway slip; the slipping bearings' Stribeck torques (a
+    rippled bearing's at its relative angle at the step's start, in ``Tc_s``, ``Ts_s``); ``x ← Φ_c x + Γ_c w``;
+    a slipping bearing whose rate crossed 0 sticks if it would hold (else it reverses); and the impulse
+    ``Π_c`` holds the stuck rates at 0.  With ``pl.n_micro > 1``, a substep in which a bearing changed state
+    is stepped again from its start in ``n_micro`` steps of ``h/n_micro`` (``PhiM``, ``GamM``), each with its
+    own tests, so that the event falls within ``h/n_micro`` of its time.  The matrices come transposed
+    (:func:`_step_matrices`); why every array is taken from its tuple here, once: the notes above.
     """
     Sv, Tc, Ts, vs, Lx, Lw = fr.Sv, fr.Tc, fr.Ts, fr.vs, fr.Lx, fr.Lw
     bias, tau_bias, Pbias = fr.bias, fr.tau_bias, fr.Pbias
-    Sa, ripple, harmonic, phase = fr.Sa, fr.ripple, fr.harmonic, fr.phase
-    on = fr.on
+    Sa, ripple, harmonic, phase, on = fr.Sa, fr.ripple, fr.harmonic, fr.phase, fr.on
     kk, twist, offset = sp.k, sp.twist, sp.offset
     m, nb, n, nw = u.shape[0], stuck.shape[0], x.shape[0], w.shape[0]
     nr, nd = kk.shape[0], d.shape[1]
@@ -270,15 +266,12 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_
                 st_s[b], dn_s[b], fr_s[b], ev_s[b] = stuck[b], dirn[b], fresh[b], events[b]
         kind, steps = 0, 1                    # one step of h; then, if refined, n_micro steps of h/n_micro
         while True:
-            c = 0
-            crossed = False
+            c, crossed = 0, False
             for q in range(steps):
                 tq = t if kind == 0 else t + q * (h / M)
-                c = 0
-                crossed = False
-                if not on:                    # no dry friction: a driven race's viscous correction only
-                    for b in range(nb):
-                        w[o_tau + b] = tau_bias[b]
+                c, crossed = 0, False
+                for b in range(nb):           # a stuck bearing's viscous torque at its true rate, 0 (and
+                    w[o_tau + b] = tau_bias[b]  # without dry friction, a driven race's viscous correction only)
                 if on:                        # breakaway, then the slipping bearings' friction
                     if rippled:               # the torques at the bearings' angles
                         for b in range(nb):
@@ -288,8 +281,6 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_
                                     th += Sa[b, i] * x[i]
                                 f = 1.0 + ripple[b] * np.sin(harmonic[b] * th + phase[b])
                                 Tc_s[b], Ts_s[b] = Tc[b] * f, Ts[b] * f
-                    for b in range(nb):       # a stuck bearing's viscous torque at its true rate, 0
-                        w[o_tau + b] = tau_bias[b]
                     for b in range(nb):       # the bit mask of the stuck bearings
                         if stuck[b]:
                             c += 1 << b
