@@ -207,6 +207,16 @@ def _step_matrices(pl, fr):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _combo(stuck):
+    """The bit mask of the stuck bearings."""
+    c = 0
+    for b in range(stuck.shape[0]):
+        if stuck[b]:
+            c += 1 << b
+    return c
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _holding(Lx, Lw, c, b, x, w):
     """The constraint torque ``λ = Lx_c x + Lw_c w`` that holds bearing b of the stuck set c."""
     lam = 0.0
@@ -266,7 +276,6 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_
                 st_s[b], dn_s[b], fr_s[b], ev_s[b] = stuck[b], dirn[b], fresh[b], events[b]
         kind, steps = 0, 1                    # one step of h; then, if refined, n_micro steps of h/n_micro
         while True:
-            c, crossed = 0, False
             for q in range(steps):
                 tq = t if kind == 0 else t + q * (h / M)
                 c, crossed = 0, False
@@ -281,9 +290,7 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_
                                     th += Sa[b, i] * x[i]
                                 f = 1.0 + ripple[b] * np.sin(harmonic[b] * th + phase[b])
                                 Tc_s[b], Ts_s[b] = Tc[b] * f, Ts[b] * f
-                    for b in range(nb):       # the bit mask of the stuck bearings
-                        if stuck[b]:
-                            c += 1 << b
+                    c = _combo(stuck)
                     if c != 0:
                         released = False
                         for b in range(nb):
@@ -295,10 +302,7 @@ def _interval(pl, fr, sp, d, u, x, xn, w, stuck, dirn, fresh, events, t0, h, Tc_
                                     fresh[b] = True
                                     released = True
                         if released:
-                            c = 0
-                            for b in range(nb):
-                                if stuck[b]:
-                                    c += 1 << b
+                            c = _combo(stuck)
                     for b in range(nb):
                         if not stuck[b]:
                             v = bias[b]

@@ -126,48 +126,43 @@ def hold_cells(loop: str, params: BalloonParams, gain, configs: Sequence[Pointin
         ``rms_error_arcsec`` and ``peak_error_arcsec``, arrays (n_configs, n_seeds) over the hold window
         after :data:`HOLD_WINDOW_S`, and ``meets`` (peak ≤ 0.1°).
     """
-    with engine_threads():
-        return _hold_cells(loop, params, gain, configs, seeds, sources=sources, duration_s=duration_s, dt=dt,
-                           substeps=substeps, **kw)
-
-
-def _hold_cells(loop, params, gain, configs, seeds, *, sources, duration_s, dt, substeps, **kw) -> dict:
-    # each seed's noise and wind, the wind without the steady torque of a damped balloon (each run's, below)
-    calm = configs[0].replace(balloon_rate_deg_s=0.0)
-    full = [setup(loop, params, gain, sources=sources, config=calm, duration_s=duration_s, seed=s, dt=dt,
-                  substeps=substeps, **kw) for s in seeds]
-    base = full[0]
-    cells = [setup(loop, params, gain, sources=sources, config=c, duration_s=dt, seed=seeds[0], dt=dt,
-                   substeps=substeps, **kw) for c in configs]
-    for i, c in enumerate(cells):
-        _check_shared(base, c, f"cell {i}")
-    C, S = len(cells), len(full)
-    rep = np.repeat
-    batch = ss.Batch(x0=rep([c.model.plant.x0 for c in cells], S, axis=0),
-                     stuck0=rep([c.model.friction.stuck0 for c in cells], S, axis=0),
-                     u0=rep([c.model.controller.u0 for c in cells], S, axis=0),
-                     ff_prev0=rep([c.model.controller.ff_prev0 for c in cells], S, axis=0),
-                     Tc=rep([c.model.friction.Tc for c in cells], S, axis=0),
-                     Ts=rep([c.model.friction.Ts for c in cells], S, axis=0),
-                     seed_of=np.tile(np.arange(S), C),
-                     noise=np.array([f.model.sensors.noise for f in full]),
-                     d=np.array([f.model.disturbances.d for f in full]),
-                     amp=rep([c.continuous.torsion_amplitude for c in cells], S),
-                     unit_twist=twist_wave(base.continuous.torsion_rate, base.nsamples * substeps, dt / substeps),
-                     d_bias=rep([[0.0, wind_mean_torque(c, set(sources), params)] for c in configs], S, axis=0),
-                     ripple=rep([c.model.friction.ripple for c in cells], S, axis=0),
-                     phase=np.tile([f.model.friction.phase for f in full], (C, 1)),
-                     dither_volts=rep([c.model.controller.dither_volts for c in cells], S, axis=0))
-    error, code = ss.simulate_batch(base.model, batch)
-    if np.any(code):
-        r = int(np.flatnonzero(code)[0])
-        raise SimulationError(f"the {loop} hold of cell {r // S} (seed {seeds[r % S]}) diverged at "
-                              f"t = {(code[r] - 1) * dt:g} s")
-    e = error[:, base.t >= HOLD_WINDOW_S] / ARCSEC
-    # row by row, as hold_metrics takes them (numpy sums a 2-D array's rows in another order)
-    rms = np.array([metrics.rms(row) for row in e]).reshape(C, S)
-    peak = np.array([metrics.peak(row) for row in e]).reshape(C, S)
-    return {"rms_error_arcsec": rms, "peak_error_arcsec": peak, "meets": peak <= REQUIREMENT_ARCSEC}
+    with engine_threads():   # BLAS on one thread: the set-up's calls, then the batch on numba's threads
+        # each seed's noise and wind, the wind without the steady torque of a damped balloon (each run's, below)
+        calm = configs[0].replace(balloon_rate_deg_s=0.0)
+        full = [setup(loop, params, gain, sources=sources, config=calm, duration_s=duration_s, seed=s, dt=dt,
+                      substeps=substeps, **kw) for s in seeds]
+        base = full[0]
+        cells = [setup(loop, params, gain, sources=sources, config=c, duration_s=dt, seed=seeds[0], dt=dt,
+                       substeps=substeps, **kw) for c in configs]
+        for i, c in enumerate(cells):
+            _check_shared(base, c, f"cell {i}")
+        C, S = len(cells), len(full)
+        rep = np.repeat
+        batch = ss.Batch(x0=rep([c.model.plant.x0 for c in cells], S, axis=0),
+                         stuck0=rep([c.model.friction.stuck0 for c in cells], S, axis=0),
+                         u0=rep([c.model.controller.u0 for c in cells], S, axis=0),
+                         ff_prev0=rep([c.model.controller.ff_prev0 for c in cells], S, axis=0),
+                         Tc=rep([c.model.friction.Tc for c in cells], S, axis=0),
+                         Ts=rep([c.model.friction.Ts for c in cells], S, axis=0),
+                         seed_of=np.tile(np.arange(S), C),
+                         noise=np.array([f.model.sensors.noise for f in full]),
+                         d=np.array([f.model.disturbances.d for f in full]),
+                         amp=rep([c.continuous.torsion_amplitude for c in cells], S),
+                         unit_twist=twist_wave(base.continuous.torsion_rate, base.nsamples * substeps, dt / substeps),
+                         d_bias=rep([[0.0, wind_mean_torque(c, set(sources), params)] for c in configs], S, axis=0),
+                         ripple=rep([c.model.friction.ripple for c in cells], S, axis=0),
+                         phase=np.tile([f.model.friction.phase for f in full], (C, 1)),
+                         dither_volts=rep([c.model.controller.dither_volts for c in cells], S, axis=0))
+        error, code = ss.simulate_batch(base.model, batch)
+        if np.any(code):
+            r = int(np.flatnonzero(code)[0])
+            raise SimulationError(f"the {loop} hold of cell {r // S} (seed {seeds[r % S]}) diverged at "
+                                  f"t = {(code[r] - 1) * dt:g} s")
+        e = error[:, base.t >= HOLD_WINDOW_S] / ARCSEC
+        # row by row, as hold_metrics takes them (numpy sums a 2-D array's rows in another order)
+        rms = np.array([metrics.rms(row) for row in e]).reshape(C, S)
+        peak = np.array([metrics.peak(row) for row in e]).reshape(C, S)
+        return {"rms_error_arcsec": rms, "peak_error_arcsec": peak, "meets": peak <= REQUIREMENT_ARCSEC}
 
 
 def envelope(loop: str, params: BalloonParams, gain, cfg: PointingConfig, *, amplitudes_deg, rates_deg_s, seeds,
