@@ -13,7 +13,7 @@ import importlib.util
 import sys
 from types import ModuleType
 
-__all__ = ["module"]
+__all__ = ["module", "skip_unused"]
 
 
 def module(name: str) -> ModuleType:
@@ -44,3 +44,25 @@ def module(name: str) -> ModuleType:
     if parent:                        # as the import system does: ``matplotlib.pyplot`` is an attribute too
         setattr(sys.modules[parent], child, mod)
     return mod
+
+
+#: Modules that a library imports for a feature this project never uses, at a cost of seconds.
+#: jsonschema (which nbformat, and so myst-nb's ``glue`` and every command, imports) imports
+#: ``rfc3987_syntax`` for its "iri" formats, and that module builds some 35 Earley parsers when
+#: imported: about 2 s of each command's start and of each kernel's first ``glue`` (jsonschema
+#: issue #1428).  No notebook schema names a format, and nbformat checks none.
+UNUSED = ("rfc3987_syntax",)
+
+
+def skip_unused() -> None:
+    """Make each module of :data:`UNUSED` absent (its import raises ImportError, which its importer expects),
+    unless it is imported already.
+
+    Examples
+    --------
+    >>> skip_unused()
+    >>> all(name in sys.modules for name in UNUSED)
+    True
+    """
+    for name in UNUSED:
+        sys.modules.setdefault(name, None)

@@ -130,3 +130,18 @@ def fresh_runs(_executions) -> Path:
 def perturbed_runs(_executions) -> Path:
     """A folder with every chapter executed with ``--perturb`` :data:`PERTURBATION` (notebook and JSON)."""
     return _executions["perturbed"].wait()
+
+
+#: The rerun that issue 29 names, shared by the tests of the command's rerun (tests/test_rerun.py) and of
+#: new weights reaching the kernel (tests/test_cli.py): one execution serves both.
+RERUN_ARGS = ("lqr_synthesis", "-p", "mimo_R_diag", "[1, 20]")
+
+
+@pytest.fixture(scope="session")
+def lqr_rerun(tmp_path_factory):
+    """``balloonlqr run lqr_synthesis -p mimo_R_diag '[1, 20]' --out D --no-progress``: ``(D, its stdout)``."""
+    out = tmp_path_factory.mktemp("rerun") / "D"
+    r = subprocess.run([sys.executable, "-m", "balloonlqr", "run", *RERUN_ARGS, "--out", str(out), "--no-progress"],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return out, r.stdout

@@ -377,6 +377,19 @@ def test_verify_lists_each_difference(tmp_path, capsys):
     assert "not compared: 99_nothing.json: not a chapter's results file" in out
 
 
+@pytest.mark.parametrize("entry", ["import balloonlqr.cli.runner",
+                                   "from balloonlqr.book import report; report.glue('x', 1.0)"])
+def test_the_command_and_a_kernels_glue_skip_the_iri_parsers(entry):
+    """The command's start, and a kernel's first glue, do not import rfc3987_syntax (lazy.UNUSED): jsonschema
+    then has no "iri" format, which no notebook schema names, and nbformat still validates a notebook."""
+    code = (f"{entry}\nimport sys, jsonschema._format as f, nbformat\n"
+            "nbformat.validate(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell('1')]))\n"
+            "print(sys.modules['rfc3987_syntax'], 'iri' in f.draft7_format_checker.checkers)")
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split() == ["None", "False"]
+
+
 def test_the_input_hash_covers_every_module_of_every_subpackage(tmp_path, monkeypatch):
     (tmp_path / "balloonlqr" / "sim").mkdir(parents=True)
     module = tmp_path / "balloonlqr" / "sim" / "engine.py"
@@ -395,19 +408,21 @@ def test_the_input_hash_covers_every_module_of_every_subpackage(tmp_path, monkey
 # Execution: parameters reach the kernel; a failure leaves the output folder as it was
 
 
-def test_run_with_new_weights(tmp_path, fresh_runs, capsys):
-    out = tmp_path / "x"
-    assert cli.main(["run", "lqr_synthesis", "-p", "mimo_R_diag", "[1, 3]", "--out", str(out), "--no-progress"]) == 0
+def test_run_with_new_weights(lqr_rerun, fresh_runs):
+    """New weights reach the kernel: conftest's run of ``lqr_synthesis -p mimo_R_diag '[1, 20]'`` (the rerun
+    tests/test_rerun.py reads too) changes the MIMO gain, leaves the decoupler-only loop as it was, and records
+    the value in the notebook's metadata and its one injected cell."""
+    out, _ = lqr_rerun
     new = json.loads((out / f"{STEM}.json").read_text())
     old = json.loads((fresh_runs / f"{STEM}.json").read_text())
-    assert new["parameters"]["notebook"]["mimo_R_diag"] == [1, 3]
+    assert new["parameters"]["notebook"]["mimo_R_diag"] == [1, 20]
     Kn, Ko = np.array(new["mimo"]["K_continuous"]), np.array(old["mimo"]["K_continuous"])
     assert np.max(np.abs(Kn - Ko) / np.abs(Ko)) > 0.05
     assert verify.compare(old["siso"], new["siso"]) == []  # by tolerance: under make test, old is perturbed
     nb = json.loads((out / f"{STEM}.ipynb").read_text())
-    assert nb["metadata"]["balloonlqr"]["parameters"] == {"mimo_R_diag": [1, 3]}
+    assert nb["metadata"]["balloonlqr"]["parameters"] == {"mimo_R_diag": [1, 20]}
     injected = [c for c in nb["cells"] if "injected-parameters" in c["metadata"].get("tags", [])]
-    assert len(injected) == 1 and "mimo_R_diag = [1, 3]" in "".join(injected[0]["source"])
+    assert len(injected) == 1 and "mimo_R_diag = [1, 20]" in "".join(injected[0]["source"])
 
 
 def test_a_bad_value_reaching_the_notebook_fails_in_its_params_cell(tmp_path, monkeypatch, capsys):

@@ -21,7 +21,7 @@ from balloonlqr.model import torsion
 from balloonlqr.model.params import BalloonParams
 from balloonlqr.sim import closed_loop as cl, engine, mcengine, metrics
 from balloonlqr.studies import montecarlo as mc
-from balloonlqr.studies import pointing, progress, uncertainty as uq
+from balloonlqr.studies import pointing, uncertainty as uq
 
 REPO = Path(__file__).resolve().parents[1]
 P = BalloonParams()
@@ -295,25 +295,33 @@ def run_cli(*args):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """The chapter's files from a small run (4 chunks), twice in-process and once on a 2-worker LocalCluster.
+    """The chapter's files from a small run (4 chunks): twice with ``balloonlqr run``, once in-process on a
+    2-worker LocalCluster.
 
-    The LocalCluster run has its own temporary folder (``$TMPDIR`` for the workers, ``tempfile``'s for
-    this process), in ``out["local_tmp"]``: issue 18, defect 10 asks that it stays empty.
+    Run "a" shows its progress (the command's default), so its stderr holds the bars the command draws;
+    run "b" is given ``--no-progress``.  The LocalCluster run has its own temporary folder (``$TMPDIR``
+    for the workers, ``tempfile``'s for this process), in ``out["local_tmp"]``: issue 18, defect 10 asks
+    that it stays empty.
     """
     out = {}
     base = tmp_path_factory.mktemp("mc")
     small = {"n_samples": 400, "seed": 3, "sobol_base_samples": 16, "sobol_max_base_samples": 32,
              "stress_samples": 100, "hold_samples": 8,
              "sample_hold_duration_s": 120.0, "chunk_size": 100}
+    args = [a for k, v in small.items() for a in ("-p", k, repr(v))]
+    for name, extra in (("a", []), ("b", ["--no-progress"])):
+        out[name] = base / name
+        r = subprocess.run([sys.executable, "-m", "balloonlqr", "run", "monte_carlo", *args, *extra,
+                            "--out", str(out[name])], cwd=REPO, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr[-2000:]
+        if name == "a":
+            out["bars"] = r.stderr
     out["local_tmp"] = base / "local_tmp"
     out["local_tmp"].mkdir()
-    out["bars"] = base / "bars.txt"      # run "a" draws the progress bars the command would show
-    for name, extra in (("a", {}), ("b", {}), ("local", {"scheduler": "local", "n_workers": 2})):
-        out[name] = base / name
-        out[name].mkdir()
-        with _temporary_folder(out["local_tmp"] if name == "local" else None), \
-                _progress_file(out["bars"] if name == "a" else None):
-            _execute_chapter({**small, **extra}, out[name])
+    out["local"] = base / "local"
+    out["local"].mkdir()
+    with _temporary_folder(out["local_tmp"]):
+        _execute_chapter({**small, "scheduler": "local", "n_workers": 2}, out["local"])
     return out
 
 
@@ -333,24 +341,11 @@ def _execute_chapter(values: dict, out: Path) -> dict:
     return ns
 
 
-@contextlib.contextmanager
-def _progress_file(path):
-    """``$BALLOONLQR_PROGRESS`` set to ``path`` inside the block, as ``balloonlqr run`` sets it for its kernel."""
-    if path is None:
-        yield
-        return
-    os.environ[progress.PROGRESS_ENV] = str(path)
-    try:
-        yield
-    finally:
-        os.environ.pop(progress.PROGRESS_ENV)
-
-
 def test_the_chunk_loops_draw_their_bars_for_the_command_and_change_nothing(runs):
-    """Issue 18, friction "no progress inside cells": with the command's progress file, the chunk loops of
-    the samples, the stress test and the Sobol design each draw a bar there; the results are the same
-    bytes as those of run "b", which drew none (the identical-files test), so a bar changes nothing."""
-    text = runs["bars"].read_text()
+    """Issue 18, friction "no progress inside cells": the command shows a bar for each chunk loop, of the
+    samples, the stress test and the Sobol design; its files are the same bytes as those of run "b",
+    which drew none (the identical-files test), so a bar changes nothing."""
+    text = runs["bars"]
     res = json.loads((runs["a"] / "07_monte_carlo.json").read_text())
     sens = res["sensitivity"]
     per_base = sens["n_runs"] // sens["base_samples"]                   # d + 2 runs per base sample
@@ -383,8 +378,15 @@ def test_a_local_cluster_leaves_nothing_in_tmpdir(runs):
     assert sorted(os.listdir(runs["local_tmp"])) == []
 
 
-def test_the_same_run_twice_gives_identical_files(runs):
-    for f in ("07_monte_carlo.json", "07_monte_carlo_samples.parquet"):
+def test_the_same_commit_and_machine_give_identical_notebooks_and_results(runs):
+    """Determinism: the chapter run twice by the command, seeded noise and holds included, gives the same bytes.
+
+    ``make test`` executes the book once, on the perturbed plant (its nbval and round-off check), so
+    this is where one machine repeating itself to the bit is shown: a small Monte Carlo chapter with
+    chunks, holds, a stress test and the Sobol doubling, twice, its notebook, results file and samples
+    table compared byte for byte (run "a" drew its progress bars, run "b" none).
+    """
+    for f in ("07_monte_carlo.json", "07_monte_carlo_samples.parquet", "07_monte_carlo.ipynb"):
         assert (runs["a"] / f).read_bytes() == (runs["b"] / f).read_bytes(), f
 
 
@@ -511,21 +513,3 @@ def test_no_sentence_or_key_calls_a_sample_inside_the_mu_box_certified():
     sentences = [s for s in re.split(r"(?<=\.)\s+|\n", text) if re.search(r"μ box|mu box", s) and
                  re.search(r"\bcertified\b", s)]                   # sentences and table rows
     assert sentences and all(re.search(r"\bnot\b|only", s) for s in sentences), sentences
-
-
-def test_the_same_commit_and_machine_give_identical_notebooks_and_results(tmp_path):
-    """Determinism: the chapter run twice, seeded noise and holds included, gives the same bytes.
-
-    ``make test`` executes the book once, on the perturbed plant (its nbval and round-off check), so
-    this is where one machine repeating itself to the bit is shown: a small Monte Carlo chapter with
-    chunks, holds and a stress test, twice, its notebook and results file compared byte for byte.
-    """
-    args = ["-p", "n_samples", "200", "-p", "chunk_size", "100", "-p", "hold_samples", "6", "-p", "stress_samples",
-            "100", "-p", "sobol_base_samples", "0", "-p", "sobol_max_base_samples", "0", "--no-progress"]
-    outs = [tmp_path / "first", tmp_path / "second"]
-    for out in outs:
-        r = subprocess.run([sys.executable, "-m", "balloonlqr", "run", "monte_carlo", *args, "--out", str(out)],
-                           cwd=REPO, capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr[-2000:]
-    for name in ("07_monte_carlo.json", "07_monte_carlo.ipynb"):
-        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name

@@ -64,13 +64,9 @@ def test_the_chapters_package_keeps_at_most_2500_lines():
 
 
 @pytest.fixture(scope="module")
-def rerun(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rerun") / "D"
-    r = subprocess.run([sys.executable, "-m", "balloonlqr", "run", "lqr_synthesis", "-p", "mimo_R_diag", "[1, 20]",
-                        "--out", str(out), "--no-progress"], cwd=REPO, capture_output=True, text=True,
-                       timeout=HANG_GUARD_S)
-    assert r.returncode == 0, r.stderr
-    return out, r.stdout
+def rerun(lqr_rerun):
+    """``balloonlqr run lqr_synthesis -p mimo_R_diag '[1, 20]' --out D`` (conftest's :func:`lqr_rerun`)."""
+    return lqr_rerun
 
 
 def _headline_changes(text: str) -> list[str]:

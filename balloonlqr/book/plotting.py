@@ -193,15 +193,21 @@ def fit_ticks(fig, *, tries: int = 4) -> None:
     labels ("0.00025") that Matplotlib's default locator still places as densely as short ones; halving the
     number of ticks until they fit keeps every figure laid out at any data range.  A figure whose ticks
     already fit is left as it is."""
-    from matplotlib.ticker import AutoLocator, MaxNLocator
-
-    from matplotlib.ticker import NullFormatter
+    from matplotlib.ticker import AutoLocator, MaxNLocator, NullFormatter
 
     renderer = fig.canvas.get_renderer()
+    stale = True                   # the figure is drawn again only after a change: one draw for a figure that fits
+
+    def draw():
+        nonlocal stale
+        if stale:
+            fig.canvas.draw()
+            stale = False
+
     for ax in fig.axes:
         axis = ax.xaxis
         if axis.get_scale() == "log":             # crowded minor labels (4×10², 6×10²) go; the decades stay
-            fig.canvas.draw()
+            draw()
             minor = sorted((t.get_window_extent(renderer) for t in axis.get_minorticklabels()
                             if t.get_visible() and t.get_text().strip()), key=lambda b: b.x0)
             major = [t.get_window_extent(renderer) for t in axis.get_majorticklabels()
@@ -209,11 +215,12 @@ def fit_ticks(fig, *, tries: int = 4) -> None:
             boxes = sorted(minor + major, key=lambda b: b.x0)
             if minor and any(a.x1 > b.x0 for a, b in zip(boxes, boxes[1:])):
                 axis.set_minor_formatter(NullFormatter())
+                stale = True
             continue
         if axis.get_scale() != "linear" or not isinstance(axis.get_major_locator(), (AutoLocator, MaxNLocator)):
             continue
         for _ in range(tries):
-            fig.canvas.draw()
+            draw()
             lo, hi = sorted(ax.get_xlim())
             labels = [t for t, v in zip(axis.get_ticklabels(), axis.get_ticklocs())
                       if t.get_visible() and t.get_text().strip() and lo <= v <= hi]
@@ -223,6 +230,7 @@ def fit_ticks(fig, *, tries: int = 4) -> None:
             if not crowded or len(boxes) <= 2:
                 break
             axis.set_major_locator(MaxNLocator(nbins=max(1, len(boxes) // 2), steps=[1, 2, 2.5, 5, 10]))
+            stale = True
 
 
 def stamp(fig, source: str):

@@ -27,10 +27,14 @@ import threading
 from pathlib import Path
 from typing import Any, Mapping
 
-import nbformat
-import papermill as pm
-from jupyter_client.manager import AsyncKernelManager
-from nbclient.exceptions import DeadKernelError
+from .. import lazy
+
+lazy.skip_unused()  # before nbformat: a 2 s import it would not use (lazy.UNUSED)
+
+import nbformat  # noqa: E402
+import papermill as pm  # noqa: E402
+from jupyter_client.manager import AsyncKernelManager  # noqa: E402
+from nbclient.exceptions import DeadKernelError  # noqa: E402
 
 from ..model.perturbation import PERTURB_ENV
 from ..studies.progress import PROGRESS_ENV
