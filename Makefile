@@ -54,7 +54,7 @@ NBVAL_DIR     := _build/nbval
 PERTURBATION  := 1e-12
 HANG_GUARD_S  := 3600
 # The chapters of each core, balanced by their single-thread run times (06 about 100 s, 08 about 100 s,
-# 07 about 75 s, 04 45 s, the others 3-35 s; nbval took 185 s and 197 s on the two cores, 25 December 2026).
+# 07 about 75 s, 04 45 s, the others 3-35 s; nbval took 152 s and 168 s on the two cores, 25 December 2026).
 NB_CORE1      := 06_pointing_accuracy 04_singular_values 09_explore 05_time_responses 00_summary \
                  11_reproducing 10_errata
 NB_CORE2      := 08_pointing_design 07_monte_carlo 01_dynamics 03_lqr_synthesis 02_state_spaces
