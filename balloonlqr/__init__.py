@@ -16,3 +16,9 @@ cli        The ``balloonlqr`` command.
 """
 
 __version__ = "0.1.0"
+
+from . import lazy as _lazy
+
+# Once for every process that imports the package (the command, a notebook's kernel), before anything
+# imports nbformat: the modules of lazy.UNUSED cost seconds and are never used.
+_lazy.skip_unused()

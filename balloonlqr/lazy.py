@@ -46,7 +46,8 @@ def module(name: str) -> ModuleType:
     return mod
 
 
-#: Modules that a library imports for a feature this project never uses, at a cost of seconds.
+#: Modules that a library imports for a feature this project never uses, at a cost of seconds; the
+#: package marks them absent when it is imported (``balloonlqr/__init__.py``).
 #: jsonschema (which nbformat, and so myst-nb's ``glue`` and every command, imports) imports
 #: ``rfc3987_syntax`` for its "iri" formats, and that module builds some 35 Earley parsers when
 #: imported: about 2 s of each command's start and of each kernel's first ``glue`` (jsonschema

@@ -380,7 +380,8 @@ def test_verify_lists_each_difference(tmp_path, capsys):
 @pytest.mark.parametrize("entry", ["import balloonlqr.cli.runner",
                                    "from balloonlqr.book import report; report.glue('x', 1.0)"])
 def test_the_command_and_a_kernels_glue_skip_the_iri_parsers(entry):
-    """The command's start, and a kernel's first glue, do not import rfc3987_syntax (lazy.UNUSED): jsonschema
+    """The command's start, and a kernel's first glue, do not import rfc3987_syntax (lazy.UNUSED, marked absent when
+    the package is imported): jsonschema
     then has no "iri" format, which no notebook schema names, and nbformat still validates a notebook."""
     code = (f"{entry}\nimport sys, jsonschema._format as f, nbformat\n"
             "nbformat.validate(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell('1')]))\n"

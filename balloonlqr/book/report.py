@@ -158,9 +158,6 @@ def glue(name: str, value, digits: int = MAX_SIGNIFICANT) -> None:
     The prose formats it further (``{glue:text}`name:.2f```); what is stored,
     and compared by nbval, carries no digit that round-off can move.
     """
-    from .. import lazy
-
-    lazy.skip_unused()  # before myst-nb imports nbformat: 2 s of each kernel's first glue (lazy.UNUSED)
     from myst_nb import glue as _glue
 
     _glue(name, round_sig(value, digits), display=False)

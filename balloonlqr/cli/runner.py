@@ -27,14 +27,10 @@ import threading
 from pathlib import Path
 from typing import Any, Mapping
 
-from .. import lazy
-
-lazy.skip_unused()  # before nbformat: a 2 s import it would not use (lazy.UNUSED)
-
-import nbformat  # noqa: E402
-import papermill as pm  # noqa: E402
-from jupyter_client.manager import AsyncKernelManager  # noqa: E402
-from nbclient.exceptions import DeadKernelError  # noqa: E402
+import nbformat
+import papermill as pm
+from jupyter_client.manager import AsyncKernelManager
+from nbclient.exceptions import DeadKernelError
 
 from ..model.perturbation import PERTURB_ENV
 from ..studies.progress import PROGRESS_ENV
