@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from balloonlqr.chapters import singular_values
-from balloonlqr.design import loops, robustness as rb, stability as st, study
+from balloonlqr.design import lft, loops, robustness as rb, stability as st, study
 from balloonlqr.model import design_models as models
 from balloonlqr.model.params import BalloonParams
 
@@ -29,7 +29,7 @@ def _direct_closed_loop(lp, params):
 @pytest.mark.parametrize("loop, model", CASES)
 def test_lft_closed_with_delta_is_the_perturbed_closed_loop(loop, model):
     lp = _loop(loop, model)
-    pl = st.parametric_loop(lp, P)
+    pl = lft.parametric_loop(lp, P)
     assert all(b in {("friction", "D"), ("friction", "W"), ("motor_constant", "D"), ("motor_constant", "W")}
                for b in pl.blocks)
     assert len(pl.blocks) == (4 if loop == "mimo" else 2)
@@ -48,19 +48,19 @@ def test_lft_closed_with_delta_is_the_perturbed_closed_loop(loop, model):
 
 
 def test_lft_response_is_the_frequency_response_of_the_lft():
-    pl = st.parametric_loop(_loop("mimo", "motor"), P)
+    pl = lft.parametric_loop(_loop("mimo", "motor"), P)
     w = np.array([0.0, 0.01, 0.3, 10.0])
-    M = st.lft_response(pl, w)
+    M = lft.lft_response(pl, w)
     for wi, Mi in zip(w, M):
         ref = pl.V @ np.linalg.solve(1j * wi * np.eye(pl.A0.shape[0]) - pl.A0, pl.U)
         np.testing.assert_allclose(Mi, ref, rtol=1e-10, atol=1e-14)
     with pytest.raises(ValueError, match="frequencies >= 0"):
-        st.lft_response(pl, [-1.0])
+        lft.lft_response(pl, [-1.0])
 
 
 def test_stability_map_is_the_eigenvalues_point_by_point():
     lp = _loop("mimo", "motor")
-    pl = st.parametric_loop(lp, P)
+    pl = lft.parametric_loop(lp, P)
     f, k = np.array([-1.0, 0.0, 1.0, 4.0]), np.array([-0.99, -0.9, -0.5, 2.0])
     m = st.stability_map(pl, f, k)
     assert m.shape == (4, 4)
@@ -74,7 +74,7 @@ def test_review_points():
     """(+1, -0.8) fails Eq. (46) yet is stable; (0, -0.9) is unstable on the 7-state loops."""
     for model in loops.LOOP_MODELS:
         lp = _loop("mimo", model)
-        pl = st.parametric_loop(lp, P)
+        pl = lft.parametric_loop(lp, P)
         assert st.max_real_eigenvalue(pl, 1.0, -0.8) < 0
         assert st.eq46_gaps(lp, P, [[1.0, -0.8]], W)[0] < 0
         assert bool(st.max_real_eigenvalue(pl, 0.0, -0.9) > 0) is (model != "design")
@@ -100,7 +100,7 @@ def _box_stable(pl, k, n=81):
 @pytest.mark.parametrize("loop, model", [("mimo", "motor"), ("siso", "motor")])
 def test_mu_is_sound_against_the_exact_box(loop, model):
     lp = _loop(loop, model)
-    pl = st.parametric_loop(lp, P)
+    pl = lft.parametric_loop(lp, P)
     peak, w_peak, _, _ = st.mu_peak(pl, W_MU)
     k_mu = st.k_mu(peak)
     k_ex = st.k_exact(pl)
@@ -118,7 +118,7 @@ def test_mu_is_sound_against_the_exact_box(loop, model):
 
 def test_purely_real_mu_on_a_grid_misses_the_peak():
     """Why the real blocks are complexified: with ε = 0 the grid peak certifies an unstable box."""
-    pl = st.parametric_loop(_loop("siso", "motor"), P)
+    pl = lft.parametric_loop(_loop("siso", "motor"), P)
     peak = st.mu_peak(pl, W_MU, complex_fraction=0.0)[0]
     assert st.k_mu(peak) > st.k_exact(pl)
     assert not _box_stable(pl, st.k_mu(peak), 41)
@@ -127,7 +127,7 @@ def test_purely_real_mu_on_a_grid_misses_the_peak():
 def test_k_eq46_box_passes_and_is_inside_the_exact_box():
     lp = _loop("mimo", "motor")
     k46 = st.k_eq46(lp, P, W)
-    assert 0 < k46 < st.k_exact(st.parametric_loop(lp, P))
+    assert 0 < k46 < st.k_exact(lft.parametric_loop(lp, P))
     pts = [(k46 * a, k46 * b) for a in (-1, 0, 1) for b in (-1, 0, 1)]
     assert np.all(st.eq46_gaps(lp, P, pts, W) > 0)
 
@@ -143,9 +143,9 @@ def test_bisect_box_rounds_down_to_its_tolerance():
 def test_parametric_loop_refuses_another_plant():
     lp = _loop("mimo", "motor")
     with pytest.raises(ValueError, match="not the plant the loop was built with"):
-        st.parametric_loop(lp, P.varied(friction=0.5))
+        lft.parametric_loop(lp, P.varied(friction=0.5))
     with pytest.raises(TypeError, match="LoopTransfer"):
-        st.parametric_loop("mimo", P)
+        lft.parametric_loop("mimo", P)
 
 
 def test_variation_grid():
@@ -210,17 +210,17 @@ def test_per_decade_grid_has_its_points_per_decade_and_both_ends():
 
 def test_batch_of_plants_equals_the_parametric_loop():
     lp = _loop("mimo", "motor")
-    pl = st.parametric_loop(lp, P)
+    pl = lft.parametric_loop(lp, P)
     pts = [(1.0, -0.5), (-0.5, 0.3), (0.0, -0.9)]
     plants = st.varied_plants(P, pts)
-    A = st.closed_loop_matrices(lp, plants)
+    A = lft.closed_loop_matrices(lp, plants)
     for (f, k), Ai in zip(pts, A):
         np.testing.assert_allclose(Ai, st.closed_loop_matrix(pl, f, k), rtol=0, atol=1e-12 * np.abs(Ai).max())
     assert st.closed_loop_max_real(lp, plants) == pytest.approx(
         st.max_real_eigenvalue(pl, *np.array(pts).T), rel=1e-9, abs=1e-12)
     assert np.array_equal(st.closed_loop_max_real(lp, [P]), st.spectral_abscissa((lp.A - lp.B @ lp.K)[None]))
     with pytest.raises(ValueError, match="does not match its design model"):
-        st.closed_loop_matrices(dataclasses.replace(lp, loop_model="design"), [P])   # 7 states against 5
+        lft.closed_loop_matrices(dataclasses.replace(lp, loop_model="design"), [P])   # 7 states against 5
 
 
 def test_eq46_of_a_batch_of_plants_is_the_test_at_their_variations():
@@ -290,7 +290,7 @@ def test_the_refined_mu_peak_is_not_beaten_by_a_ten_times_finer_grid(loop):
     1.232049, but its fine grid costs 15-25 s of SLICOT calls, so it is not repeated here.)"""
     sv = singular_values.Params()
     lp = loops.build_loop(loop, "motor", P, *study.weights(loop))
-    pl = st.parametric_loop(lp, P)
+    pl = lft.parametric_loop(lp, P)
     peak = st.mu_peak(pl, st.per_decade_grid(sv.omega_min, sv.omega_max, sv.mu_points_per_decade))[0]
     fine = st.mu_upper_bound(pl, st.per_decade_grid(sv.omega_min, sv.omega_max, 10 * sv.mu_points_per_decade))
     assert peak >= fine.max() - 1e-9
@@ -303,7 +303,7 @@ def test_the_monte_carlo_mu_peak_over_the_whole_axis_is_that_of_a_ten_times_fine
     peak of the former range, 1e-4 to 1e3 rad/s (the bound is below 1e-7 at 1e5 rad/s)."""
     P, study_, mc = _monte_carlo_design()
     boxes = mc.mu_boxes(study_.design, study_.params)
-    pl = st.parametric_loop(study_.design.loop_transfer, study_.params)
+    pl = lft.parametric_loop(study_.design.loop_transfer, study_.params)
     fine = st.mu_upper_bound(pl, st.per_decade_grid(*mc.scenario.MU_OMEGA_RANGE, 100))
     assert boxes["mu_grid"] == {"omega_min": 1e-8, "omega_max": 1e5, "with_zero": True, "points": 216,
                                 "points_per_decade": 10}

@@ -97,6 +97,45 @@ def test_modules_and_functions_are_short(path):
     assert long == {}, "functions over 80 lines (compiled kernels: 150)"
 
 
+def _imports(path: Path) -> set:
+    """The package's modules that ``path`` imports, at any depth of its code (``TYPE_CHECKING`` blocks too)."""
+    name = ".".join(path.relative_to(REPO).with_suffix("").parts).removesuffix(".__init__")
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            parts = package.split(".")[:len(package.split(".")) - max(node.level - 1, 0)] if node.level else []
+            base = ".".join(parts + ([node.module] if node.module else []))
+            out |= {base} | {f"{base}.{a.name}" for a in node.names}
+    return out
+
+
+def test_the_package_imports_form_no_cycle():
+    """The data flow one way (model → design → sim → studies → chapters → book): no module imports, even
+    for type hints only, a module that imports it back, at any remove (issue 32: ``design.mu`` and
+    ``design.stability`` did, until the LFT got its own room, ``design.lft``)."""
+    names = {".".join(p.relative_to(REPO).with_suffix("").parts).removesuffix(".__init__"): p for p in MODULES}
+    graph = {n: (_imports(p) & names.keys()) - {n} for n, p in names.items()}
+    state, cycles = {}, []
+
+    def visit(n, path):
+        state[n] = "open"
+        for m in sorted(graph[n]):
+            if state.get(m) == "open":
+                cycles.append(path[path.index(m):] + [m])
+            elif m not in state:
+                visit(m, path + [m])
+        state[n] = "done"
+
+    for n in sorted(graph):
+        if n not in state:
+            visit(n, [n])
+    assert cycles == []
+    assert "balloonlqr.design.lft" in graph["balloonlqr.design.mu"] & graph["balloonlqr.design.stability"]
+
+
 def test_the_setup_is_the_papers():
     assert study.weights("mimo") == (paper.TABLE2["mimo"]["Q_diag"], paper.TABLE2["mimo"]["R_diag"])
     assert study.weights("siso") == (paper.TABLE2["siso"]["Q_diag"], paper.TABLE2["siso"]["R_diag"])

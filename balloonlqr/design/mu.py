@@ -1,9 +1,9 @@
 """The structured singular value μ of the perturbed loops: the LFT, its upper bound, the box it certifies.
 
-The perturbed closed loop of :mod:`balloonlqr.design.stability` is
+The perturbed closed loop of :mod:`balloonlqr.design.lft` is
 ``A_cl = A_0 + U Δ V`` with ``Δ = diag(δ_j)``, one real scalar per motor
 parameter; the loop seen by ``Δ`` is the linear fractional transformation
-(LFT) ``M(s) = V (sI - A_0)⁻¹ U`` (:func:`lft_response`).  By the small-μ
+(LFT) ``M(s) = V (sI - A_0)⁻¹ U`` (:func:`~balloonlqr.design.lft.lft_response`).  By the small-μ
 theorem the loop is stable for every ``|δ_j| < 1/β`` if ``μ(M(jω)) <= β`` at
 every frequency, so the upper bound of μ from SLICOT's AB13MD
 (``slycot.ab13md``, Fan, Tits and Doyle, 1991; :func:`mu_upper_bound`), at its
@@ -22,46 +22,13 @@ that larger set.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from slycot import ab13md
 
 from . import robustness as rb
+from .lft import ParametricLoop, lft_response
 
-if TYPE_CHECKING:  # the parametric loop is built in stability, which imports this module
-    from .stability import ParametricLoop
-
-__all__ = ["lft_response", "MU_COMPLEX_FRACTION", "mu_upper_bound", "mu_peak", "k_mu"]
-
-
-def lft_response(pl: ParametricLoop, omega) -> np.ndarray:
-    """``M(jω) = V (jωI - A_0)⁻¹ U``, the LFT seen by ``Δ = diag(δ_j)``; shape (nω, q, q).
-
-    ``omega`` may include 0 (the nominal closed loop is stable, so
-    ``jωI - A_0`` is regular on the whole axis).
-
-    Examples
-    --------
-    At ω = 0 it is ``-V A_0⁻¹ U``:
-
-    >>> from balloonlqr.design import loops, stability, study
-    >>> from balloonlqr.model.params import BalloonParams
-    >>> p = BalloonParams()
-    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
-    >>> pl = stability.parametric_loop(lp, p)
-    >>> M = lft_response(pl, [0.0, 1.0])
-    >>> M.shape, bool(np.allclose(M[0], -pl.V @ np.linalg.solve(pl.A0, pl.U)))
-    ((2, 2, 2), True)
-    """
-    w = np.atleast_1d(np.asarray(omega, dtype=float))
-    if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w < 0):
-        raise ValueError("omega must be a 1-D array of finite frequencies >= 0")
-    if np.max(np.linalg.eigvals(pl.A0).real) >= 0:
-        raise ValueError("the nominal closed loop is not stable: μ analysis needs a stable M")
-    n = pl.A0.shape[0]
-    P = 1j * w[:, None, None] * np.eye(n) - pl.A0
-    return pl.V @ np.linalg.solve(P, np.broadcast_to(pl.U.astype(complex), (w.size, *pl.U.shape)))
+__all__ = ["MU_COMPLEX_FRACTION", "mu_upper_bound", "mu_peak", "k_mu"]
 
 
 #: Complex part given to each real parameter for the μ bound, as a fraction of its range.
@@ -92,11 +59,11 @@ def mu_upper_bound(pl: ParametricLoop, omega, complex_fraction: float = MU_COMPL
     --------
     The decoupler-only loop's bound peaks near 1.43, so μ certifies a box of about ±0.70:
 
-    >>> from balloonlqr.design import loops, stability, study
+    >>> from balloonlqr.design import lft, loops, stability, study
     >>> from balloonlqr.model.params import BalloonParams
     >>> p = BalloonParams()
     >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
-    >>> mu = mu_upper_bound(stability.parametric_loop(lp, p), stability.per_decade_grid(1e-3, 1e2, 5))
+    >>> mu = mu_upper_bound(lft.parametric_loop(lp, p), stability.per_decade_grid(1e-3, 1e2, 5))
     >>> mu.shape, round(float(mu.max()), 2)
     ((26,), 1.43)
     """
@@ -133,11 +100,11 @@ def mu_peak(pl: ParametricLoop, omega, complex_fraction: float = MU_COMPLEX_FRAC
 
     Examples
     --------
-    >>> from balloonlqr.design import loops, stability, study
+    >>> from balloonlqr.design import lft, loops, stability, study
     >>> from balloonlqr.model.params import BalloonParams
     >>> p = BalloonParams()
     >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
-    >>> peak, w_peak, w, mu = mu_peak(stability.parametric_loop(lp, p), stability.per_decade_grid(1e-3, 1e2, 5))
+    >>> peak, w_peak, w, mu = mu_peak(lft.parametric_loop(lp, p), stability.per_decade_grid(1e-3, 1e2, 5))
     >>> round(peak, 3), round(w_peak, 3), bool(peak == mu.max())
     (1.432, 0.063, True)
     """

@@ -10,27 +10,18 @@ varied by relative amounts ``(δ_f, δ_k)``:
   eigenvalue, vectorised over a grid of variations (:func:`max_real_eigenvalue`,
   :func:`stability_map`);
 * the Eq. (46) test at each point of a grid (:func:`eq46_map`);
-* the affine form of the perturbed loop (:func:`parametric_loop`), whose
-  linear fractional transformation :mod:`balloonlqr.design.mu` bounds the
-  structured singular value μ of;
+* μ of the loop's linear fractional transformation (:mod:`balloonlqr.design.lft`
+  builds it, :mod:`balloonlqr.design.mu` bounds it);
 * the boxes ``|δ_f| <= k, |δ_k| <= k`` that each certifies: ``k_mu`` (μ),
   ``k_eq46`` (Eq. (46) on a grid of the box) and ``k_exact`` (eigenvalues on a
   grid of the box), :func:`certified_boxes`.
 
-The Table 1 parameters enter the design models linearly (``g μ / I`` and
-``g K / I``), and ``B`` only through the motor constants of the motor-free
-models, so the perturbed closed loop is affine in the variations:
-
-``A_cl(δ) = A_0 + Σ_j δ_j E_j``, ``A_0 = A - B K``, ``E_j = ΔA_j - ΔB_j K``,
-
-where ``j`` runs over the parameters of each motor (the friction and the motor
-constant of the decoupler, and of the flywheel in the MIMO loop).  Each
-``E_j`` has rank one, ``E_j = u_j v_jᵀ``, and the LFT is
-``M(s) = V (sI - A_0)⁻¹ U`` with ``Δ = diag(δ_j)``: ``A_cl = A_0 + U Δ V``.
+The perturbed closed loop is affine in the variations,
+``A_cl(δ) = A_0 + Σ_j δ_j E_j`` (:func:`balloonlqr.design.lft.parametric_loop`).
 Each motor's parameter is its own block (see :mod:`balloonlqr.design.mu`);
 :func:`k_exact_independent` is the exact box of the set μ then certifies.
 
-Every function takes either the loop's :class:`ParametricLoop` and arrays of
+Every function takes either the loop's :class:`~balloonlqr.design.lft.ParametricLoop` and arrays of
 variations, or a batch of plants (:func:`closed_loop_max_real`,
 :func:`eq46_plant_gaps`), as the Monte Carlo study's samples are.
 """
@@ -39,29 +30,24 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
-from ..model import design_models as models
+from ..model.params import BalloonParams
 from . import robustness as rb
 from .eq46 import EQ46_REFINE_BELOW_DB, eq46_plant_gaps
+from .lft import ParametricLoop, closed_loop_matrices, parametric_loop
 from .loops import LoopTransfer
-from .mu import MU_COMPLEX_FRACTION, k_mu, lft_response, mu_peak, mu_upper_bound
-from ..model.params import MOTORS, BalloonParams
+from .mu import MU_COMPLEX_FRACTION, k_mu, mu_peak, mu_upper_bound
 
 __all__ = [
-    "PARAMETERS", "BISECTION_TOL", "per_decade_grid", "ParametricLoop", "parametric_loop",
-    "closed_loop_matrices", "spectral_abscissa", "closed_loop_max_real", "closed_loop_matrix",
+    "BISECTION_TOL", "per_decade_grid", "spectral_abscissa", "closed_loop_max_real", "closed_loop_matrix",
     "max_real_eigenvalue", "check_grid", "variation_grid", "stability_map", "EQ46_REFINE_BELOW_DB", "eq46_plant_gaps",
     "varied_plants",
-    "eq46_gaps", "eq46_map", "lft_response", "MU_COMPLEX_FRACTION", "mu_upper_bound", "mu_peak", "bisect_box",
+    "eq46_gaps", "eq46_map", "MU_COMPLEX_FRACTION", "mu_upper_bound", "mu_peak", "bisect_box",
     "k_exact", "k_exact_independent", "k_eq46", "k_mu", "certified_boxes",
 ]
-
-#: The uncertain parameters, as relative variations (see :meth:`BalloonParams.varied`).
-PARAMETERS = ("friction", "motor_constant")
 
 #: Width of the final bracket of every box-size bisection: k is known to this
 #: absolute accuracy, and is reported as the lower end of the bracket, rounded
@@ -89,73 +75,6 @@ def per_decade_grid(omega_min: float, omega_max: float, points_per_decade: int) 
     return rb.frequency_grid(omega_min, omega_max, n)
 
 
-@dataclass(frozen=True)
-class ParametricLoop:
-    """A loop's perturbed closed loop, affine in the variations: ``A_cl = A_0 + Σ δ_j u_j v_jᵀ``.
-
-    Attributes
-    ----------
-    loop : LoopTransfer
-        The nominal loop (plant and gain).
-    A0 : ndarray (n, n)
-        Nominal closed loop ``A - B K``.
-    E : ndarray (2, n, n)
-        ``∂A_cl/∂δ`` for the friction and the motor-constant variation of
-        all motors together (the paper's parametrisation).
-    U : ndarray (n, q)
-        Columns ``u_j`` of the rank-one terms, one per 1×1 block.
-    V : ndarray (q, n)
-        Rows ``v_jᵀ``.
-    blocks : tuple of (str, str)
-        ``(parameter, motor)`` of each block, e.g. ``("friction", "D")``.
-    """
-
-    loop: LoopTransfer
-    A0: np.ndarray
-    E: np.ndarray
-    U: np.ndarray
-    V: np.ndarray
-    blocks: tuple
-
-    def block_parameter(self) -> np.ndarray:
-        """Index into :data:`PARAMETERS` of each block, shape (q,).
-
-        Examples
-        --------
-        >>> from balloonlqr.design import loops, study
-        >>> p = BalloonParams()
-        >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
-        >>> parametric_loop(lp, p).block_parameter().tolist()
-        [0, 1]
-        """
-        return np.array([PARAMETERS.index(p) for p, _ in self.blocks])
-
-
-def closed_loop_matrices(lp: LoopTransfer, plants: Sequence[BalloonParams]) -> np.ndarray:
-    """``A* - B* K`` for each plant: the loop's model built from the plant, with the loop's nominal gain.
-
-    The design model (Eqs. (38)-(40)) of the loop's kind, with motors unless
-    the loop is the motor-free ``design`` model; shape (N, n, n).
-
-    Examples
-    --------
-    >>> from balloonlqr.design import loops, study
-    >>> p = BalloonParams()
-    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
-    >>> A = closed_loop_matrices(lp, [p, p.varied(friction=1.0)])
-    >>> A.shape, bool(np.array_equal(A[0], lp.A - lp.B @ lp.K))
-    ((2, 4, 4), True)
-    """
-    motor = lp.loop_model != "design"
-    out = np.empty((len(plants), *lp.A.shape))
-    for i, p in enumerate(plants):
-        A, B = models.design_matrices(lp.loop, p, motor=motor)
-        if A.shape != lp.A.shape or B.shape != lp.B.shape:
-            raise ValueError("the loop's plant does not match its design model")
-        out[i] = A - B @ lp.K
-    return out
-
-
 def spectral_abscissa(A) -> np.ndarray:
     """Largest real part of the eigenvalues of each matrix of a stack ``A`` (..., n, n): stable where < 0.
 
@@ -168,7 +87,8 @@ def spectral_abscissa(A) -> np.ndarray:
 
 
 def closed_loop_max_real(lp: LoopTransfer, plants: Sequence[BalloonParams]) -> np.ndarray:
-    """Largest real part of the eigenvalues of ``A* - B* K`` (:func:`closed_loop_matrices`), per plant.
+    """Largest real part of the eigenvalues of ``A* - B* K``, per plant
+    (:func:`~balloonlqr.design.lft.closed_loop_matrices`).
 
     Examples
     --------
@@ -179,56 +99,6 @@ def closed_loop_max_real(lp: LoopTransfer, plants: Sequence[BalloonParams]) -> n
     True
     """
     return spectral_abscissa(closed_loop_matrices(lp, plants))
-
-
-def parametric_loop(lp: LoopTransfer, params: BalloonParams) -> ParametricLoop:
-    """The affine form and the LFT factors of a loop's perturbed closed loop.
-
-    The derivative of ``A_cl`` with respect to each motor's relative friction
-    and motor-constant variation is the difference between the closed loop at
-    variation +1 of that motor alone and the nominal one (exact: the models
-    are linear in these parameters).  Each is factored by an SVD into rank-one
-    terms; a motor whose parameter does not enter the loop gives none.
-
-    Parameters
-    ----------
-    lp : LoopTransfer
-        From :func:`balloonlqr.design.loops.build_loop`, built with ``params``.
-    params : BalloonParams
-        The nominal plant.
-
-    Returns
-    -------
-    ParametricLoop
-
-    Examples
-    --------
-    The decoupler-only loop has one motor, so two 1×1 blocks:
-
-    >>> from balloonlqr.design import loops, study
-    >>> p = BalloonParams()
-    >>> lp = loops.build_loop("siso", "motor", p, *study.weights("siso"))
-    >>> pl = parametric_loop(lp, p)
-    >>> pl.blocks, pl.U.shape
-    ((('friction', 'D'), ('motor_constant', 'D')), (4, 2))
-    """
-    if not isinstance(lp, LoopTransfer):
-        raise TypeError(f"lp must be a LoopTransfer, got {type(lp).__name__}")
-    A0 = closed_loop_matrices(lp, [params])[0]
-    if not np.allclose(A0, lp.A - lp.B @ lp.K, rtol=1e-12, atol=0):
-        raise ValueError("params is not the plant the loop was built with")
-    scale = np.linalg.norm(A0)
-    E, U, V, blocks = np.zeros((2, *A0.shape)), [], [], []
-    for i, name in enumerate(PARAMETERS):
-        for m in MOTORS:
-            Ej = closed_loop_matrices(lp, [params.varied(**{name: 1.0}, motors=m)])[0] - A0
-            E[i] += Ej
-            u, s, vt = np.linalg.svd(Ej)
-            for r in np.flatnonzero(s > 1e-13 * scale):
-                U.append(u[:, r] * s[r])
-                V.append(vt[r])
-                blocks.append((name, m))
-    return ParametricLoop(lp, A0, E, np.array(U).T, np.array(V), tuple(blocks))
 
 
 def closed_loop_matrix(pl: ParametricLoop, friction, motor_constant) -> np.ndarray:
@@ -520,7 +390,7 @@ def certified_boxes(lp: LoopTransfer, params: BalloonParams, omega, mu_omega, *,
         ``peak_upper_bound``, ``omega_at_peak``, ``k_mu``, ``k_exact``,
         ``k_exact_independent``, ``k_eq46``, ``omega_mu`` and ``mu`` (every
         frequency evaluated and the bound there), ``parametric``
-        (:class:`ParametricLoop`).
+        (:class:`~balloonlqr.design.lft.ParametricLoop`).
 
     Examples
     --------

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...design import loops, stability, study, synthesis
+from ...design import lft, loops, stability, study, synthesis
 from ...design.loops import LoopTransfer
 from ...model.params import BalloonParams
 from ...sim import closed_loop as cl, discretize, engine, mcengine
@@ -170,7 +170,7 @@ def mu_boxes(design: Design, nominal: BalloonParams, points_per_decade: int = 10
     and ``k_exact_independent`` of the robustness chapter: every motor's
     friction and motor constant varies on its own within ``±k``.
     """
-    pl = stability.parametric_loop(design.loop_transfer, nominal)
+    pl = lft.parametric_loop(design.loop_transfer, nominal)
     grid = stability.per_decade_grid(*MU_OMEGA_RANGE, points_per_decade)
     peak, w_peak, w, _ = stability.mu_peak(pl, grid)
     return {"mu_peak": float(peak), "omega_at_peak": float(w_peak), "k_mu": stability.k_mu(peak),
