@@ -106,8 +106,8 @@ def _imports(path: Path) -> set:
         if isinstance(node, ast.Import):
             out |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
-            parts = package.split(".")[:len(package.split(".")) - max(node.level - 1, 0)] if node.level else []
-            base = ".".join(parts + ([node.module] if node.module else []))
+            parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package  # level 1: "."
+            base = ".".join(filter(None, [parent if node.level else "", node.module or ""]))
             out |= {base} | {f"{base}.{a.name}" for a in node.names}
     return out
 
